@@ -1,0 +1,1 @@
+"""prctl.analysis: validation metrics, Floquet analysis and stability charts."""

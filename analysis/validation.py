@@ -1,0 +1,241 @@
+"""Validation of the model on the 22 ballistic tank experiments (paper Section 5, Tables 6-8, Figs. 2-24)."""
+
+from __future__ import annotations
+
+import csv
+import json
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from prctl.model import Condition, ShipModel
+from prctl.simulate import SimulationResult, simulate_batch
+
+__all__ = ["ValidationRow", "ValidationResult", "run_validation", "write_validation", "is_resonant"]
+
+VALIDATION_COLUMNS = (
+    "exp", "U", "omega", "A_w", "omega_e", "omega_e_table", "tuning", "tuning_table",
+    "max_roll_deg", "max_roll_exp_deg", "error_pct", "max_heave_m", "max_pitch_deg",
+    "resonance", "resonance_exp", "status",
+)  # fmt: skip
+
+
+def is_resonant(res: SimulationResult, *, threshold_deg: float, window: float) -> bool:
+    """Sustained parametric roll: max |φ| over the last ``window`` seconds ≥ ``threshold_deg``.
+
+    A run that capsized counts as resonant.
+    """
+    if res.status == "capsized":
+        return True
+    t_end = res.time[-1]
+    return bool(np.degrees(res.max_abs("phi", t_from=t_end - window)) >= threshold_deg)
+
+
+@dataclass(frozen=True)
+class ValidationRow:
+    """One line of the validation table (angles in degrees at this edge, as in Table 8)."""
+
+    exp: int
+    U: float
+    omega: float
+    A_w: float
+    omega_e: float
+    omega_e_table: float
+    tuning: float
+    tuning_table: float
+    max_roll_deg: float
+    max_roll_exp_deg: float
+    error_pct: float
+    max_heave_m: float
+    max_pitch_deg: float
+    resonance: bool
+    resonance_exp: bool
+    status: str
+    # RK4 (h) against the adaptive integrator, whole run
+    max_roll_adaptive_deg: float = float("nan")
+    rk4_err_roll_deg: float = float("nan")
+    rk4_err_heave_m: float = float("nan")
+    rk4_err_pitch_deg: float = float("nan")
+
+
+@dataclass(frozen=True)
+class ValidationResult:
+    rows: tuple[ValidationRow, ...]
+    rk4: tuple[SimulationResult, ...]
+    adaptive: tuple[SimulationResult, ...] | None
+    settings: dict
+    omega_0: float
+
+    def row(self, exp: int) -> ValidationRow:
+        return next(r for r in self.rows if r.exp == int(exp))
+
+    @property
+    def confusion(self) -> dict[str, int]:
+        """Counts of (simulated, experimental) resonance outcomes."""
+        c = {"true_positive": 0, "false_positive": 0, "true_negative": 0, "false_negative": 0}
+        for r in self.rows:
+            key = ("true_" if r.resonance == r.resonance_exp else "false_") + (
+                "positive" if r.resonance else "negative"
+            )
+            c[key] += 1
+        return c
+
+
+def run_validation(
+    model: ShipModel | None = None,
+    *,
+    t_final: float = 1000.0,
+    h: float = 1.0,
+    adaptive: bool = True,
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    resonance_deg: float = 5.0,
+    window: float = 200.0,
+) -> ValidationResult:
+    """Run all experiments ballistically from the initial conditions of Table 7.
+
+    Parameters
+    ----------
+    t_final : float
+        Full-scale duration [s] (paper: 1000 s).
+    h : float
+        RK4 step [s] (paper: 1 s).
+    adaptive : bool
+        Also run CVODES at ``rtol``/``atol`` and report the RK4 discretisation error.
+    resonance_deg, window : float
+        A run is resonant if max |φ| over its last ``window`` seconds is ≥ ``resonance_deg``; an
+        experiment is resonant if its measured max |φ| is ≥ ``resonance_deg`` (5° separates the 13
+        resonant tank runs, all ≥ 8.9°, from the 9 others, all ≤ 2.1°).
+    """
+    model = model or ShipModel()
+    exps = model.data.experiments
+    conds = [Condition.from_experiment(e) for e in exps]
+    rk = simulate_batch(model, conds, t_final=t_final, h=h, method="rk4")
+    ad = simulate_batch(model, conds, t_final=t_final, h=h, method="cvodes", rtol=rtol, atol=atol) if adaptive else None
+    w0 = model.roll_natural_frequency()
+    rows = []
+    for i, (e, c, r) in enumerate(zip(exps, conds, rk, strict=True)):
+        mr = np.degrees(r.max_abs("phi"))
+        extra = {}
+        if ad is not None:
+            a = ad[i]
+            n = min(a.states.shape[0], r.states.shape[0])
+            d = np.abs(a.states[:n, :3] - r.states[:n, :3]).max(axis=0)
+            extra = dict(
+                max_roll_adaptive_deg=float(np.degrees(a.max_abs("phi"))),
+                rk4_err_roll_deg=float(np.degrees(d[1])),
+                rk4_err_heave_m=float(d[0]),
+                rk4_err_pitch_deg=float(np.degrees(d[2])),
+            )
+        rows.append(
+            ValidationRow(
+                exp=e.exp, U=e.U, omega=e.omega, A_w=e.A_w, omega_e=c.omega_e, omega_e_table=e.omega_e_table,
+                tuning=c.omega_e / w0, tuning_table=e.tuning_table, max_roll_deg=float(mr),
+                max_roll_exp_deg=e.max_roll_exp_deg,
+                error_pct=float(100 * (mr - e.max_roll_exp_deg) / e.max_roll_exp_deg),
+                max_heave_m=r.max_abs("z"), max_pitch_deg=float(np.degrees(r.max_abs("theta"))),
+                resonance=is_resonant(r, threshold_deg=resonance_deg, window=window),
+                resonance_exp=bool(e.max_roll_exp_deg >= resonance_deg), status=r.status, **extra,
+            )
+        )  # fmt: skip
+    rows.sort(key=lambda r: (r.A_w, r.omega, r.tuning))  # the order of Table 8
+    settings = dict(t_final=t_final, h=h, method="rk4", adaptive="cvodes" if adaptive else None, rtol=rtol,
+                    atol=atol, resonance_deg=resonance_deg, window=window)
+    return ValidationResult(tuple(rows), tuple(rk), None if ad is None else tuple(ad), settings, w0)
+
+
+def _fmt(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    return str(v)
+
+
+def write_validation(result: ValidationResult, out: str | Path, *, figures: bool = True) -> list[Path]:
+    """Write validation.csv/.md, rk4_vs_adaptive.csv/.md, summary.json and the figures into ``out``."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    cols = list(VALIDATION_COLUMNS)
+    p = out / "validation.csv"
+    with p.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(cols)
+        for r in result.rows:
+            d = asdict(r)
+            w.writerow([_fmt(d[c]) for c in cols])
+    written.append(p)
+    p = out / "validation.md"
+    p.write_text(validation_markdown(result))
+    written.append(p)
+    if result.adaptive is not None:
+        p = out / "rk4_vs_adaptive.csv"
+        acols = ["exp", "max_roll_deg", "max_roll_adaptive_deg", "rk4_err_roll_deg", "rk4_err_heave_m",
+                 "rk4_err_pitch_deg"]
+        with p.open("w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(acols)
+            for r in result.rows:
+                d = asdict(r)
+                w.writerow([_fmt(d[c]) for c in acols])
+        written.append(p)
+        p = out / "rk4_vs_adaptive.md"
+        p.write_text(adaptive_markdown(result))
+        written.append(p)
+    p = out / "summary.json"
+    p.write_text(json.dumps({"settings": result.settings, "omega_0": result.omega_0,
+                             "confusion": result.confusion}, indent=2))
+    written.append(p)
+    if figures:
+        from .plots import plot_figure24, plot_time_series
+
+        figdir = out / "figures"
+        figdir.mkdir(exist_ok=True)
+        ad = {int(r.condition.label): r for r in result.adaptive} if result.adaptive else {}
+        for r in result.rk4:
+            e = int(r.condition.label)
+            written.append(plot_time_series(r, figdir / f"exp_{e}.png", other=ad.get(e),
+                                            title=f"Exp. {e}"))
+        written.append(plot_figure24(result, figdir / "figure24_max_roll_vs_tuning.png"))
+    return written
+
+
+def validation_markdown(result: ValidationResult) -> str:
+    s = result.settings
+    lines = [
+        f"Validation on the 22 experiments: RK4, h = {s['h']:g} s, {s['t_final']:g} s full scale, "
+        f"ω_0 = {result.omega_0:.5f} rad/s (model), resonance if max |φ| over the last {s['window']:g} s "
+        f"≥ {s['resonance_deg']:g}°.",
+        "",
+        "| exp | U [m/s] | ω [rad/s] | A_w [m] | ω_e [rad/s] | ω_e/ω_0 | Table 8 ω_e/ω_0 | max φ sim [°] | "
+        "max φ exp [°] | error [%] | max z [m] | max θ [°] | resonance sim | resonance exp |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in result.rows:
+        lines.append(
+            f"| {r.exp} | {r.U:.4f} | {r.omega:.4f} | {r.A_w:.1f} | {r.omega_e:.4f} | {r.tuning:.4f} | "
+            f"{r.tuning_table:.4f} | {r.max_roll_deg:.2f} | {r.max_roll_exp_deg:.2f} | {r.error_pct:.1f} | "
+            f"{r.max_heave_m:.3f} | {r.max_pitch_deg:.2f} | {'yes' if r.resonance else 'no'} | "
+            f"{'yes' if r.resonance_exp else 'no'} |"
+        )
+    c = result.confusion
+    lines += ["", f"Outcome: {c['true_positive']} true positives, {c['false_positive']} false positives, "
+              f"{c['true_negative']} true negatives, {c['false_negative']} false negatives."]
+    return "\n".join(lines) + "\n"
+
+
+def adaptive_markdown(result: ValidationResult) -> str:
+    s = result.settings
+    lines = [
+        f"RK4 (h = {s['h']:g} s) against CVODES (rtol = {s['rtol']:g}, atol = {s['atol']:g}), "
+        "largest difference over the run:",
+        "",
+        "| exp | max φ RK4 [°] | max φ CVODES [°] | max |Δφ| [°] | max |Δz| [m] | max |Δθ| [°] |",
+        "|---|---|---|---|---|---|",
+    ]
+    for r in result.rows:
+        lines.append(f"| {r.exp} | {r.max_roll_deg:.3f} | {r.max_roll_adaptive_deg:.3f} | {r.rk4_err_roll_deg:.3g} |"
+                     f" {r.rk4_err_heave_m:.3g} | {r.rk4_err_pitch_deg:.3g} |")
+    return "\n".join(lines) + "\n"

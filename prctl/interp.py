@@ -1,0 +1,223 @@
+"""Coefficients away from the tabulated conditions.
+
+The paper gives the hull-wave coefficients (Tables 13-15) at seven wave frequencies ω, and the added
+mass, damping and wave excitation (Tables 10, 11, 16) at the 17 encounter frequencies of the experiments.
+Those 17 points lie on a *cross* in the (ω, U) plane: seven wave frequencies at U₀ = 5.4806 m/s and
+eleven speeds at ω₀ = 0.4640 rad/s, meeting at experiment 1172.
+
+Interpolation policy (documented in data/README.md as well):
+
+* one-dimensional tables (ω only): a natural cubic spline in ω (C², exact at the table points);
+* cross tables (ω, U): the additive (first-order ANOVA) decomposition about the centre of the cross,
+  ``f(ω, U) = S_ω(ω) + S_U(U) − f(ω₀, U₀)``, with natural cubic splines ``S_ω`` through the ω-series
+  and ``S_U`` through the U-series. It is exact at all 17 table points and C² in (ω, U);
+* the excitation RAOs of Table 16 are interpolated as the real and imaginary parts of
+  ``F e^{jα}``, so that magnitude and phase are recovered exactly at the table points and no phase
+  unwrapping is needed;
+* outside ``[ω_min, ω_max] × [U_min, U_max]``: :class:`OutOfTableError` by default; with
+  ``extrapolate=True`` the coefficients are *clamped* to the nearest table edge (held constant) and every
+  result says so (``extrapolated=True``).
+
+The same spline is evaluated in NumPy (:meth:`Spline1D.__call__`) and symbolically in CasADi
+(:meth:`Spline1D.casadi`), so the NMPC can differentiate through speed-dependent coefficients.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from .errors import DataError, OutOfTableError
+from .tables import ShipData
+
+__all__ = ["Spline1D", "CoefficientModel", "COEFFICIENT_NAMES", "TableRange"]
+
+#: Names of the condition-dependent coefficients, in the order of the parameter vector.
+COEFFICIENT_NAMES: tuple[str, ...] = (
+    # Table 10: added mass (entries of A, eq. (4))
+    "A33", "A35", "A44", "A53", "A55",
+    # Table 11: damping (entries of B, eq. (5); B44q of eq. (6))
+    "B33", "B35", "B44", "B44q", "B53", "B55",
+    # Table 13: heave hull-wave coefficients (eqs. (33), (35))
+    "Z_wz_c", "Z_wz_s", "Z_wth_c", "Z_wth_s", "Z_wphph_c", "Z_wphph_s",
+    # Table 14: roll hull-wave coefficients (eq. (27))
+    "K_wph_c", "K_wph_s",
+    # Table 15: pitch hull-wave coefficients
+    "M_wz_c", "M_wz_s", "M_wth_c", "M_wth_s", "M_wphph_c", "M_wphph_s",
+    # Table 16: force RAOs as F e^{j alpha} = F_re + j F_im (eqs. (19)-(21))
+    "F3_re", "F3_im", "F5_re", "F5_im",
+)  # fmt: skip
+
+
+class Spline1D:
+    """Natural cubic spline through (x_i, y_i), evaluable in NumPy and in CasADi.
+
+    Outside ``[x_0, x_{n-1}]`` the end polynomials continue; callers clamp or refuse before.
+    """
+
+    def __init__(self, x: np.ndarray, y: np.ndarray):
+        x = np.asarray(x, dtype=float)
+        y = np.asarray(y, dtype=float)
+        if x.ndim != 1 or x.size < 2 or np.any(np.diff(x) <= 0):
+            raise DataError("spline abscissae must be strictly increasing with at least two points")
+        self.x = x
+        if x.size == 2:
+            slope = (y[1] - y[0]) / (x[1] - x[0])
+            self.c = np.array([[0.0], [0.0], [slope], [y[0]]])
+        else:
+            self.c = CubicSpline(x, y, bc_type="natural").c  # shape (4, n-1), highest power first
+        self.y = y
+
+    def __call__(self, xq):
+        xq = np.asarray(xq, dtype=float)
+        i = np.clip(np.searchsorted(self.x, xq, side="right") - 1, 0, self.x.size - 2)
+        d = xq - self.x[i]
+        c = self.c[:, i]
+        return ((c[0] * d + c[1]) * d + c[2]) * d + c[3]
+
+    def casadi(self, xq):
+        """Symbolic value at ``xq`` (a scalar SX/MX); piecewise cubic via ``if_else``."""
+        n = self.x.size - 1
+        out = None
+        for i in reversed(range(n)):
+            d = xq - self.x[i]
+            c = self.c[:, i]
+            piece = ((c[0] * d + c[1]) * d + c[2]) * d + c[3]
+            out = piece if out is None else ca.if_else(xq < self.x[i + 1], piece, out)
+        return out
+
+
+@dataclass(frozen=True)
+class TableRange:
+    """Tabulated range of the wave frequency [rad/s] and speed [m/s]."""
+
+    omega_min: float
+    omega_max: float
+    U_min: float
+    U_max: float
+
+    def contains(self, omega: float, U: float, tol: float = 1e-12) -> bool:
+        return (
+            self.omega_min - tol <= omega <= self.omega_max + tol and self.U_min - tol <= U <= self.U_max + tol
+        )
+
+
+class _CrossInterp:
+    """f(ω, U) = S_ω(ω) + S_U(U) − f(ω₀, U₀) through values on the cross of Table 6 points."""
+
+    def __init__(self, om_pts, om_vals, U_pts, U_vals, centre):
+        self.s_om = Spline1D(om_pts, om_vals)
+        self.s_U = Spline1D(U_pts, U_vals)
+        self.f0 = centre
+
+    def __call__(self, omega, U):
+        return self.s_om(omega) + self.s_U(U) - self.f0
+
+    def casadi(self, omega, U):
+        return self.s_om.casadi(omega) + self.s_U.casadi(U) - self.f0
+
+
+class _OmegaInterp:
+    def __init__(self, grid, vals):
+        self.s = Spline1D(grid, vals)
+
+    def __call__(self, omega, U):
+        return self.s(omega)
+
+    def casadi(self, omega, U):
+        return self.s.casadi(omega)
+
+
+class CoefficientModel:
+    """Condition-dependent coefficients of the container ship as functions of (ω, U).
+
+    Parameters
+    ----------
+    data : ShipData
+        The tables.
+    """
+
+    def __init__(self, data: ShipData):
+        self.data = data
+        exps = data.experiments
+        # omega_e row -> (omega, U) through Table 6
+        rows: dict[float, tuple[float, float]] = {}
+        for e in exps:
+            prev = rows.setdefault(e.omega_e_table, (e.omega, e.U))
+            if prev != (e.omega, e.U):
+                raise DataError(f"Table 6: omega_e={e.omega_e_table} given for two (omega, U) pairs")
+        for tab in (data.added_mass, data.damping, data.excitation):
+            missing = set(np.round(tab.grid, 6)) ^ set(np.round(list(rows), 6))
+            if missing:
+                raise DataError(f"Table {tab.table}: omega_e rows do not match Table 6: {sorted(missing)}")
+        centre = exps[[e.exp for e in exps].index(1172)] if any(e.exp == 1172 for e in exps) else exps[0]
+        om0, U0 = centre.omega, centre.U
+        self.centre = (om0, U0)
+        keyed = {om_e: rows[om_e] for om_e in data.added_mass.grid}
+        om_series = sorted((om, om_e) for om_e, (om, U) in keyed.items() if U == U0)
+        U_series = sorted((U, om_e) for om_e, (om, U) in keyed.items() if om == om0)
+        if len(om_series) + len(U_series) - 1 != len(keyed):
+            raise DataError("Tables 10/11/16: the conditions do not form a cross in the (omega, U) plane")
+
+        def cross(tab, values):
+            idx = {round(g, 6): i for i, g in enumerate(tab.grid)}
+            ov = np.array([values[idx[round(oe, 6)]] for _, oe in om_series])
+            uv = np.array([values[idx[round(oe, 6)]] for _, oe in U_series])
+            c = values[idx[round(keyed_centre, 6)]]
+            return _CrossInterp([o for o, _ in om_series], ov, [u for u, _ in U_series], uv, c)
+
+        keyed_centre = next(oe for oe, (om, U) in keyed.items() if om == om0 and U == U0)
+        interps = {}
+        for tab in (data.added_mass, data.damping):
+            for name in tab.columns:
+                interps[name] = cross(tab, tab.column(name))
+        F3 = data.excitation.column("F3") * np.exp(1j * data.excitation.column("alpha3"))
+        F5 = data.excitation.column("F5") * np.exp(1j * data.excitation.column("alpha5"))
+        for name, v in (("F3_re", F3.real), ("F3_im", F3.imag), ("F5_re", F5.real), ("F5_im", F5.imag)):
+            interps[name] = cross(data.excitation, v)
+        for tab in (data.heave_wave, data.roll_wave, data.pitch_wave):
+            for name in tab.columns:
+                interps[name] = _OmegaInterp(tab.grid, tab.column(name))
+        missing = set(COEFFICIENT_NAMES) - set(interps)
+        if missing:
+            raise DataError(f"coefficient tables lack {sorted(missing)}")
+        self._interps = [interps[n] for n in COEFFICIENT_NAMES]
+        om_lo = max(min(o for o, _ in om_series), data.heave_wave.grid[0])
+        om_hi = min(max(o for o, _ in om_series), data.heave_wave.grid[-1])
+        self.range = TableRange(om_lo, om_hi, min(u for u, _ in U_series), max(u for u, _ in U_series))
+
+    def check(self, omega: float, U: float, *, extrapolate: bool = False) -> bool:
+        """Return True if (ω, U) needs extrapolation; raise unless ``extrapolate``."""
+        inside = self.range.contains(omega, U)
+        if not inside and not extrapolate:
+            r = self.range
+            raise OutOfTableError(
+                f"(omega={omega:.4f} rad/s, U={U:.4f} m/s) is outside the tabulated range "
+                f"omega in [{r.omega_min}, {r.omega_max}] rad/s, U in [{r.U_min}, {r.U_max}] m/s; "
+                "pass extrapolate=True (CLI: --extrapolate) to clamp the coefficients to the table edge"
+            )
+        return not inside
+
+    def _clamp(self, omega, U, lib=np):
+        r = self.range
+        if lib is np:
+            return float(np.clip(omega, r.omega_min, r.omega_max)), float(np.clip(U, r.U_min, r.U_max))
+        return ca.fmin(ca.fmax(omega, r.omega_min), r.omega_max), ca.fmin(ca.fmax(U, r.U_min), r.U_max)
+
+    def evaluate(self, omega: float, U: float, *, extrapolate: bool = False) -> tuple[np.ndarray, bool]:
+        """Coefficient vector (order :data:`COEFFICIENT_NAMES`) and whether it was extrapolated."""
+        flagged = self.check(omega, U, extrapolate=extrapolate)
+        om, u = self._clamp(omega, U)
+        return np.array([float(f(om, u)) for f in self._interps]), flagged
+
+    def as_dict(self, omega: float, U: float, *, extrapolate: bool = False) -> dict[str, float]:
+        vec, _ = self.evaluate(omega, U, extrapolate=extrapolate)
+        return dict(zip(COEFFICIENT_NAMES, vec.tolist(), strict=True))
+
+    def casadi(self, omega, U, *, clamp: bool = True):
+        """Symbolic coefficient vector at symbolic (ω, U); clamped to the table edges if ``clamp``."""
+        om, u = self._clamp(omega, U, lib=ca) if clamp else (omega, U)
+        return ca.vertcat(*[f.casadi(om, u) for f in self._interps])

@@ -1,0 +1,233 @@
+"""The 3-DOF (heave-roll-pitch) 3rd-order nonlinear container-ship model, built symbolically in CasADi.
+
+Equation of motion, eq. (2) of Holden et al. (2007)::
+
+    (M + A) s̈ + B(φ̇) ṡ + c_res(s, ζ) = c_ext(ζ) + τ_u,      s = [z, φ, θ]
+
+with M of eq. (3), A and B of eqs. (4)-(6), c_res the sum of eqs. (31)-(35) and c_ext of eqs. (20)-(21).
+The state is x = [z, φ, θ, ż, φ̇, θ̇, ψ] with ψ the encounter wave phase, ψ̇ = ω_e, so that
+cos(ω_e t) = cos ψ; the input u = [K_u] is an external roll moment [N m] (an anti-roll tank; zero by
+default). One SX expression gives the simulator, its Jacobians and the NMPC's prediction model.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from .errors import ConditionError
+from .interp import COEFFICIENT_NAMES, CoefficientModel
+from .tables import Experiment, ShipData, load_ship_data
+from .waves import HEAD_SEAS, encounter_frequency
+
+__all__ = ["ShipModel", "Condition", "STATE_LABELS", "STATE_UNITS", "N_STATES", "N_INPUTS"]
+
+STATE_LABELS = ("z", "phi", "theta", "z_dot", "phi_dot", "theta_dot", "psi")
+STATE_UNITS = ("m", "rad", "rad", "m/s", "rad/s", "rad/s", "rad")
+N_STATES = 7
+N_INPUTS = 1
+#: Parameter vector p = [coefficients (COEFFICIENT_NAMES), A_w, omega_e]
+PARAMETER_LABELS = (*COEFFICIENT_NAMES, "A_w", "omega_e")
+
+
+def _finite(name: str, v) -> float:
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        raise ConditionError(f"{name} must be a number, got {v!r}") from None
+    if not np.isfinite(f):
+        raise ConditionError(f"{name} must be finite, got {v!r}")
+    return f
+
+
+@dataclass(frozen=True)
+class Condition:
+    """A sea state and ship speed (regular waves).
+
+    Attributes
+    ----------
+    omega : float
+        Wave frequency [rad/s], > 0.
+    U : float
+        Ship speed [m/s], >= 0.
+    A_w : float
+        Wave amplitude [m], >= 0.
+    chi : float
+        Wave heading [rad]; π = head seas (the model's hull-wave terms are for head seas).
+    z0, phi0 : float
+        Initial heave [m] and roll [rad]; other initial states zero.
+    label : str
+        Free text (e.g. the experiment id).
+    """
+
+    omega: float
+    U: float
+    A_w: float
+    chi: float = HEAD_SEAS
+    z0: float = 0.0
+    phi0: float = 0.0
+    label: str = ""
+    extras: dict = field(default_factory=dict, compare=False, repr=False)
+
+    def __post_init__(self):
+        for n in ("omega", "U", "A_w", "chi", "z0", "phi0"):
+            object.__setattr__(self, n, _finite(n, getattr(self, n)))
+        if self.omega <= 0:
+            raise ConditionError(f"wave frequency omega must be positive, got {self.omega} rad/s")
+        if self.U < 0:
+            raise ConditionError(f"ship speed U must be non-negative, got {self.U} m/s")
+        if self.A_w < 0:
+            raise ConditionError(f"wave amplitude A_w must be non-negative, got {self.A_w} m")
+
+    @property
+    def omega_e(self) -> float:
+        """Encounter frequency [rad/s]."""
+        return float(encounter_frequency(self.omega, self.U, self.chi))
+
+    @classmethod
+    def from_experiment(cls, e: Experiment) -> Condition:
+        return cls(omega=e.omega, U=e.U, A_w=e.A_w, z0=e.z0, phi0=e.phi0, label=str(e.exp))
+
+    def initial_state(self) -> np.ndarray:
+        x0 = np.zeros(N_STATES)
+        x0[0], x0[1] = self.z0, self.phi0
+        return x0
+
+
+class ShipModel:
+    """The container ship of Holden et al. (2007) as a CasADi model.
+
+    Parameters
+    ----------
+    data : ShipData, optional
+        Tables (default: the paper's, shipped in ``prctl.data``).
+
+    Attributes
+    ----------
+    f : casadi.Function
+        ``f(x, u, p) -> ẋ`` with p = [coefficients, A_w, ω_e] (:data:`PARAMETER_LABELS`).
+    jac_x, jac_u : casadi.Function
+        Jacobians ∂f/∂x and ∂f/∂u, same arguments.
+    coefficients : CoefficientModel
+        Interpolation of the condition-dependent coefficients in (ω, U).
+    """
+
+    state_labels = STATE_LABELS
+    state_units = STATE_UNITS
+    input_labels = ("K_u",)
+    input_units = ("N m",)
+
+    def __init__(self, data: ShipData | None = None):
+        self.data = data if data is not None else load_ship_data()
+        self.coefficients = CoefficientModel(self.data)
+        self.rigid = dict(self.data.rigid)
+        self.restoring = dict(self.data.restoring)
+        x = ca.SX.sym("x", N_STATES)
+        u = ca.SX.sym("u", N_INPUTS)
+        p = ca.SX.sym("p", len(PARAMETER_LABELS))
+        nc = len(COEFFICIENT_NAMES)
+        xdot = self.rhs_expr(x, u, p[:nc], p[nc], p[nc + 1])
+        self.f = ca.Function("f", [x, u, p], [xdot], ["x", "u", "p"], ["xdot"])
+        self.jac_x = ca.Function("jac_x", [x, u, p], [ca.jacobian(xdot, x)], ["x", "u", "p"], ["A"])
+        self.jac_u = ca.Function("jac_u", [x, u, p], [ca.jacobian(xdot, u)], ["x", "u", "p"], ["B"])
+        self._cache: dict = {}
+
+    # ------------------------------------------------------------------ symbolic pieces
+    def mass_matrix(self, c) -> ca.SX:
+        """Generalized mass M + A of eqs. (3)-(4) from the coefficient vector ``c``."""
+        k = {n: c[i] for i, n in enumerate(COEFFICIENT_NAMES)}
+        r = self.rigid
+        return ca.vertcat(
+            ca.horzcat(r["m"] + k["A33"], 0, k["A35"]),
+            ca.horzcat(0, r["I_x"] + k["A44"], 0),
+            ca.horzcat(k["A53"], 0, r["I_y"] + k["A55"]),
+        )
+
+    def restoring_expr(self, s, psi, c, A_w):
+        """c_res(s, ζ) of eq. (10): the sum of eqs. (31)-(35) [N, N m, N m]."""
+        k = {n: c[i] for i, n in enumerate(COEFFICIENT_NAMES)}
+        r = self.restoring
+        z, ph, th = s[0], s[1], s[2]
+        cs, sn = ca.cos(psi), ca.sin(psi)
+        Z = (
+            r["Z_z"] * z + r["Z_th"] * th  # (31)
+            + 0.5 * (r["Z_zz"] * z**2 + 2 * r["Z_zth"] * z * th + r["Z_phph"] * ph**2 + r["Z_thth"] * th**2)  # (32)
+            + A_w * (k["Z_wz_c"] * z + k["Z_wth_c"] * th) * cs  # (33)
+            + A_w * (k["Z_wz_s"] * z + k["Z_wth_s"] * th) * sn
+            + (r["Z_ththth"] * th**3 + 3 * r["Z_phphz"] * ph**2 * z + 3 * r["Z_phphth"] * ph**2 * th) / 6  # (34)
+            + A_w * (k["Z_wphph_c"] * cs + k["Z_wphph_s"] * sn) * ph**2  # (35)
+        )
+        K = (
+            r["K_ph"] * ph  # (31)
+            + r["K_zph"] * z * ph + r["K_phth"] * ph * th  # (32)
+            + A_w * (k["K_wph_c"] * cs + k["K_wph_s"] * sn) * ph  # (33), (27)
+            + (r["K_phphph"] * ph**3 + 3 * r["K_zzph"] * z**2 * ph + 3 * r["K_ththph"] * th**2 * ph) / 6  # (34)
+        )
+        M = (
+            r["M_z"] * z + r["M_th"] * th
+            + 0.5 * (r["M_zz"] * z**2 + 2 * r["M_zth"] * z * th + r["M_phph"] * ph**2 + r["M_thth"] * th**2)
+            + A_w * (k["M_wz_c"] * z + k["M_wth_c"] * th) * cs
+            + A_w * (k["M_wz_s"] * z + k["M_wth_s"] * th) * sn
+            + (r["M_ththth"] * th**3 + 3 * r["M_phphz"] * ph**2 * z + 3 * r["M_phphth"] * ph**2 * th) / 6
+            + A_w * (k["M_wphph_c"] * cs + k["M_wphph_s"] * sn) * ph**2
+        )  # fmt: skip
+        return ca.vertcat(Z, K, M)
+
+    def excitation_expr(self, psi, c, A_w):
+        """c_ext of eqs. (20)-(21): F_i A_w cos(ψ + α_i) = A_w (F_re cos ψ − F_im sin ψ)."""
+        k = {n: c[i] for i, n in enumerate(COEFFICIENT_NAMES)}
+        cs, sn = ca.cos(psi), ca.sin(psi)
+        return ca.vertcat(
+            A_w * (k["F3_re"] * cs - k["F3_im"] * sn), 0, A_w * (k["F5_re"] * cs - k["F5_im"] * sn)
+        )
+
+    def damping_expr(self, sdot, c):
+        """B(φ̇) ṡ of eqs. (5)-(6)."""
+        k = {n: c[i] for i, n in enumerate(COEFFICIENT_NAMES)}
+        zd, phd, thd = sdot[0], sdot[1], sdot[2]
+        return ca.vertcat(
+            k["B33"] * zd + k["B35"] * thd,
+            k["B44"] * phd + k["B44q"] * ca.fabs(phd) * phd,
+            k["B53"] * zd + k["B55"] * thd,
+        )
+
+    def force_expr(self, x, c, A_w):
+        """Right-hand side of eq. (2) without the mass: c_ext − B ṡ − c_res."""
+        s, sdot, psi = x[0:3], x[3:6], x[6]
+        return self.excitation_expr(psi, c, A_w) - self.damping_expr(sdot, c) - self.restoring_expr(s, psi, c, A_w)
+
+    def rhs_expr(self, x, u, c, A_w, omega_e, tau=None):
+        """ẋ = f(x, u) for symbolic (or numeric CasADi) arguments.
+
+        ``tau`` (optional 3-vector) adds generalized forces [N, N m, N m]; ``u[0]`` is the roll moment.
+        The heave-pitch block of M + A is inverted in closed form (2×2), roll is decoupled.
+        """
+        F = self.force_expr(x, c, A_w)
+        Fz, Fk, Fm = F[0], F[1] + u[0], F[2]
+        if tau is not None:
+            Fz, Fk, Fm = Fz + tau[0], Fk + tau[1], Fm + tau[2]
+        Mm = self.mass_matrix(c)
+        a, b, cc, d = Mm[0, 0], Mm[0, 2], Mm[2, 0], Mm[2, 2]
+        det = a * d - b * cc
+        zdd = (d * Fz - b * Fm) / det
+        thdd = (-cc * Fz + a * Fm) / det
+        phdd = Fk / Mm[1, 1]
+        return ca.vertcat(x[3], x[4], x[5], zdd, phdd, thdd, omega_e)
+
+    # ------------------------------------------------------------------ numeric helpers
+    def parameters(self, cond: Condition, *, extrapolate: bool = False) -> tuple[np.ndarray, bool]:
+        """Parameter vector p for ``cond`` and whether the coefficients were extrapolated."""
+        c, flagged = self.coefficients.evaluate(cond.omega, cond.U, extrapolate=extrapolate)
+        return np.concatenate([c, [cond.A_w, cond.omega_e]]), flagged
+
+    def roll_natural_frequency(self, omega: float | None = None, U: float | None = None) -> float:
+        """ω_0 = sqrt(K_φ / (I_x + A44)) [rad/s], calm-water roll stiffness over roll inertia."""
+        om, u = self.coefficients.centre if omega is None else (omega, U)
+        A44 = self.coefficients.as_dict(om, u, extrapolate=True)["A44"]
+        return float(np.sqrt(self.restoring["K_ph"] / (self.rigid["I_x"] + A44)))
+
+    def condition(self, exp: int | str) -> Condition:
+        """The :class:`Condition` of experiment ``exp`` (Tables 6-7)."""
+        return Condition.from_experiment(self.data.experiment(exp))

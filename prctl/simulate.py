@@ -1,0 +1,263 @@
+"""Simulation of the container-ship model: the paper's fixed-step RK4 and an adaptive integrator (CVODES).
+
+Both return :class:`SimulationResult`. A run whose roll exceeds the capsize threshold, or whose state
+stops being finite, ends there with ``status`` ``"capsized"`` or ``"diverged"`` and the time of the event;
+what was computed up to that time is kept.
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Sequence
+
+import casadi as ca
+import numpy as np
+
+from .errors import ConditionError
+from . import integrators
+from .integrators import jit_function, rk4_step
+from .model import N_INPUTS, N_STATES, STATE_LABELS, STATE_UNITS, Condition, ShipModel
+
+__all__ = ["SimulationResult", "simulate", "simulate_batch", "METHODS"]
+
+METHODS = ("rk4", "cvodes")
+_CHUNK = 100.0  # [s] adaptive runs are integrated in chunks so that a failure keeps what was computed
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """Time series of one simulation.
+
+    Attributes
+    ----------
+    time : numpy.ndarray
+        Times [s], shape (n,).
+    states : numpy.ndarray
+        Shape (n, 7), columns :attr:`labels` in SI units (:attr:`units`).
+    status : str
+        ``"ok"``, ``"capsized"`` (|φ| exceeded the threshold), ``"diverged"`` (non-finite state) or
+        ``"failed"`` (the adaptive integrator gave up).
+    message : str
+        Human-readable account of the status.
+    t_event : float or None
+        Time of the capsize / divergence / failure [s].
+    method : str
+        ``"rk4"`` or ``"cvodes"``.
+    condition : Condition
+    extrapolated : bool
+        True if the coefficients were clamped outside the tabulated range.
+    """
+
+    time: np.ndarray
+    states: np.ndarray
+    status: str
+    message: str
+    t_event: float | None
+    method: str
+    condition: Condition
+    extrapolated: bool
+    labels: tuple[str, ...] = STATE_LABELS
+    units: tuple[str, ...] = STATE_UNITS
+
+    def __getattr__(self, name):
+        labels = object.__getattribute__(self, "labels")
+        if name in labels:
+            return object.__getattribute__(self, "states")[:, labels.index(name)]
+        raise AttributeError(name)
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+    def max_abs(self, label: str, t_from: float = 0.0) -> float:
+        """max |x| of one state over t >= t_from (SI units)."""
+        sel = self.time >= t_from
+        v = self.states[sel, self.labels.index(label)]
+        return float(np.max(np.abs(v))) if v.size else float("nan")
+
+    def to_csv(self, path: str | Path) -> None:
+        """Write time, heave [m], roll and pitch [deg] and all states in SI units."""
+        path = Path(path)
+        with path.open("w", newline="") as fh:
+            w = csv.writer(fh)
+            fh.write(f"# prctl simulation, method={self.method}, status={self.status}: {self.message}\n")
+            w.writerow(["time_s", "z_m", "phi_deg", "theta_deg"] + [f"{lab}_{u}" for lab, u in zip(
+                self.labels, self.units, strict=True)])
+            for t, x in zip(self.time, self.states, strict=True):
+                w.writerow([f"{t:.6g}", f"{x[0]:.9g}", f"{np.degrees(x[1]):.9g}", f"{np.degrees(x[2]):.9g}"]
+                           + [f"{v:.12g}" for v in x])
+
+
+def _n_steps(t_final: float, h: float) -> int:
+    if not (np.isfinite(t_final) and np.isfinite(h)) or t_final <= 0 or h <= 0:
+        raise ConditionError(f"t_final and h must be positive and finite, got t_final={t_final}, h={h}")
+    n = int(round(t_final / h))
+    if abs(n * h - t_final) > 1e-9 * max(1.0, t_final):
+        raise ConditionError(f"t_final={t_final} s is not a whole number of steps h={h} s")
+    return n
+
+
+def _truncate(time, X, capsize_rad):
+    """Cut a trajectory at the first capsize / non-finite state. Returns (time, X, status, msg, t_event)."""
+    finite = np.all(np.isfinite(X), axis=1)
+    over = np.abs(np.where(finite, X[:, 1], 0.0)) > capsize_rad
+    bad_nan = np.flatnonzero(~finite)
+    bad_cap = np.flatnonzero(over)
+    k_nan = bad_nan[0] if bad_nan.size else None
+    k_cap = bad_cap[0] if bad_cap.size else None
+    if k_cap is not None and (k_nan is None or k_cap <= k_nan):
+        t = float(time[k_cap])
+        msg = f"roll exceeded the capsize threshold {np.degrees(capsize_rad):.1f} deg at t = {t:g} s"
+        return time[: k_cap + 1], X[: k_cap + 1], "capsized", msg, t
+    if k_nan is not None:
+        t = float(time[k_nan])
+        msg = f"state became non-finite at t = {t:g} s (the integration diverged)"
+        return time[:k_nan], X[:k_nan], "diverged", msg, t
+    return time, X, "ok", "completed", None
+
+
+class _RK4Batch:
+    """Compiled RK4 trajectory over n steps for many cases, no Python loop over steps."""
+
+    def __init__(self, model: ShipModel, h: float, n_steps: int, compiled: bool = True):
+        step = rk4_step(model.f, h)
+        x = ca.SX.sym("x", N_STATES)
+        p = ca.SX.sym("p", model.f.size1_in(2))
+        step_p = jit_function("step_p", [x, p], [step(x, ca.DM.zeros(N_INPUTS), p)], compiled=compiled)
+        self.compiled = bool(compiled and integrators.JIT_AVAILABLE)
+        acc = step_p.mapaccum("acc", n_steps, [0], [0])  # x accumulates, p is the same each step
+        X0 = ca.MX.sym("X0", N_STATES)
+        P = ca.MX.sym("P", p.numel())
+        self.traj = ca.Function("traj", [X0, P], [acc(X0, ca.repmat(P, 1, n_steps))])
+        self._mapped: dict[int, ca.Function] = {}
+
+    def __call__(self, X0: np.ndarray, P: np.ndarray) -> np.ndarray:
+        n = X0.shape[1]
+        if n not in self._mapped:
+            self._mapped[n] = self.traj.map(n, "thread", 2) if n > 1 else self.traj
+        return np.array(self._mapped[n](X0, P))
+
+
+def _rk4_batch(model: ShipModel, h: float, n_steps: int, compiled: bool = True) -> _RK4Batch:
+    key = ("rk4", float(h), n_steps, compiled)
+    if key not in model._cache:
+        model._cache[key] = _RK4Batch(model, h, n_steps, compiled)
+    return model._cache[key]
+
+
+def _cvodes(model: ShipModel, h: float, n_out: int, rtol: float, atol: float) -> ca.Function:
+    key = ("cvodes", float(h), n_out, rtol, atol)
+    if key not in model._cache:
+        x = ca.SX.sym("x", N_STATES)
+        up = ca.SX.sym("up", N_INPUTS + model.f.size1_in(2))
+        ode = model.f(x, up[:N_INPUTS], up[N_INPUTS:])
+        grid = np.arange(1, n_out + 1) * h
+        model._cache[key] = ca.integrator(
+            "cv", "cvodes", {"x": x, "p": up, "ode": ode}, 0.0, grid,
+            {"abstol": atol, "reltol": rtol, "max_num_steps": 100000},
+        )
+    return model._cache[key]
+
+
+def _x0(cond: Condition, x0) -> np.ndarray:
+    if x0 is None:
+        return cond.initial_state()
+    x0 = np.asarray(x0, dtype=float).ravel()
+    if x0.size == 6:
+        x0 = np.concatenate([x0, [0.0]])
+    if x0.size != N_STATES or not np.all(np.isfinite(x0)):
+        raise ConditionError(f"initial state must be 6 or 7 finite numbers, got {x0}")
+    return x0
+
+
+def simulate_batch(
+    model: ShipModel,
+    conditions: Sequence[Condition],
+    *,
+    t_final: float = 1000.0,
+    method: str = "rk4",
+    h: float = 1.0,
+    x0: Sequence | None = None,
+    extrapolate: bool = False,
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    capsize_deg: float = 60.0,
+    compiled: bool = True,
+) -> list[SimulationResult]:
+    """Simulate many conditions at once.
+
+    Parameters
+    ----------
+    model : ShipModel
+    conditions : sequence of Condition
+    t_final : float
+        End time [s] (start at 0).
+    method : {"rk4", "cvodes"}
+        ``"rk4"``: fixed step ``h`` (paper: h = 1 s), all cases in one compiled CasADi call.
+        ``"cvodes"``: adaptive BDF (SUNDIALS CVODES) at ``rtol``/``atol``, output every ``h`` seconds.
+    x0 : sequence of arrays, optional
+        Initial states (6 or 7 entries each); default from each condition (z0, phi0, others zero).
+    extrapolate : bool
+        Allow (clamped) coefficients outside the tables; the results are flagged.
+    capsize_deg : float
+        |φ| threshold [deg] that ends a run with status ``"capsized"``.
+    compiled : bool
+        JIT-compile the RK4 step with the system C compiler where one works (same arithmetic, faster);
+        falls back to CasADi's virtual machine otherwise.
+    """
+    if method not in METHODS:
+        raise ConditionError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
+    if not (np.isfinite(capsize_deg) and capsize_deg > 0):
+        raise ConditionError(f"capsize_deg must be positive, got {capsize_deg}")
+    n = _n_steps(t_final, h)
+    conds = list(conditions)
+    if not conds:
+        return []
+    x0s = [_x0(c, None if x0 is None else x0[i]) for i, c in enumerate(conds)]
+    params = [model.parameters(c, extrapolate=extrapolate) for c in conds]
+    time = np.arange(n + 1) * h
+    cap = np.radians(capsize_deg)
+    out = []
+    if method == "rk4":
+        X0 = np.stack(x0s, axis=1)
+        P = np.stack([p for p, _ in params], axis=1)
+        with np.errstate(all="ignore"):
+            traj = _rk4_batch(model, h, n, compiled)(X0, P)  # (7, n * ncases)
+        for i, c in enumerate(conds):
+            X = np.concatenate([x0s[i][:, None], traj[:, i * n : (i + 1) * n]], axis=1).T
+            t, X, st, msg, te = _truncate(time, X, cap)
+            out.append(SimulationResult(t, X, st, msg, te, "rk4", c, params[i][1]))
+        return out
+    n_chunk = max(1, int(round(_CHUNK / h)))
+    for i, c in enumerate(conds):
+        up = np.concatenate([np.zeros(N_INPUTS), params[i][0]])
+        xs = [x0s[i]]
+        status, msg, te = "ok", "completed", None
+        done = 0
+        while done < n:
+            m = min(n_chunk, n - done)
+            F = _cvodes(model, h, m, rtol, atol)
+            try:
+                res = np.array(F(x0=xs[-1], p=up)["xf"]).T
+            except RuntimeError as exc:
+                status, te = "failed", float(time[done])
+                msg = f"adaptive integrator failed after t = {te:g} s: {str(exc).splitlines()[-1][:200]}"
+                break
+            xs.extend(res)
+            done += m
+            if not np.all(np.isfinite(res)) or np.max(np.abs(res[:, 1])) > cap:
+                break
+        X = np.array(xs)
+        t = time[: X.shape[0]]
+        if status == "ok":
+            t, X, status, msg, te = _truncate(t, X, cap)
+        out.append(SimulationResult(t, X, status, msg, te, "cvodes", c, params[i][1]))
+    return out
+
+
+def simulate(model: ShipModel, condition: Condition, **kwargs) -> SimulationResult:
+    """Simulate one condition; keyword options as :func:`simulate_batch` (``x0`` a single state)."""
+    x0 = kwargs.pop("x0", None)
+    return simulate_batch(model, [condition], x0=None if x0 is None else [x0], **kwargs)[0]
