@@ -189,7 +189,7 @@ def write_validation(result: ValidationResult, out: str | Path, *, figures: bool
                              "confusion": result.confusion}, indent=2))
     written.append(p)
     if figures:
-        from .plots import plot_figure24, plot_time_series
+        from prctl.analysis.plots import plot_figure24, plot_time_series
 
         figdir = out / "figures"
         figdir.mkdir(exist_ok=True)

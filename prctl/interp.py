@@ -201,17 +201,23 @@ class CoefficientModel:
             )
         return not inside
 
-    def _clamp(self, omega, U, lib=np):
+    def _clamp_sym(self, omega, U):
         r = self.range
-        if lib is np:
-            return float(np.clip(omega, r.omega_min, r.omega_max)), float(np.clip(U, r.U_min, r.U_max))
         return ca.fmin(ca.fmax(omega, r.omega_min), r.omega_max), ca.fmin(ca.fmax(U, r.U_min), r.U_max)
 
     def evaluate(self, omega: float, U: float, *, extrapolate: bool = False) -> tuple[np.ndarray, bool]:
         """Coefficient vector (order :data:`COEFFICIENT_NAMES`) and whether it was extrapolated."""
-        flagged = self.check(omega, U, extrapolate=extrapolate)
-        om, u = self._clamp(omega, U)
-        return np.array([float(f(om, u)) for f in self._interps]), flagged
+        vals, flags = self.evaluate_many([omega], [U], extrapolate=extrapolate)
+        return vals[:, 0], bool(flags[0])
+
+    def evaluate_many(self, omega, U, *, extrapolate: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """Coefficients at many (ω, U): array (n_coefficients, n) and the extrapolation flags (n,)."""
+        omega = np.atleast_1d(np.asarray(omega, dtype=float))
+        U = np.atleast_1d(np.asarray(U, dtype=float))
+        flags = np.array([self.check(o, u, extrapolate=extrapolate) for o, u in zip(omega, U, strict=True)])
+        r = self.range
+        om, u = np.clip(omega, r.omega_min, r.omega_max), np.clip(U, r.U_min, r.U_max)
+        return np.stack([f(om, u) for f in self._interps]), flags
 
     def as_dict(self, omega: float, U: float, *, extrapolate: bool = False) -> dict[str, float]:
         vec, _ = self.evaluate(omega, U, extrapolate=extrapolate)
@@ -219,5 +225,5 @@ class CoefficientModel:
 
     def casadi(self, omega, U, *, clamp: bool = True):
         """Symbolic coefficient vector at symbolic (ω, U); clamped to the table edges if ``clamp``."""
-        om, u = self._clamp(omega, U, lib=ca) if clamp else (omega, U)
+        om, u = self._clamp_sym(omega, U) if clamp else (omega, U)
         return ca.vertcat(*[f.casadi(om, u) for f in self._interps])

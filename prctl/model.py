@@ -222,6 +222,16 @@ class ShipModel:
         c, flagged = self.coefficients.evaluate(cond.omega, cond.U, extrapolate=extrapolate)
         return np.concatenate([c, [cond.A_w, cond.omega_e]]), flagged
 
+    def parameters_many(self, conds, *, extrapolate: bool = False) -> list[tuple[np.ndarray, bool]]:
+        """:meth:`parameters` for many conditions (one vectorised interpolation)."""
+        if not conds:
+            return []
+        c, flags = self.coefficients.evaluate_many([k.omega for k in conds], [k.U for k in conds],
+                                                   extrapolate=extrapolate)
+        extra = np.array([[k.A_w for k in conds], [k.omega_e for k in conds]])
+        P = np.concatenate([c, extra], axis=0)
+        return [(P[:, i], bool(flags[i])) for i in range(len(conds))]
+
     def roll_natural_frequency(self, omega: float | None = None, U: float | None = None) -> float:
         """ω_0 = sqrt(K_φ / (I_x + A44)) [rad/s], calm-water roll stiffness over roll inertia."""
         om, u = self.coefficients.centre if omega is None else (omega, U)

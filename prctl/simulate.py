@@ -8,15 +8,14 @@ what was computed up to that time is kept.
 from __future__ import annotations
 
 import csv
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Sequence
 
 import casadi as ca
 import numpy as np
 
 from .errors import ConditionError
-from . import integrators
 from .integrators import jit_function, rk4_step
 from .model import N_INPUTS, N_STATES, STATE_LABELS, STATE_UNITS, Condition, ShipModel
 
@@ -119,24 +118,32 @@ def _truncate(time, X, capsize_rad):
 
 
 class _RK4Batch:
-    """Compiled RK4 trajectory over n steps for many cases, no Python loop over steps."""
+    """RK4 trajectories of n steps for many cases in one CasADi call, no Python loop over steps.
+
+    The step is an SX function; ``mapaccum`` runs it over the steps and ``map`` over the cases
+    (2 threads). Where a C compiler works, the whole batch function is JIT-compiled.
+    """
 
     def __init__(self, model: ShipModel, h: float, n_steps: int, compiled: bool = True):
         step = rk4_step(model.f, h)
         x = ca.SX.sym("x", N_STATES)
         p = ca.SX.sym("p", model.f.size1_in(2))
-        step_p = jit_function("step_p", [x, p], [step(x, ca.DM.zeros(N_INPUTS), p)], compiled=compiled)
-        self.compiled = bool(compiled and integrators.JIT_AVAILABLE)
+        step_p = ca.Function("step_p", [x, p], [step(x, ca.DM.zeros(N_INPUTS), p)])
         acc = step_p.mapaccum("acc", n_steps, [0], [0])  # x accumulates, p is the same each step
         X0 = ca.MX.sym("X0", N_STATES)
         P = ca.MX.sym("P", p.numel())
         self.traj = ca.Function("traj", [X0, P], [acc(X0, ca.repmat(P, 1, n_steps))])
+        self.n_p = p.numel()
+        self.compiled = compiled
         self._mapped: dict[int, ca.Function] = {}
 
     def __call__(self, X0: np.ndarray, P: np.ndarray) -> np.ndarray:
         n = X0.shape[1]
         if n not in self._mapped:
-            self._mapped[n] = self.traj.map(n, "thread", 2) if n > 1 else self.traj
+            mapped = self.traj.map(n, "thread", 2) if n > 1 else self.traj
+            Xa = ca.MX.sym("Xa", N_STATES, n)
+            Pa = ca.MX.sym("Pa", self.n_p, n)
+            self._mapped[n] = jit_function(f"rk4_batch_{n}", [Xa, Pa], [mapped(Xa, Pa)], compiled=self.compiled)
         return np.array(self._mapped[n](X0, P))
 
 
@@ -209,14 +216,14 @@ def simulate_batch(
     """
     if method not in METHODS:
         raise ConditionError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
-    if not (np.isfinite(capsize_deg) and capsize_deg > 0):
+    if not capsize_deg > 0:  # also rejects NaN; inf disables the capsize check
         raise ConditionError(f"capsize_deg must be positive, got {capsize_deg}")
     n = _n_steps(t_final, h)
     conds = list(conditions)
     if not conds:
         return []
     x0s = [_x0(c, None if x0 is None else x0[i]) for i, c in enumerate(conds)]
-    params = [model.parameters(c, extrapolate=extrapolate) for c in conds]
+    params = model.parameters_many(conds, extrapolate=extrapolate)
     time = np.arange(n + 1) * h
     cap = np.radians(capsize_deg)
     out = []

@@ -1,0 +1,165 @@
+"""Command-line interface: ``prctl validate | simulate | modes``.
+
+Each subcommand calls one library function and writes into ``--out``. Bad input ends with one readable
+line on stderr and a non-zero exit code (2 for bad input, 1 for I/O failures).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .errors import PrctlError
+
+__all__ = ["main"]
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, no usage dump
+        self.exit(2, f"prctl: error: {message} (see 'prctl {self.prog.split()[-1]} --help')\n"
+                  if " " in self.prog else f"prctl: error: {message} (see 'prctl --help')\n")
+
+
+def _out_dir(path: str) -> Path:
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise PrctlError(f"--out {path} exists and is not a directory")
+    p.mkdir(parents=True, exist_ok=True)
+    return p
+
+
+def _cmd_validate(args) -> int:
+    from prctl.analysis.validation import run_validation, write_validation
+
+    out = _out_dir(args.out)
+    res = run_validation(t_final=args.t_final, h=args.h, adaptive=not args.no_adaptive,
+                         resonance_deg=args.resonance_deg)
+    write_validation(res, out, figures=not args.no_figures)
+    c = res.confusion
+    print(f"validated 22 experiments: {c['true_positive']} TP, {c['false_positive']} FP, "
+          f"{c['true_negative']} TN, {c['false_negative']} FN -> {out / 'validation.csv'}")
+    return 0
+
+
+def _condition(args, model):
+    from .model import Condition
+
+    if args.exp is not None:
+        if any(v is not None for v in (args.omega, args.U, args.A_w)):
+            raise PrctlError("give either --exp or --omega/--U/--A-w, not both")
+        c = model.condition(args.exp)
+        z0 = c.z0 if args.z0 is None else args.z0
+        phi0 = c.phi0 if args.phi0_deg is None else np.radians(args.phi0_deg)
+        return Condition(c.omega, c.U, c.A_w, np.radians(args.chi_deg), z0, phi0, label=c.label)
+    missing = [n for n, v in (("--omega", args.omega), ("--U", args.U), ("--A-w", args.A_w)) if v is None]
+    if missing:
+        raise PrctlError(f"give --exp ID, or all of --omega, --U, --A-w (missing {', '.join(missing)})")
+    return Condition(args.omega, args.U, args.A_w, np.radians(args.chi_deg), args.z0 or 0.0,
+                     np.radians(args.phi0_deg or 0.0), label="custom")
+
+
+def _cmd_simulate(args) -> int:
+    from prctl.analysis.plots import plot_time_series
+
+    from .model import ShipModel
+    from .simulate import simulate
+
+    model = ShipModel()
+    cond = _condition(args, model)
+    out = _out_dir(args.out)
+    res = simulate(model, cond, t_final=args.t_final, h=args.h, method=args.method,
+                   extrapolate=args.extrapolate, capsize_deg=args.capsize_deg)
+    res.to_csv(out / "simulation.csv")
+    plot_time_series(res, out / "simulation.png", title=f"{cond.label}")
+    summary = {
+        "condition": {"omega": cond.omega, "U": cond.U, "A_w": cond.A_w, "chi_deg": float(np.degrees(cond.chi)),
+                      "omega_e": cond.omega_e, "z0": cond.z0, "phi0_deg": float(np.degrees(cond.phi0))},
+        "tuning": cond.omega_e / model.roll_natural_frequency(cond.omega, cond.U),
+        "method": res.method, "status": res.status, "message": res.message, "t_event": res.t_event,
+        "extrapolated": res.extrapolated,
+        "max_roll_deg": float(np.degrees(res.max_abs("phi"))), "max_heave_m": res.max_abs("z"),
+        "max_pitch_deg": float(np.degrees(res.max_abs("theta"))),
+    }
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    flag = " (coefficients EXTRAPOLATED, clamped to the table edge)" if res.extrapolated else ""
+    print(f"{res.status}: max roll {summary['max_roll_deg']:.2f} deg, {res.message}{flag} -> {out}")
+    return 0
+
+
+def _cmd_modes(args) -> int:
+    from .linear import natural_modes
+    from .model import ShipModel
+
+    modes = natural_modes(ShipModel(), args.omega, args.U, extrapolate=args.extrapolate)
+    lines = ["dof,omega_n_rad_s,period_s,zeta,omega_uncoupled_rad_s"]
+    print(f"calm-water natural modes (coefficients at omega={args.omega} rad/s, U={args.U} m/s):")
+    for m in modes:
+        print(f"  {m.dof:5s}  omega_n = {m.omega_n:.4f} rad/s  T = {m.period:6.2f} s  zeta = {m.zeta:.4f}"
+              f"  (uncoupled {m.omega_uncoupled:.4f} rad/s)")
+        lines.append(f"{m.dof},{m.omega_n:.6g},{m.period:.6g},{m.zeta:.6g},{m.omega_uncoupled:.6g}")
+    if args.out:
+        (_out_dir(args.out) / "modes.csv").write_text("\n".join(lines) + "\n")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="prctl", description="Parametric roll of the Holden et al. (2007) container ship.")
+    sub = p.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
+
+    v = sub.add_parser("validate", help="run the 22 ballistic experiments and write tables and figures")
+    v.add_argument("--out", required=True, help="output directory")
+    v.add_argument("--t-final", type=float, default=1000.0, help="duration [s] (default 1000)")
+    v.add_argument("--h", type=float, default=1.0, help="RK4 step [s] (default 1, as the paper)")
+    v.add_argument("--no-adaptive", action="store_true", help="skip the CVODES comparison")
+    v.add_argument("--no-figures", action="store_true", help="write tables only")
+    v.add_argument("--resonance-deg", type=float, default=5.0, help="resonance threshold [deg] (default 5)")
+    v.set_defaults(func=_cmd_validate)
+
+    s = sub.add_parser("simulate", help="simulate one condition (an experiment or U, omega, A_w)")
+    s.add_argument("--out", required=True, help="output directory")
+    s.add_argument("--exp", help="experiment id of Table 6 (e.g. 1172)")
+    s.add_argument("--omega", type=float, help="wave frequency [rad/s]")
+    s.add_argument("--U", type=float, help="ship speed [m/s]")
+    s.add_argument("--A-w", dest="A_w", type=float, help="wave amplitude [m]")
+    s.add_argument("--chi-deg", type=float, default=180.0, help="wave heading [deg] (180 = head seas)")
+    s.add_argument("--z0", type=float, help="initial heave [m]")
+    s.add_argument("--phi0-deg", type=float, help="initial roll [deg]")
+    s.add_argument("--t-final", type=float, default=1000.0, help="duration [s]")
+    s.add_argument("--h", type=float, default=1.0, help="RK4 step / output interval [s]")
+    s.add_argument("--method", choices=["rk4", "cvodes"], default="rk4")
+    s.add_argument("--capsize-deg", type=float, default=60.0, help="roll angle that ends the run [deg]")
+    s.add_argument("--extrapolate", action="store_true",
+                   help="allow conditions outside the tables (coefficients clamped to the edge, flagged)")
+    s.set_defaults(func=_cmd_simulate)
+
+    m = sub.add_parser("modes", help="print calm-water heave, roll, pitch natural frequencies and damping")
+    m.add_argument("--omega", type=float, default=0.4640, help="wave frequency for the coefficients [rad/s]")
+    m.add_argument("--U", type=float, default=5.4806, help="speed for the coefficients [m/s]")
+    m.add_argument("--extrapolate", action="store_true")
+    m.add_argument("--out", help="optional output directory for modes.csv")
+    m.set_defaults(func=_cmd_modes)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except PrctlError as exc:
+        print(f"prctl: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f"prctl: error: {exc.strerror or exc} ({exc.filename or ''})", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("prctl: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
