@@ -48,3 +48,19 @@ def test_write_validation(validation, tmp_path):
     assert {"validation.csv", "validation.md", "rk4_vs_adaptive.csv", "summary.json",
             "figure24_max_roll_vs_tuning.png"} <= names
     assert len(list((tmp_path / "figures").glob("exp_*.png"))) == 22
+
+
+def test_committed_validation_table_is_current(validation):
+    """reports/validation/validation.csv (quoted in the README) is what the code computes now
+    (6 significant digits as written; 1e-5 relative)."""
+    import csv
+    from pathlib import Path
+
+    f = Path(__file__).resolve().parents[1] / "reports" / "validation" / "validation.csv"
+    rows = {int(r["exp"]): r for r in csv.DictReader(f.open())}
+    assert len(rows) == 22
+    for r in validation.rows:
+        c = rows[r.exp]
+        for col in ("omega_e", "tuning", "max_roll_deg", "max_heave_m", "max_pitch_deg"):
+            assert float(c[col]) == pytest.approx(getattr(r, col), rel=1e-5), (r.exp, col)
+        assert (c["resonance"] == "true") == r.resonance
