@@ -54,3 +54,75 @@ def plot_figure24(result, path) -> Path:
     fig.savefig(path, dpi=100)
     plt.close(fig)
     return Path(path)
+
+
+def _experiment_marks(ax, cases, chart):
+    """Mark the 22 experiments: circle = resonance in the tank, square = none; red = simulated resonance.
+
+    Experiments on the chart's sweep line are drawn solid, the others (other ω or U) faded.
+    """
+    s = chart.spec
+    for c in cases:
+        on_line = abs((c["omega"] if s.sweep == "U" else c["U"]) - s.fixed) < 1e-9
+        col = "red" if c["simulated_resonance"] else "white"
+        ax.scatter(c["tuning"], c["A_w"], s=55 if c["experimental_resonance"] else 40,
+                   marker="o" if c["experimental_resonance"] else "s",
+                   facecolors=col if c["experimental_resonance"] else "none",
+                   edgecolors="k" if c["experimental_resonance"] else col if c["simulated_resonance"] else "k",
+                   linewidths=1.2, zorder=5, alpha=1.0 if on_line else 0.35)
+    from matplotlib.lines import Line2D
+
+    return [Line2D([], [], ls="", label="(faded: experiment off this sweep line)"),
+Line2D([], [], marker="o", ls="", mfc="red", mec="k", label="exp. resonant, sim. resonant"),
+            Line2D([], [], marker="o", ls="", mfc="white", mec="k", label="exp. resonant, sim. not"),
+            Line2D([], [], marker="s", ls="", mfc="none", mec="red", label="exp. none, sim. resonant"),
+            Line2D([], [], marker="s", ls="", mfc="none", mec="k", label="exp. none, sim. none")]
+
+
+def _sweep_text(chart):
+    s = chart.spec
+    t = f"ω swept at U = {s.fixed:.4f} m/s" if s.sweep == "omega" else f"U swept at ω = {s.fixed:.4f} rad/s"
+    return t + (" (coefficients EXTRAPOLATED: clamped)" if chart.extrapolated else "")
+
+
+def plot_stability_chart(chart, path, *, cases=None) -> Path:
+    """Filled contours of max |μ| with the |μ| = 1 boundary and the experiments."""
+    F = chart.field("max_abs_multiplier")
+    fig, ax = plt.subplots(figsize=(8, 5))
+    levels = np.linspace(min(0.85, np.nanmin(F)), max(1.4, np.nanmax(F)), 23)
+    cs = ax.contourf(chart.tuning, chart.A_w, F, levels=levels, cmap="RdBu_r")
+    fig.colorbar(cs, ax=ax, label="max |μ| (Floquet multiplier)")
+    ax.contour(chart.tuning, chart.A_w, F, levels=[1.0], colors="k", linewidths=2)
+    handles = _experiment_marks(ax, cases, chart) if cases else []
+    ax.set_xlabel("ω_e / ω_0")
+    ax.set_ylabel("A_w [m]")
+    ax.set_title(f"Floquet stability of upright roll; {_sweep_text(chart)}", fontsize=9)
+    if handles:
+        ax.legend(handles=handles, fontsize=7, loc="upper left")
+    ax.set_xlim(chart.tuning[0], chart.tuning[-1])
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return Path(path)
+
+
+def plot_amplitude_map(amp, path, *, floquet=None, cases=None) -> Path:
+    """Steady roll amplitude [deg] over the grid, with the Floquet boundary |μ| = 1 drawn on it."""
+    A = amp.field("steady_roll_deg")
+    fig, ax = plt.subplots(figsize=(8, 5))
+    cs = ax.contourf(amp.tuning, amp.A_w, A, levels=np.linspace(0, max(5.0, np.nanmax(A)), 21), cmap="viridis")
+    fig.colorbar(cs, ax=ax, label="steady roll amplitude [deg]")
+    if floquet is not None:
+        ax.contour(floquet.tuning, floquet.A_w, floquet.field("max_abs_multiplier"), levels=[1.0], colors="w",
+                   linewidths=2, linestyles="--")
+    handles = _experiment_marks(ax, cases, amp) if cases else []
+    if handles:
+        ax.legend(handles=handles, fontsize=7, loc="upper left")
+    ax.set_xlim(amp.tuning[0], amp.tuning[-1])
+    ax.set_xlabel("ω_e / ω_0")
+    ax.set_ylabel("A_w [m]")
+    ax.set_title(f"Nonlinear steady roll (white dashed: Floquet |μ| = 1); {_sweep_text(amp)}", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return Path(path)

@@ -106,6 +106,43 @@ def _cmd_modes(args) -> int:
     return 0
 
 
+def _progress(stage: str, k: int, n: int) -> None:
+    if k != n and k % max(1, n // 10):
+        return
+    print(f"\r[{stage}] {k}/{n} rows", end="\n" if k == n else "", file=sys.stderr, flush=True)
+
+
+def _cmd_chart(args) -> int:
+    from prctl.analysis.charts import ChartSpec
+    from prctl.analysis.stability import write_chart
+
+    spec = ChartSpec(sweep=args.sweep, fixed=args.fixed, tuning_min=args.tuning_min, tuning_max=args.tuning_max,
+                     n_tuning=args.n_tuning, A_min=args.A_min, A_max=args.A_max, n_amp=args.n_amp,
+                     extrapolate=args.extrapolate)
+    out = _out_dir(args.out)
+    try:
+        s = write_chart(spec, out, amplitude=not args.no_amplitude, resume=not args.restart, t_final=args.t_final,
+                        n_steps=args.n_steps, progress=None if args.quiet else _progress)
+    except KeyboardInterrupt:
+        print(f"prctl: interrupted; finished rows are kept in {out / 'partial'}; rerun the same command to resume",
+              file=sys.stderr)
+        return 130
+    flag = " (coefficients EXTRAPOLATED)" if s["extrapolated"] else ""
+    print(f"chart: {s['n_unstable']}/{s['n_points']} grid points unstable, lowest onset A_w = "
+          f"{s['min_onset_A_w']}{flag} -> {out}")
+    return 0
+
+
+def _cmd_stability(args) -> int:
+    from prctl.analysis.stability import floquet_cases, write_floquet_cases
+
+    rows = floquet_cases(n_steps=args.n_steps)
+    p = write_floquet_cases(rows, _out_dir(args.out))
+    agree = sum(r["unstable"] == r["experimental_resonance"] for r in rows)
+    print(f"Floquet verdict agrees with the tank in {agree}/22 experiments -> {p}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="prctl", description="Parametric roll of the Holden et al. (2007) container ship.")
     sub = p.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
@@ -142,6 +179,29 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--extrapolate", action="store_true")
     m.add_argument("--out", help="optional output directory for modes.csv")
     m.set_defaults(func=_cmd_modes)
+    c = sub.add_parser("chart", help="Floquet stability chart over (omega_e/omega_0, A_w) and the nonlinear map")
+    c.add_argument("--out", required=True, help="output directory (finished rows are kept for --resume)")
+    c.add_argument("--sweep", choices=["U", "omega"], default="U",
+                   help="vary the tuning by speed at fixed omega (U, default) or by wave frequency at fixed U")
+    c.add_argument("--fixed", type=float, help="the fixed omega [rad/s] (sweep U) or U [m/s] (sweep omega)")
+    c.add_argument("--tuning-min", type=float, help="lowest omega_e/omega_0 (default: table range)")
+    c.add_argument("--tuning-max", type=float, help="highest omega_e/omega_0 (default: table range)")
+    c.add_argument("--n-tuning", type=int, default=100)
+    c.add_argument("--A-min", dest="A_min", type=float, default=0.0, help="lowest wave amplitude [m]")
+    c.add_argument("--A-max", dest="A_max", type=float, default=4.0, help="highest wave amplitude [m]")
+    c.add_argument("--n-amp", type=int, default=60)
+    c.add_argument("--n-steps", type=int, default=96, help="RK4 steps per encounter period (Floquet)")
+    c.add_argument("--t-final", type=float, default=1500.0, help="duration of the nonlinear runs [s]")
+    c.add_argument("--no-amplitude", action="store_true", help="skip the nonlinear amplitude map")
+    c.add_argument("--restart", action="store_true", help="discard finished rows instead of resuming")
+    c.add_argument("--extrapolate", action="store_true", help="allow clamped coefficients outside the tables")
+    c.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    c.set_defaults(func=_cmd_chart)
+
+    st = sub.add_parser("stability", help="Floquet verdicts for the 22 experiments (floquet_cases.csv)")
+    st.add_argument("--out", required=True)
+    st.add_argument("--n-steps", type=int, default=96, help="RK4 steps per encounter period")
+    st.set_defaults(func=_cmd_stability)
     return p
 
 

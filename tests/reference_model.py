@@ -30,10 +30,24 @@ class ReferenceShip:
     """ẋ = f(t, x) for x = [z, φ, θ, ż, φ̇, θ̇], time-explicit wave cos(ω_e t)."""
 
     def __init__(self, data: ShipData, exp: int, omega_e: float, A_w: float | None = None):
-        k = table_coefficients(data, exp)
+        self._setup(table_coefficients(data, exp), omega_e, data.experiment(exp).A_w if A_w is None else A_w)
+
+    @classmethod
+    def from_coefficients(cls, k: dict, omega_e: float, A_w: float) -> ReferenceShip:
+        """From a full coefficient dict (rigid, restoring, and F3, alpha3, F5, alpha5 or their Re/Im parts)."""
+        self = cls.__new__(cls)
+        k = dict(k)
+        if "F3" not in k:
+            for i in ("3", "5"):
+                F = complex(k[f"F{i}_re"], k[f"F{i}_im"])
+                k[f"F{i}"], k[f"alpha{i}"] = abs(F), np.angle(F)
+        self._setup(k, omega_e, A_w)
+        return self
+
+    def _setup(self, k, omega_e, A_w):
         self.k = k
         self.we = omega_e
-        self.Aw = data.experiment(exp).A_w if A_w is None else A_w
+        self.Aw = A_w
         self.M = np.array([[k["m"] + k["A33"], 0.0, k["A35"]],
                            [0.0, k["I_x"] + k["A44"], 0.0],
                            [k["A53"], 0.0, k["I_y"] + k["A55"]]])

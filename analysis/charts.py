@@ -1,0 +1,288 @@
+"""Stability charts in the (ω_e/ω_0, A_w) plane: Floquet multipliers and the nonlinear roll amplitude.
+
+How the tuning ratio is varied: either the wave frequency ω at a fixed speed U (``sweep="omega"``) or
+the speed U at a fixed wave frequency ω (``sweep="U"``), with ω_e = ω + ω²U/g (head seas) and ω_0 the
+model's own roll natural frequency. The condition-dependent coefficients are interpolated in (ω, U)
+(:mod:`prctl.interp`); outside the tables the chart is refused unless ``extrapolate=True``, in which
+case the coefficients are clamped to the table edge and every point says so.
+
+Charts are computed row by row (one wave amplitude at a time, all tuning values in one compiled,
+multi-threaded call). With ``out`` given, each finished row is appended to a CSV at once, so an
+interrupted chart resumes where it stopped and nothing finished is recomputed.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from prctl.errors import ConditionError, PrctlError
+from prctl.model import Condition, ShipModel
+from prctl.simulate import simulate_batch
+from prctl.waves import G
+
+from .ship_floquet import ship_floquet_batch
+
+__all__ = ["ChartSpec", "ChartResult", "stability_chart", "amplitude_map", "tuning_to_condition", "boundary"]
+
+KINDS = ("stable", "flip", "fold", "torus")
+
+
+@dataclass(frozen=True)
+class ChartSpec:
+    """The grid of a chart.
+
+    Attributes
+    ----------
+    sweep : {"omega", "U"}
+        Which quantity varies the tuning ratio.
+    fixed : float
+        The other one: U [m/s] when sweeping ω, ω [rad/s] when sweeping U.
+    tuning_min, tuning_max : float or None
+        Range of ω_e/ω_0; None = the tabulated range along the sweep.
+    n_tuning : int
+    A_min, A_max : float
+        Wave amplitude range [m].
+    n_amp : int
+    extrapolate : bool
+    """
+
+    sweep: str = "U"
+    fixed: float | None = None
+    tuning_min: float | None = None
+    tuning_max: float | None = None
+    n_tuning: int = 100
+    A_min: float = 0.0
+    A_max: float = 4.0
+    n_amp: int = 60
+    extrapolate: bool = False
+
+    def resolved(self, model: ShipModel) -> ChartSpec:
+        """Validate and fill in defaults (the fixed value and the tabulated tuning range)."""
+        if self.sweep not in ("omega", "U"):
+            raise ConditionError(f"sweep must be 'omega' or 'U', got {self.sweep!r}")
+        for name in ("A_min", "A_max"):
+            v = getattr(self, name)
+            if not np.isfinite(v) or v < 0:
+                raise ConditionError(f"{name} must be a finite non-negative amplitude [m], got {v}")
+        if self.A_max < self.A_min:
+            raise ConditionError(f"A_max ({self.A_max}) is below A_min ({self.A_min})")
+        if self.n_tuning < 2 or self.n_amp < 1:
+            raise ConditionError("the grid needs n_tuning >= 2 and n_amp >= 1")
+        om0, U0 = model.coefficients.centre
+        fixed = self.fixed if self.fixed is not None else (U0 if self.sweep == "omega" else om0)
+        if not np.isfinite(fixed) or fixed < 0 or (self.sweep == "U" and fixed <= 0):
+            raise ConditionError(f"fixed {'U' if self.sweep == 'omega' else 'omega'} must be positive, got {fixed}")
+        r = model.coefficients.range
+        w0 = model.roll_natural_frequency()
+        if self.sweep == "omega":
+            lo, hi = (om + om**2 * fixed / G for om in (r.omega_min, r.omega_max))
+        else:
+            lo, hi = (fixed + fixed**2 * u / G for u in (r.U_min, r.U_max))
+        tmin = lo / w0 if self.tuning_min is None else self.tuning_min
+        tmax = hi / w0 if self.tuning_max is None else self.tuning_max
+        if not (np.isfinite(tmin) and np.isfinite(tmax)) or tmin <= 0 or tmax <= tmin:
+            raise ConditionError(f"tuning range must satisfy 0 < tuning_min < tuning_max, got {tmin}, {tmax}")
+        return ChartSpec(self.sweep, float(fixed), float(tmin), float(tmax), int(self.n_tuning), float(self.A_min),
+                         float(self.A_max), int(self.n_amp), bool(self.extrapolate))
+
+    @property
+    def tunings(self) -> np.ndarray:
+        return np.linspace(self.tuning_min, self.tuning_max, self.n_tuning)
+
+    @property
+    def amplitudes(self) -> np.ndarray:
+        return np.linspace(self.A_min, self.A_max, self.n_amp)
+
+
+def tuning_to_condition(model: ShipModel, spec: ChartSpec, tuning: float, A_w: float, *, phi0: float = 0.0,
+                        z0: float = 0.0) -> Condition:
+    """The head-sea condition with ω_e = tuning·ω_0 on the chart's sweep line."""
+    we = tuning * model.roll_natural_frequency()
+    if spec.sweep == "omega":
+        U = spec.fixed
+        om = we if U == 0 else (-1 + np.sqrt(1 + 4 * U * we / G)) / (2 * U / G)
+    else:
+        om = spec.fixed
+        U = (we - om) * G / om**2
+        if U < 0:
+            raise ConditionError(
+                f"tuning {tuning:.4f} needs omega_e = {we:.4f} rad/s below omega = {om} rad/s: "
+                "a negative speed (following seas), which the head-sea model does not cover"
+            )
+    return Condition(omega=float(om), U=float(U), A_w=float(A_w), phi0=phi0, z0=z0)
+
+
+@dataclass(frozen=True)
+class ChartResult:
+    """A chart: ``values[i_amp, i_tuning]`` and the grid."""
+
+    spec: ChartSpec
+    tuning: np.ndarray
+    A_w: np.ndarray
+    omega: np.ndarray
+    U: np.ndarray
+    fields: dict
+    extrapolated: bool
+    quantity: str
+
+    def field(self, name: str) -> np.ndarray:
+        return self.fields[name]
+
+
+_FLOQ_COLS = ["i_amp", "i_tuning", "tuning", "omega", "U", "A_w", "max_abs_multiplier", "exponent", "kind",
+              "residual", "liouville_error", "status", "extrapolated"]
+_AMP_COLS = ["i_amp", "i_tuning", "tuning", "omega", "U", "A_w", "steady_roll_deg", "max_roll_deg", "status",
+             "extrapolated"]
+
+
+def _settings_check(out: Path, tag: str, settings: dict, resume: bool) -> Path:
+    out.mkdir(parents=True, exist_ok=True)
+    meta = out / f"{tag}.settings.json"
+    data = out / f"{tag}.points.csv"
+    if data.exists() and resume:
+        old = json.loads(meta.read_text()) if meta.exists() else None
+        if old != settings:
+            raise PrctlError(
+                f"{data} holds points of a chart with other settings; use another --out or --restart"
+            )
+    elif data.exists():
+        data.unlink()
+    meta.write_text(json.dumps(settings, indent=1, sort_keys=True))
+    return data
+
+
+def _done_rows(path: Path, cols: list[str]) -> dict[int, list[dict]]:
+    rows: dict[int, list[dict]] = {}
+    if not path.exists():
+        return rows
+    with path.open() as fh:
+        for r in csv.DictReader(fh):
+            rows.setdefault(int(r["i_amp"]), []).append(r)
+    return rows
+
+
+def _run_rows(model, spec, tag, cols, evaluate, out, resume, progress):
+    """Compute the grid row by row; each row is evaluate(conds) -> list of dicts of the extra columns."""
+    spec = spec.resolved(model)
+    tun, amps = spec.tunings, spec.amplitudes
+    path = None
+    done: dict[int, list[dict]] = {}
+    if out is not None:
+        settings = {"spec": asdict(spec), "tag": tag, "data": model.data.source}
+        path = _settings_check(Path(out), tag, settings, resume)
+        done = {k: v for k, v in _done_rows(path, cols).items() if len(v) == spec.n_tuning}
+    rows: dict[int, list[dict]] = dict(done)
+    conds0 = [tuning_to_condition(model, spec, t, 0.0) for t in tun]
+    for c in conds0:  # range policy once, before any work
+        model.coefficients.check(c.omega, c.U, extrapolate=spec.extrapolate)
+    new = [i for i in range(spec.n_amp) if i not in rows]
+    for k, i in enumerate(new):
+        conds = [Condition(c.omega, c.U, amps[i], z0=c.z0, phi0=c.phi0) for c in conds0]
+        vals = evaluate(conds)
+        rec = []
+        for j, (c, v) in enumerate(zip(conds, vals, strict=True)):
+            rec.append({"i_amp": i, "i_tuning": j, "tuning": tun[j], "omega": c.omega, "U": c.U, "A_w": c.A_w,
+                        **v})
+        if path is not None:
+            write_header = not path.exists() or path.stat().st_size == 0
+            with path.open("a", newline="") as fh:
+                w = csv.DictWriter(fh, fieldnames=cols)
+                if write_header:
+                    w.writeheader()
+                for r in rec:
+                    w.writerow({c: (f"{r[c]:.10g}" if isinstance(r[c], float) else r[c]) for c in cols})
+                fh.flush()
+                os.fsync(fh.fileno())
+        rows[i] = rec
+        if progress:
+            progress(len(done) + k + 1, spec.n_amp)
+    return spec, rows, conds0
+
+
+def _assemble(spec, rows, conds0, names, quantity, numeric):
+    n_a, n_t = spec.n_amp, spec.n_tuning
+    fields = {}
+    for n in names:
+        fields[n] = np.empty((n_a, n_t), dtype=float if n in numeric else object)
+    extrap = False
+    for i, rec in rows.items():
+        for r in rec:
+            j = int(r["i_tuning"])
+            for n in names:
+                fields[n][i, j] = float(r[n]) if n in numeric else r[n]
+            extrap |= str(r["extrapolated"]) in ("True", "true", "1")
+    return ChartResult(spec, spec.tunings, spec.amplitudes, np.array([c.omega for c in conds0]),
+                       np.array([c.U for c in conds0]), fields, extrap, quantity)
+
+
+def stability_chart(
+    model: ShipModel,
+    spec: ChartSpec,
+    *,
+    out: str | Path | None = None,
+    resume: bool = True,
+    n_steps: int = 96,
+    progress: Callable[[int, int], None] | None = None,
+) -> ChartResult:
+    """Largest Floquet multiplier over the chart grid (see the module docstring)."""
+
+    def evaluate(conds):
+        res = ship_floquet_batch(model, conds, n_steps=n_steps, extrapolate=spec.extrapolate)
+        return [{"max_abs_multiplier": r.verdict.max_abs, "exponent": r.verdict.exponent, "kind": r.verdict.kind,
+                 "residual": r.residual, "liouville_error": r.liouville_error, "status": r.status,
+                 "extrapolated": r.extrapolated} for r in res]
+
+    spec_r, rows, conds0 = _run_rows(model, spec, f"floquet_n{n_steps}", _FLOQ_COLS, evaluate, out, resume, progress)
+    return _assemble(spec_r, rows, conds0, ["max_abs_multiplier", "exponent", "kind", "residual",
+                                            "liouville_error", "status", "extrapolated"], "floquet",
+                     {"max_abs_multiplier", "exponent", "residual", "liouville_error"})
+
+
+def amplitude_map(
+    model: ShipModel,
+    spec: ChartSpec,
+    *,
+    out: str | Path | None = None,
+    resume: bool = True,
+    t_final: float = 1500.0,
+    window: float = 300.0,
+    phi0: float = np.radians(0.5),
+    z0: float = 0.05,
+    progress: Callable[[int, int], None] | None = None,
+) -> ChartResult:
+    """Steady roll amplitude max |φ| over the last ``window`` s of a ``t_final`` s RK4 (h = 1 s) run from
+    φ0 (default 0.5°) and z0 (default 0.05 m, as Table 7), over the chart grid: the nonlinear
+    counterpart of the Floquet chart (the paper's Figure 24 generalised)."""
+
+    def evaluate(conds):
+        conds = [Condition(c.omega, c.U, c.A_w, phi0=phi0, z0=z0) for c in conds]
+        res = simulate_batch(model, conds, t_final=t_final, h=1.0, extrapolate=spec.extrapolate)
+        return [{"steady_roll_deg": float(np.degrees(r.max_abs("phi", r.time[-1] - window))),
+                 "max_roll_deg": float(np.degrees(r.max_abs("phi"))), "status": r.status,
+                 "extrapolated": r.extrapolated} for r in res]
+
+    tag = f"amplitude_T{t_final:g}_w{window:g}_phi{phi0:.6g}_z{z0:g}"
+    spec_r, rows, conds0 = _run_rows(model, spec, tag, _AMP_COLS, evaluate, out, resume, progress)
+    return _assemble(spec_r, rows, conds0, ["steady_roll_deg", "max_roll_deg", "status", "extrapolated"],
+                     "amplitude", {"steady_roll_deg", "max_roll_deg"})
+
+
+def boundary(chart: ChartResult, level: float = 1.0) -> list[dict]:
+    """For each tuning, the wave amplitudes where max |μ| crosses ``level`` (linear interpolation in A_w)."""
+    F = chart.field("max_abs_multiplier")
+    out = []
+    for j, t in enumerate(chart.tuning):
+        col = F[:, j] - level
+        for i in range(len(col) - 1):
+            if np.sign(col[i]) != np.sign(col[i + 1]) and np.isfinite(col[i]) and np.isfinite(col[i + 1]):
+                a0, a1 = chart.A_w[i], chart.A_w[i + 1]
+                A = a0 + (a1 - a0) * col[i] / (col[i] - col[i + 1])
+                out.append({"tuning": float(t), "A_w": float(A), "edge": "onset" if col[i + 1] > 0 else "restabilised"})
+    return out

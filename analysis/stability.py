@@ -1,0 +1,116 @@
+"""Floquet verdicts for the 22 experiments and the chart writer used by the CLI."""
+
+from __future__ import annotations
+
+import csv
+import json
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+from prctl.model import Condition, ShipModel
+from prctl.simulate import simulate_batch
+
+from .charts import ChartSpec, amplitude_map, boundary, stability_chart
+from .ship_floquet import ship_floquet_batch
+from .validation import is_resonant
+
+__all__ = ["floquet_cases", "write_floquet_cases", "write_chart"]
+
+CASE_COLUMNS = ("exp", "tuning", "A_w", "max_abs_multiplier", "floquet_exponent", "kind", "unstable",
+                "simulated_resonance", "experimental_resonance", "residual", "liouville_error")
+
+
+def floquet_cases(model: ShipModel | None = None, *, resonance_deg: float = 5.0, window: float = 200.0,
+                  n_steps: int = 96) -> list[dict]:
+    """Floquet verdict, 1000 s ballistic simulation outcome and tank outcome for each experiment."""
+    model = model or ShipModel()
+    exps = model.data.experiments
+    conds = [Condition.from_experiment(e) for e in exps]
+    fl = ship_floquet_batch(model, conds, n_steps=n_steps)
+    sims = simulate_batch(model, conds, t_final=1000.0, h=1.0)
+    rows = []
+    for e, f, s in zip(exps, fl, sims, strict=True):
+        rows.append({
+            "exp": e.exp, "tuning": f.tuning, "A_w": e.A_w, "omega": e.omega, "U": e.U, "max_abs_multiplier": f.verdict.max_abs,
+            "floquet_exponent": f.verdict.exponent, "kind": f.verdict.kind, "unstable": f.verdict.unstable,
+            "simulated_resonance": is_resonant(s, threshold_deg=resonance_deg, window=window),
+            "experimental_resonance": e.max_roll_exp_deg >= resonance_deg,
+            "residual": f.residual, "liouville_error": f.liouville_error,
+        })  # fmt: skip
+    return rows
+
+
+def _fmt(v):
+    if isinstance(v, bool | np.bool_):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return f"{v:.8g}"
+    return str(v)
+
+
+def write_floquet_cases(rows: list[dict], out: str | Path) -> Path:
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    p = out / "floquet_cases.csv"
+    with p.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(CASE_COLUMNS)
+        for r in rows:
+            w.writerow([_fmt(r[c]) for c in CASE_COLUMNS])
+    return p
+
+
+def _write_grid(chart, path: Path, names):
+    with path.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["tuning", "omega", "U", "A_w", *names])
+        for i, A in enumerate(chart.A_w):
+            for j, t in enumerate(chart.tuning):
+                w.writerow([_fmt(float(t)), _fmt(float(chart.omega[j])), _fmt(float(chart.U[j])), _fmt(float(A)),
+                            *[_fmt(chart.fields[n][i, j]) for n in names]])
+
+
+def write_chart(spec: ChartSpec, out: str | Path, *, model: ShipModel | None = None, amplitude: bool = True,
+                resume: bool = True, t_final: float = 1500.0, n_steps: int = 96, progress=None) -> dict:
+    """Compute and write the Floquet chart (and the nonlinear amplitude map) into ``out``.
+
+    Files: ``chart.csv`` (grid), ``chart.png``, ``boundary.csv``, ``floquet_cases.csv``,
+    ``amplitude.csv``/``amplitude.png`` (unless ``amplitude=False``), ``chart.json`` (settings and a
+    summary); intermediate per-row results under ``out/partial`` make the run resumable.
+    """
+    from .plots import plot_amplitude_map, plot_stability_chart
+
+    model = model or ShipModel()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    part = out / "partial"
+    fl = stability_chart(model, spec, out=part, resume=resume, n_steps=n_steps,
+                         progress=(lambda k, n: progress("floquet", k, n)) if progress else None)
+    _write_grid(fl, out / "chart.csv", ["max_abs_multiplier", "exponent", "kind", "residual", "liouville_error",
+                                        "status", "extrapolated"])
+    b = boundary(fl)
+    with (out / "boundary.csv").open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=["tuning", "A_w", "edge"])
+        w.writeheader()
+        w.writerows({k: _fmt(v) for k, v in r.items()} for r in b)
+    cases = floquet_cases(model, n_steps=n_steps)
+    write_floquet_cases(cases, out)
+    plot_stability_chart(fl, out / "chart.png", cases=cases)
+    summary = {"spec": asdict(fl.spec), "omega_0": model.roll_natural_frequency(), "extrapolated": fl.extrapolated,
+               "n_unstable": int(np.sum(fl.field("max_abs_multiplier") > 1)),
+               "n_points": int(fl.field("max_abs_multiplier").size),
+               "not_converged": int(np.sum(fl.field("status") != "ok")),
+               "min_onset_A_w": min((r["A_w"] for r in b if r["edge"] == "onset"), default=None)}
+    if amplitude:
+        am = amplitude_map(model, spec, out=part, resume=resume, t_final=t_final,
+                           progress=(lambda k, n: progress("amplitude", k, n)) if progress else None)
+        _write_grid(am, out / "amplitude.csv", ["steady_roll_deg", "max_roll_deg", "status", "extrapolated"])
+        plot_amplitude_map(am, out / "amplitude.png", floquet=fl, cases=cases)
+        lin = fl.field("max_abs_multiplier") > 1
+        nonlin = am.field("steady_roll_deg") >= 5.0
+        summary["linear_unstable_nonlinear_small"] = int(np.sum(lin & ~nonlin))
+        summary["linear_stable_nonlinear_large"] = int(np.sum(~lin & nonlin))
+    (out / "chart.json").write_text(json.dumps(summary, indent=2))
+    return summary

@@ -1,0 +1,107 @@
+"""Stability charts: grid mapping, range policy, resume after interruption, CLI outputs."""
+
+import csv
+import json
+
+import numpy as np
+import pytest
+
+from prctl.analysis.charts import ChartSpec, amplitude_map, boundary, stability_chart, tuning_to_condition
+from prctl.analysis.ship_floquet import ship_floquet_batch
+from prctl.cli import main
+from prctl.errors import ConditionError, OutOfTableError, PrctlError
+
+SMALL = ChartSpec(sweep="U", n_tuning=6, A_min=0.5, A_max=3.0, n_amp=5)
+
+
+def test_tuning_mapping(model):
+    w0 = model.roll_natural_frequency()
+    for sweep in ("U", "omega"):
+        spec = ChartSpec(sweep=sweep).resolved(model)
+        for t in (spec.tuning_min, 0.5 * (spec.tuning_min + spec.tuning_max), spec.tuning_max):
+            c = tuning_to_condition(model, spec, t, 2.0)
+            assert c.omega_e / w0 == pytest.approx(t, rel=1e-12)
+    # the default range is the tabulated one along the sweep line
+    spec = ChartSpec(sweep="omega").resolved(model)
+    lo = tuning_to_condition(model, spec, spec.tuning_min, 1.0)
+    assert lo.omega == pytest.approx(model.coefficients.range.omega_min, rel=1e-12)
+
+
+def test_chart_values_are_the_floquet_values(model):
+    chart = stability_chart(model, SMALL)
+    spec = chart.spec
+    i, j = 3, 2
+    c = tuning_to_condition(model, spec, chart.tuning[j], chart.A_w[i])
+    ref = ship_floquet_batch(model, [c])[0]
+    assert chart.field("max_abs_multiplier")[i, j] == pytest.approx(ref.verdict.max_abs, rel=1e-12)
+    # the onset boundary lies where max|mu| crosses 1: linear interpolation between rows 0.125 m apart,
+    # |mu| is smooth in A_w (curvature ~0.1/m^2 here), so the error is ~ 0.125^2/8 * 0.1 << 0.002
+    fine = stability_chart(model, ChartSpec(sweep="U", n_tuning=3, A_min=0.5, A_max=3.0, n_amp=21))
+    bs = boundary(fine)
+    assert len(bs) == 3
+    for b in bs:
+        cb = tuning_to_condition(model, fine.spec, b["tuning"], b["A_w"])
+        assert ship_floquet_batch(model, [cb])[0].verdict.max_abs == pytest.approx(1.0, abs=0.002)
+
+
+def test_range_policy(model):
+    with pytest.raises(OutOfTableError):
+        stability_chart(model, ChartSpec(sweep="U", tuning_min=1.6, tuning_max=2.0, n_tuning=3, n_amp=1))
+    ch = stability_chart(model, ChartSpec(sweep="U", tuning_min=1.6, tuning_max=2.0, n_tuning=3, n_amp=1,
+                                          extrapolate=True))
+    assert ch.extrapolated
+    with pytest.raises(ConditionError, match="non-negative"):
+        stability_chart(model, ChartSpec(A_min=-1.0))
+    with pytest.raises(ConditionError, match="negative speed"):
+        stability_chart(model, ChartSpec(sweep="U", tuning_min=1.2, tuning_max=2.0, extrapolate=True))
+    with pytest.raises(ConditionError, match="sweep"):
+        stability_chart(model, ChartSpec(sweep="heading"))
+
+
+def test_resume_after_interruption(model, tmp_path):
+    """Interrupt after 2 of 5 rows; the rerun computes only the 3 missing rows and equals a full run."""
+    calls = []
+
+    def stop_after_two(k, n):
+        calls.append(k)
+        if k == 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        stability_chart(model, SMALL, out=tmp_path, progress=stop_after_two)
+    with (tmp_path / "floquet_n96.points.csv").open() as fh:
+        assert len(list(csv.DictReader(fh))) == 2 * SMALL.n_tuning  # finished rows were written
+    seen = []
+    resumed = stability_chart(model, SMALL, out=tmp_path, progress=lambda k, n: seen.append(k))
+    assert seen == [3, 4, 5]  # only the missing rows
+    full = stability_chart(model, SMALL)
+    np.testing.assert_allclose(resumed.field("max_abs_multiplier"), full.field("max_abs_multiplier"), rtol=1e-9)
+    with pytest.raises(PrctlError, match="other settings"):
+        stability_chart(model, ChartSpec(sweep="U", n_tuning=7, n_amp=5), out=tmp_path)
+    stability_chart(model, ChartSpec(sweep="U", n_tuning=7, n_amp=2), out=tmp_path, resume=False)
+
+
+def test_amplitude_map_small(model):
+    a = amplitude_map(model, SMALL, t_final=600, window=100)
+    A = a.field("steady_roll_deg")
+    assert A.shape == (5, 6) and np.all(np.isfinite(A))
+    assert A[-1].max() > 5  # the largest waves give parametric roll somewhere on the line
+
+
+def test_cli_chart_and_stability(tmp_path, capsys):
+    rc = main(["chart", "--out", str(tmp_path), "--n-tuning", "5", "--n-amp", "4", "--t-final", "400", "--quiet"])
+    assert rc == 0
+    for f in ("chart.csv", "chart.png", "boundary.csv", "floquet_cases.csv", "amplitude.csv", "amplitude.png",
+              "chart.json"):
+        assert (tmp_path / f).exists(), f
+    s = json.loads((tmp_path / "chart.json").read_text())
+    assert s["n_points"] == 20 and s["not_converged"] == 0
+    rc = main(["stability", "--out", str(tmp_path / "s")])
+    assert rc == 0
+    rows = list(csv.DictReader((tmp_path / "s" / "floquet_cases.csv").open()))
+    assert len(rows) == 22
+    assert set(rows[0]) >= {"exp", "tuning", "A_w", "max_abs_multiplier", "floquet_exponent", "unstable",
+                            "simulated_resonance", "experimental_resonance"}
+    rc = main(["chart", "--out", str(tmp_path / "x"), "--A-min", "-1"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "non-negative" in err and len(err.strip().splitlines()) == 1
