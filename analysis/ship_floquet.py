@@ -10,8 +10,8 @@ parametric roll) separate; the verdict is taken over all six.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import casadi as ca
 import numpy as np

@@ -33,7 +33,8 @@ def floquet_cases(model: ShipModel | None = None, *, resonance_deg: float = 5.0,
     rows = []
     for e, f, s in zip(exps, fl, sims, strict=True):
         rows.append({
-            "exp": e.exp, "tuning": f.tuning, "A_w": e.A_w, "omega": e.omega, "U": e.U, "max_abs_multiplier": f.verdict.max_abs,
+            "exp": e.exp, "tuning": f.tuning, "A_w": e.A_w, "omega": e.omega, "U": e.U,
+            "max_abs_multiplier": f.verdict.max_abs,
             "floquet_exponent": f.verdict.exponent, "kind": f.verdict.kind, "unstable": f.verdict.unstable,
             "simulated_resonance": is_resonant(s, threshold_deg=resonance_deg, window=window),
             "experimental_resonance": e.max_roll_exp_deg >= resonance_deg,

@@ -104,7 +104,8 @@ def test_rk4_monodromy_converges_to_cvodes(model, fl_1180):
 
 def test_block_structure_and_liouville(model, fl_1180):
     """At φ = 0 the variational equation decouples roll from heave-pitch (the model is odd in roll), so
-    the off-diagonal blocks of M vanish (to CVODES round-off; exactly for the RK4 map); det M = exp(∫tr A) to 1e-8 with sensitivities."""
+    the off-diagonal blocks of M vanish (to CVODES round-off; exactly for the RK4 map);
+    det M = exp(∫tr A) to 1e-8 with sensitivities."""
     M = fl_1180.monodromy
     roll, hp = [1, 4], [0, 2, 3, 5]
     scale = np.abs(M).max()
