@@ -197,7 +197,7 @@ def _run_rows(model, spec, tag, cols, evaluate, out, resume, progress):
                 if write_header:
                     w.writeheader()
                 for r in rec:
-                    w.writerow({c: (f"{r[c]:.10g}" if isinstance(r[c], float) else r[c]) for c in cols})
+                    w.writerow({c: (repr(r[c]) if isinstance(r[c], float) else r[c]) for c in cols})
                 fh.flush()
                 os.fsync(fh.fileno())
         rows[i] = rec

@@ -96,7 +96,7 @@ def plot_stability_chart(chart, path, *, cases=None) -> Path:
     handles = _experiment_marks(ax, cases, chart) if cases else []
     ax.set_xlabel("ω_e / ω_0")
     ax.set_ylabel("A_w [m]")
-    ax.set_title(f"Floquet stability of upright roll; {_sweep_text(chart)}", fontsize=9)
+    ax.set_title(f"Floquet stability of upright roll (black: |μ| = 1)\n{_sweep_text(chart)}", fontsize=9)
     if handles:
         ax.legend(handles=handles, fontsize=7, loc="upper left")
     ax.set_xlim(chart.tuning[0], chart.tuning[-1])
@@ -121,7 +121,7 @@ def plot_amplitude_map(amp, path, *, floquet=None, cases=None) -> Path:
     ax.set_xlim(amp.tuning[0], amp.tuning[-1])
     ax.set_xlabel("ω_e / ω_0")
     ax.set_ylabel("A_w [m]")
-    ax.set_title(f"Nonlinear steady roll (white dashed: Floquet |μ| = 1); {_sweep_text(amp)}", fontsize=9)
+    ax.set_title(f"Nonlinear steady roll (white dashed: Floquet |μ| = 1)\n{_sweep_text(amp)}", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)

@@ -75,7 +75,7 @@ def test_resume_after_interruption(model, tmp_path):
     resumed = stability_chart(model, SMALL, out=tmp_path, progress=lambda k, n: seen.append(k))
     assert seen == [3, 4, 5]  # only the missing rows
     full = stability_chart(model, SMALL)
-    np.testing.assert_allclose(resumed.field("max_abs_multiplier"), full.field("max_abs_multiplier"), rtol=1e-9)
+    np.testing.assert_array_equal(resumed.field("max_abs_multiplier"), full.field("max_abs_multiplier"))
     with pytest.raises(PrctlError, match="other settings"):
         stability_chart(model, ChartSpec(sweep="U", n_tuning=7, n_amp=5), out=tmp_path)
     stability_chart(model, ChartSpec(sweep="U", n_tuning=7, n_amp=2), out=tmp_path, resume=False)
