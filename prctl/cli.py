@@ -143,6 +143,32 @@ def _cmd_stability(args) -> int:
     return 0
 
 
+def _cmd_mpc(args) -> int:
+    from prctl.mpc.scenarios import run_scenario
+
+    out = _out_dir(args.out)
+    s = run_scenario(args.exp, args.actuator, mode=args.mode, controller=args.controller, t_final=args.t_final,
+                     t_engage=args.t_engage, out=out, compiled=not args.no_compile)
+    st = s.get("solve_time_ms", {})
+    flag = " (coefficients EXTRAPOLATED: speed outside the tables)" if s["extrapolated"] else ""
+    print(f"{s['controller']} {s['actuator']} {s['mode']}: max roll {s['max_roll_deg']:.2f} deg "
+          f"(uncontrolled {s['uncontrolled_max_roll_deg']:.2f}), "
+          f"final amplitude {s['final_roll_amplitude_deg']:.2f} deg,"
+          f" failures {s['failures']}" + (f", solve median {st['median']:.1f} ms" if st else "") + f"{flag} -> {out}")
+    return 0
+
+
+def _cmd_mpc_compare(args) -> int:
+    from prctl.mpc.scenarios import compare_controllers
+
+    out = _out_dir(args.out)
+    exps = [int(e) for e in args.exps.split(",")] if args.exps else None
+    rows = compare_controllers(out, actuators=args.actuators.split(","), exps=exps, mode=args.mode,
+                               t_final=args.t_final, t_engage=args.t_engage, compiled=not args.no_compile)
+    print(f"{len(rows)} closed loops -> {out / 'compare.md'}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="prctl", description="Parametric roll of the Holden et al. (2007) container ship.")
     sub = p.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
@@ -197,6 +223,27 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--extrapolate", action="store_true", help="allow clamped coefficients outside the tables")
     c.add_argument("--quiet", action="store_true", help="no progress on stderr")
     c.set_defaults(func=_cmd_chart)
+
+    mp = sub.add_parser("mpc", help="closed loop: NMPC (or a baseline) against the nonlinear plant")
+    mp.add_argument("--out", required=True)
+    mp.add_argument("--exp", required=True, help="experiment id (e.g. 1172)")
+    mp.add_argument("--actuator", required=True, choices=["tank", "utank", "speed", "heading", "speed+heading"])
+    mp.add_argument("--mode", choices=["prevention", "recovery"], default="prevention")
+    mp.add_argument("--controller", choices=["nmpc", "lqr", "rule", "none"], default="nmpc")
+    mp.add_argument("--t-final", type=float, default=800.0, help="duration [s]")
+    mp.add_argument("--t-engage", type=float, default=400.0, help="recovery mode: controller switched on [s]")
+    mp.add_argument("--no-compile", action="store_true", help="do not JIT-compile the NLP (slower solves)")
+    mp.set_defaults(func=_cmd_mpc)
+
+    mc = sub.add_parser("mpc-compare", help="NMPC against baselines over the resonant experiments")
+    mc.add_argument("--out", required=True)
+    mc.add_argument("--actuators", default="tank,speed", help="comma-separated actuators")
+    mc.add_argument("--exps", help="comma-separated experiment ids (default: the 13 resonant in the tank)")
+    mc.add_argument("--mode", choices=["prevention", "recovery"], default="prevention")
+    mc.add_argument("--t-final", type=float, default=600.0)
+    mc.add_argument("--t-engage", type=float, default=300.0)
+    mc.add_argument("--no-compile", action="store_true")
+    mc.set_defaults(func=_cmd_mpc_compare)
 
     st = sub.add_parser("stability", help="Floquet verdicts for the 22 experiments (floquet_cases.csv)")
     st.add_argument("--out", required=True)

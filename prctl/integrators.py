@@ -78,6 +78,19 @@ def _probe_jit() -> bool:
 JIT_AVAILABLE: bool | None = None
 
 
+def jit_available() -> bool:
+    """Whether CasADi can JIT-compile here (probed once per process)."""
+    global JIT_AVAILABLE
+    if JIT_AVAILABLE is None:
+        JIT_AVAILABLE = _probe_jit()
+    return JIT_AVAILABLE
+
+
+def in_jit_dir(build):
+    """Run ``build()`` inside the JIT's private temporary folder (where CasADi writes its C files)."""
+    return _in_jit_dir(build)
+
+
 def jit_function(name, inputs, outputs, *, compiled: bool = True) -> ca.Function:
     """``ca.Function`` JIT-compiled when ``compiled`` and a C compiler works, else interpreted (same result).
 

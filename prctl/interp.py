@@ -78,16 +78,29 @@ class Spline1D:
         c = self.c[:, i]
         return ((c[0] * d + c[1]) * d + c[2]) * d + c[3]
 
+    def power_coefficients(self) -> np.ndarray:
+        """Coefficients of the spline in the truncated power basis of :meth:`power_basis`.
+
+        S(x) = c₀ + c₁d + c₂d² + c₃d³ + Σ_{i=1}^{n-2} β_i (x − x_i)₊³ with d = x − x₀ and β_i the jump of
+        the cubic coefficient at interior knot i: the same function as the piecewise form, everywhere.
+        """
+        c = self.c
+        base = [c[3, 0], c[2, 0], c[1, 0], c[0, 0]]
+        return np.array(base + list(np.diff(c[0]))) if c.shape[1] > 1 else np.array(base)
+
+    @staticmethod
+    def power_basis(xq, knots: np.ndarray):
+        """[1, d, d², d³, (x − x_1)₊³, ..., (x − x_{n-2})₊³] for a scalar CasADi symbol; C² in x."""
+        d = xq - knots[0]
+        terms = [1, d, d * d, d * d * d]
+        for k in knots[1:-1]:
+            t = ca.fmax(xq - k, 0)
+            terms.append(t * t * t)
+        return ca.vertcat(*terms)
+
     def casadi(self, xq):
-        """Symbolic value at ``xq`` (a scalar SX/MX); piecewise cubic via ``if_else``."""
-        n = self.x.size - 1
-        out = None
-        for i in reversed(range(n)):
-            d = xq - self.x[i]
-            c = self.c[:, i]
-            piece = ((c[0] * d + c[1]) * d + c[2]) * d + c[3]
-            out = piece if out is None else ca.if_else(xq < self.x[i + 1], piece, out)
-        return out
+        """Symbolic value at ``xq`` (a scalar SX/MX), C² (truncated power form, no branches)."""
+        return ca.dot(ca.DM(self.power_coefficients()), self.power_basis(xq, self.x))
 
 
 @dataclass(frozen=True)
@@ -116,8 +129,13 @@ class _CrossInterp:
     def __call__(self, omega, U):
         return self.s_om(omega) + self.s_U(U) - self.f0
 
-    def casadi(self, omega, U):
-        return self.s_om.casadi(omega) + self.s_U.casadi(U) - self.f0
+    def casadi_terms(self, basis):
+        """Value as a dot product with the shared bases {grid: basis vector}."""
+        return (ca.dot(ca.DM(self.s_om.power_coefficients()), basis[("omega", tuple(self.s_om.x))])
+                + ca.dot(ca.DM(self.s_U.power_coefficients()), basis[("U", tuple(self.s_U.x))]) - self.f0)
+
+    def grids(self):
+        return [("omega", tuple(self.s_om.x)), ("U", tuple(self.s_U.x))]
 
 
 class _OmegaInterp:
@@ -127,8 +145,11 @@ class _OmegaInterp:
     def __call__(self, omega, U):
         return self.s(omega)
 
-    def casadi(self, omega, U):
-        return self.s.casadi(omega)
+    def casadi_terms(self, basis):
+        return ca.dot(ca.DM(self.s.power_coefficients()), basis[("omega", tuple(self.s.x))])
+
+    def grids(self):
+        return [("omega", tuple(self.s.x))]
 
 
 class CoefficientModel:
@@ -223,7 +244,38 @@ class CoefficientModel:
         vec, _ = self.evaluate(omega, U, extrapolate=extrapolate)
         return dict(zip(COEFFICIENT_NAMES, vec.tolist(), strict=True))
 
+    def omega_part(self, omega: float) -> np.ndarray:
+        """The part of the coefficients that depends on ω only, at a numeric ω (clamped to the table):
+        S_ω(ω) − f(ω₀, U₀) for the cross tables, the whole value for the ω tables. With
+        :meth:`casadi_U_part` it splits the coefficients for a fixed wave and a varying speed."""
+        om = float(np.clip(omega, self.range.omega_min, self.range.omega_max))
+        out = []
+        for f in self._interps:
+            out.append(f.s_om(om) - f.f0 if isinstance(f, _CrossInterp) else f.s(om))
+        return np.array(out, dtype=float)
+
+    def casadi_U_part(self, U, *, clamp: bool = True):
+        """Symbolic S_U(U) for the cross tables (0 for the ω-only ones), U clamped to the table if ``clamp``."""
+        r = self.range
+        u = ca.fmin(ca.fmax(U, r.U_min), r.U_max) if clamp else U
+        basis = {}
+        out = []
+        for f in self._interps:
+            if isinstance(f, _CrossInterp):
+                g = tuple(f.s_U.x)
+                if g not in basis:
+                    basis[g] = Spline1D.power_basis(u, f.s_U.x)
+                out.append(ca.dot(ca.DM(f.s_U.power_coefficients()), basis[g]))
+            else:
+                out.append(0)
+        return ca.vertcat(*out)
+
     def casadi(self, omega, U, *, clamp: bool = True):
         """Symbolic coefficient vector at symbolic (ω, U); clamped to the table edges if ``clamp``."""
         om, u = self._clamp_sym(omega, U) if clamp else (omega, U)
-        return ca.vertcat(*[f.casadi(om, u) for f in self._interps])
+        basis = {}
+        for f in self._interps:  # one truncated-power basis per knot grid, shared by all its splines
+            for g in f.grids():
+                if g not in basis:
+                    basis[g] = Spline1D.power_basis(om if g[0] == "omega" else u, np.array(g[1]))
+        return ca.vertcat(*[f.casadi_terms(basis) for f in self._interps])

@@ -37,7 +37,8 @@ def test_casadi_equals_numpy(model, om, U):
     a = np.array(f(om, U)).ravel()
     b, flagged = model.coefficients.evaluate(om, U)
     assert not flagged
-    np.testing.assert_allclose(a, b, rtol=1e-13, atol=0)
+    # the truncated-power form sums terms that cancel (≈ 10² larger than the value): round-off ~1e-14·10²
+    np.testing.assert_allclose(a, b, rtol=1e-12, atol=0)
 
 
 def test_spline_is_c2_at_knots():
