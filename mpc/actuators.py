@@ -159,7 +159,7 @@ class IdealTank:
 
     @property
     def rate_max(self) -> float:
-        return 2 * self.max_moment / self.rise_time
+        return 2 * self.max_moment / self.rise_time if self.rise_time > 0 else float("inf")
 
 
 @dataclass(frozen=True)

@@ -23,7 +23,8 @@ class ClosedLoopResult:
 
     Attributes
     ----------
-    time : (n+1,) sample times [s]; states : (n+1, nx) SI; inputs : (n, nu) applied on [t_k, t_k+1);
+    time : (m+1,) plant times every h [s]; states : (m+1, nx) SI at those times;
+    sample_time : (n,) control sample times [s]; inputs : (n, nu) applied on [t_k, t_k + Ts);
     solve_time : (n,) [s]; status : per-sample controller status; controller, kind, mode : str;
     t_engage : float [s]; condition : Condition; plant_status : "ok" or "capsized"; t_event : float | None;
     extrapolated : bool (coefficients clamped at some point of the run).
@@ -31,6 +32,7 @@ class ClosedLoopResult:
 
     time: np.ndarray
     states: np.ndarray
+    sample_time: np.ndarray
     inputs: np.ndarray
     solve_time: np.ndarray
     status: tuple[str, ...]
@@ -53,7 +55,7 @@ class ClosedLoopResult:
         t, phi = self.time, self.state("phi")
         after = t >= self.t_engage
         st = np.array([s for s in self.status])
-        engaged = np.array(self.time[:-1] >= self.t_engage)
+        engaged = np.array(self.sample_time >= self.t_engage)
         solves = self.solve_time[engaged & np.isin(st, ["ok", "fallback_shifted", "fallback_safe"])]
         deg = np.degrees
         out = {
@@ -107,12 +109,15 @@ def run_closed_loop(plant: ControlledShip, controller, cond: Condition, *, t_fin
     n = int(round(t_final / Ts))
     if abs(n * Ts - t_final) > 1e-9:
         raise ConditionError(f"t_final={t_final} s is not a whole number of samples Ts={Ts} s")
+    m = int(round(Ts / h))
+    if m < 1 or abs(m * h - Ts) > 1e-9:
+        raise ConditionError(f"the sample time Ts={Ts} s must be a whole number of plant steps h={h} s")
     p = plant.parameters(cond, extrapolate=extrapolate)
-    F = plant.step_function(Ts, h)
+    F = plant.step_function(h, h)
     locked = None
     if plant.kind == "utank" and t_engage > 0:
         locked = ControlledShip(plant.model, "none")
-        Fl = locked.step_function(Ts, h)
+        Fl = locked.step_function(h, h)
         pl = locked.parameters(cond, extrapolate=extrapolate)
     x = plant.initial_state(cond) if x0 is None else np.asarray(x0, float)
     X, Uin, ts, sts = [x.copy()], [], [], []
@@ -126,18 +131,21 @@ def run_closed_loop(plant: ControlledShip, controller, cond: Condition, *, t_fin
             u, stt, dt = np.asarray(cs.u, float), cs.status, cs.solve_time
         else:
             u, stt, dt = idle_u(x, cond), "idle", 0.0
-        if locked is not None and t < t_engage:
-            xs = np.array(Fl(x[:7], np.zeros(1), pl)).ravel()
-            x = np.concatenate([xs, np.zeros(plant.nx - 7)])
-        else:
-            x = np.array(F(x, u, p)).ravel()
         Uin.append(u)
         ts.append(dt)
         sts.append(stt)
-        X.append(x.copy())
         u_prev = u
-        if not np.all(np.isfinite(x)) or abs(x[1]) > np.radians(capsize_deg):
-            plant_status, t_event = "capsized", (k + 1) * Ts
+        for j in range(m):  # the plant at its own step h, input held over the sample
+            if locked is not None and t < t_engage:
+                xs = np.array(Fl(x[:7], np.zeros(1), pl)).ravel()
+                x = np.concatenate([xs, np.zeros(plant.nx - 7)])
+            else:
+                x = np.array(F(x, u, p)).ravel()
+            X.append(x.copy())
+            if not np.all(np.isfinite(x)) or abs(x[1]) > np.radians(capsize_deg):
+                plant_status, t_event = "capsized", t + (j + 1) * h
+                break
+        if plant_status != "ok":
             break
     X = np.array(X)
     extrap = False
@@ -148,7 +156,8 @@ def run_closed_loop(plant: ControlledShip, controller, cond: Condition, *, t_fin
     else:
         extrap = not plant.model.coefficients.range.contains(cond.omega, cond.U)
     return ClosedLoopResult(
-        time=np.arange(len(X)) * Ts, states=X, inputs=np.array(Uin).reshape(-1, plant.nu), solve_time=np.array(ts),
+        time=np.arange(len(X)) * h, states=X, sample_time=np.arange(len(Uin)) * Ts,
+        inputs=np.array(Uin).reshape(-1, plant.nu), solve_time=np.array(ts),
         status=tuple(sts), state_labels=plant.state_labels, input_labels=plant.input_labels,
         controller=controller.name, kind=plant.kind, mode=mode, t_engage=t_engage, condition=cond,
         plant_status=plant_status, t_event=t_event, extrapolated=extrap, input_scale=plant.input_scale(),
@@ -163,10 +172,15 @@ def write_closed_loop(res: ClosedLoopResult, out: str | Path, *, baseline: Close
         w = csv.writer(fh)
         w.writerow(["time_s", "phi_deg", *[f"x_{s}" for s in res.state_labels], *[f"u_{s}" for s in res.input_labels],
                     "solve_time_ms", "solver_status"])
+        Ts = res.sample_time[1] - res.sample_time[0] if len(res.sample_time) > 1 else np.inf
         for k, t in enumerate(res.time):
             x = res.states[k]
-            if k < len(res.inputs):
-                u, st, dt = res.inputs[k], res.status[k], f"{1e3 * res.solve_time[k]:.4g}"
+            i = int(np.floor(t / Ts + 1e-9)) if np.isfinite(Ts) else 0
+            if i < len(res.inputs):
+                on_sample = abs(t - res.sample_time[i]) < 1e-9
+                u = res.inputs[i]
+                st = res.status[i] if on_sample else ""
+                dt = f"{1e3 * res.solve_time[i]:.4g}" if on_sample else ""
             else:
                 u, st, dt = [""] * len(res.input_labels), "", ""
             w.writerow([f"{t:g}", f"{np.degrees(x[1]):.6g}", *[f"{v:.10g}" for v in x],

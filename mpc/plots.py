@@ -20,7 +20,7 @@ def plot_closed_loop(res, path, *, baseline=None) -> Path:
     ax[0].plot(res.time, np.degrees(res.state("phi")), "b", lw=0.9, label=res.controller)
     ax[0].set_ylabel("roll φ [deg]")
     ax[0].legend(fontsize=8, loc="upper left")
-    t_in = res.time[: len(res.inputs)]
+    t_in = res.sample_time
     for j, name in enumerate(res.input_labels):
         v = res.inputs[:, j]
         if name in ("K_u", "u_pump"):

@@ -149,7 +149,8 @@ def test_baselines_and_capsize(model, cond):
     assert lqr.summary()["max_roll_deg"] < 1.0
     cap = run_closed_loop(pt, NoControl(pt, cond), cond, t_final=800, Ts=2.0, capsize_deg=5.0)
     assert cap.plant_status == "capsized" and cap.t_event is not None
-    assert len(cap.inputs) == len(cap.time) - 1 and abs(np.degrees(cap.state("phi")[-1])) > 5.0
+    assert cap.time[-1] == cap.t_event and abs(np.degrees(cap.state("phi")[-1])) > 5.0
+    assert len(cap.inputs) == len(cap.sample_time) == int(np.ceil(cap.t_event / 2.0))
     with pytest.raises(ConditionError):
         run_closed_loop(pt, NoControl(pt, cond), cond, mode="sometimes")
     with pytest.raises(ConditionError):
