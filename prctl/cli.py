@@ -169,6 +169,16 @@ def _cmd_mpc_compare(args) -> int:
     return 0
 
 
+def _cmd_report(args) -> int:
+    from .report import build_report
+
+    res = build_report(args.study, _out_dir(args.out))
+    failed = [k for k, v in res["sections"].items() if v["error"]]
+    print(f"report with {len(res['sections'])} sections" + (f" ({', '.join(failed)} FAILED, see the report)"
+          if failed else "") + f" -> {Path(args.out) / 'report.html'}")
+    return 1 if failed else 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="prctl", description="Parametric roll of the Holden et al. (2007) container ship.")
     sub = p.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
@@ -244,6 +254,11 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument("--t-engage", type=float, default=300.0)
     mc.add_argument("--no-compile", action="store_true")
     mc.set_defaults(func=_cmd_mpc_compare)
+
+    rp = sub.add_parser("report", help="build an HTML + Markdown report from a TOML study file")
+    rp.add_argument("study", nargs="?", help="study file (default: all sections with default parameters)")
+    rp.add_argument("--out", required=True)
+    rp.set_defaults(func=_cmd_report)
 
     st = sub.add_parser("stability", help="Floquet verdicts for the 22 experiments (floquet_cases.csv)")
     st.add_argument("--out", required=True)

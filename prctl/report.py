@@ -1,0 +1,305 @@
+"""Scripted reports: a TOML study file -> one self-contained HTML report (+ Markdown with PNGs, + JSON).
+
+Each section runs library functions with the parameters of the study file, states the command that
+reproduces it, and renders tables and figures. A section that fails is reported in place with its error
+and the others still build. The numbers depend only on the study file and the code (solver timings are
+marked as machine-dependent); the report records package versions and the git revision.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import subprocess
+import tomllib
+import traceback
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .errors import PrctlError
+
+__all__ = ["build_report", "load_study", "SECTIONS"]
+
+SECTIONS = ("model", "validation", "chart", "mpc")
+_ALLOWED = {
+    "model": {"omega", "U"},
+    "validation": {"t_final", "h", "adaptive", "figures"},
+    "chart": {"sweep", "fixed", "tuning_min", "tuning_max", "n_tuning", "A_min", "A_max", "n_amp", "extrapolate",
+              "amplitude", "t_final", "n_steps"},
+    "mpc": {"closed_loops", "compare_actuators", "compare_exps", "mode", "t_final", "t_engage", "compiled"},
+}
+
+
+@dataclass
+class Table:
+    headers: list[str]
+    rows: list[list]
+    caption: str = ""
+
+
+@dataclass
+class Section:
+    key: str
+    title: str
+    command: str = ""
+    text: list[str] = field(default_factory=list)
+    tables: list[Table] = field(default_factory=list)
+    figures: list[tuple[Path, str]] = field(default_factory=list)
+    numbers: dict = field(default_factory=dict)
+    error: str | None = None
+
+
+def load_study(path: str | Path | None) -> dict:
+    """Read and check a study file (default: reports/paper.toml's content shipped as prctl's default)."""
+    if path is None:
+        return {"title": "prctl report", "model": {}, "validation": {}, "chart": {}, "mpc": {}}
+    p = Path(path)
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise PrctlError(f"study file {path} not found") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise PrctlError(f"malformed study file {path}: {exc}") from None
+    for k, v in data.items():
+        if k in ("title", "description"):
+            continue
+        if k not in _ALLOWED:
+            raise PrctlError(f"study file {path}: unknown section [{k}]; known: {', '.join(SECTIONS)}")
+        if not isinstance(v, dict):
+            raise PrctlError(f"study file {path}: [{k}] must be a table")
+        bad = set(v) - _ALLOWED[k]
+        if bad:
+            raise PrctlError(f"study file {path}: unknown keys in [{k}]: {', '.join(sorted(bad))}")
+    return data
+
+
+def _fmt(v):
+    if isinstance(v, bool | np.bool_):
+        return "yes" if v else "no"
+    if isinstance(v, float | np.floating):
+        return f"{v:.4g}" if abs(v) < 1e5 else f"{v:.4e}"
+    return "" if v is None else str(v)
+
+
+def _git_revision() -> str:
+    try:
+        r = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, timeout=10,
+                           cwd=Path(__file__).resolve().parent)
+        return r.stdout.strip() or "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def _versions() -> dict:
+    from importlib.metadata import PackageNotFoundError, version
+
+    out = {}
+    for n in ("prctl", "casadi", "numpy", "scipy", "control", "matplotlib"):
+        try:
+            out[n] = version(n)
+        except PackageNotFoundError:
+            out[n] = "not installed"
+    return out
+
+
+# ----------------------------------------------------------------------------------------------- sections
+def _model_section(cfg, out: Path) -> Section:
+    from .linear import natural_modes
+    from .model import ShipModel
+
+    m = ShipModel()
+    om, U = cfg.get("omega", 0.464), cfg.get("U", 5.4806)
+    s = Section("model", "Model summary", command=f"prctl modes --omega {om} --U {U}")
+    d = m.data
+    s.text.append("The 3-DOF heave-roll-pitch model of Holden et al. (2007), eq. (2) with (3)-(6), (20)-(21), "
+                  "(31)-(35); coefficients from Tables 9-16 (data/*.csv, reconciliation in data/README.md).")
+    s.tables.append(Table(["quantity", "value"], [[k, _fmt(v)] for k, v in d.particulars.items()]
+                          + [[k, _fmt(v)] for k, v in d.rigid.items()], "Table 1 and Table 9 (SI)"))
+    modes = natural_modes(m, om, U)
+    s.tables.append(Table(["dof", "ω_n [rad/s]", "T [s]", "ζ [-]", "uncoupled ω [rad/s]"],
+                          [[x.dof, _fmt(x.omega_n), _fmt(x.period), _fmt(x.zeta), _fmt(x.omega_uncoupled)]
+                           for x in modes], f"calm-water natural modes at ω = {om} rad/s, U = {U} m/s"))
+    s.tables.append(Table(["symbol", "value"], [[k, _fmt(v)] for k, v in d.restoring.items()],
+                          "Table 12: body-motion restoring coefficients (reconciled labels)"))
+    s.numbers = {"omega_0": m.roll_natural_frequency(), "modes": {x.dof: [x.omega_n, x.zeta] for x in modes}}
+    return s
+
+
+def _validation_section(cfg, out: Path) -> Section:
+    from .analysis.validation import run_validation, write_validation
+
+    t_final, h = cfg.get("t_final", 1000.0), cfg.get("h", 1.0)
+    adaptive = cfg.get("adaptive", True)
+    s = Section("validation", "Validation on the 22 tank experiments",
+                command=f"prctl validate --t-final {t_final:g} --h {h:g}{'' if adaptive else ' --no-adaptive'} "
+                        "--out DIR")
+    r = run_validation(t_final=t_final, h=h, adaptive=adaptive)
+    vdir = out / "validation"
+    write_validation(r, vdir, figures=cfg.get("figures", True))
+    cols = ["exp", "U", "omega", "A_w", "tuning", "tuning_table", "max_roll_deg", "max_roll_exp_deg", "error_pct",
+            "max_heave_m", "max_pitch_deg", "resonance", "resonance_exp"]
+    s.tables.append(Table(cols, [[_fmt(getattr(x, c)) for c in cols] for x in r.rows],
+                          "simulated (RK4) against Table 8; angles in degrees"))
+    if adaptive:
+        ac = ["exp", "max_roll_deg", "max_roll_adaptive_deg", "rk4_err_roll_deg", "rk4_err_heave_m",
+              "rk4_err_pitch_deg"]
+        s.tables.append(Table(ac, [[_fmt(getattr(x, c)) for c in ac] for x in r.rows],
+                              "RK4 against CVODES (rtol 1e-10): the discretisation error"))
+    c = r.confusion
+    s.text.append(f"Outcome: {c['true_positive']} true positives, {c['false_positive']} false positives, "
+                  f"{c['true_negative']} true negatives, {c['false_negative']} false negatives.")
+    fig = vdir / "figures"
+    for name, cap in (("figure24_max_roll_vs_tuning.png", "max roll against ω_e/ω_0 (Figure 24)"),
+                      ("exp_1172.png", "exp 1172 (Figure 2)"), ("exp_1176.png", "exp 1176, a false positive")):
+        if (fig / name).exists():
+            s.figures.append((fig / name, cap))
+    s.numbers = {"rows": {str(x.exp): {"max_roll_deg": x.max_roll_deg, "resonance": x.resonance,
+                                       "tuning": x.tuning} for x in r.rows}, "confusion": c}
+    return s
+
+
+def _chart_section(cfg, out: Path) -> Section:
+    from .analysis.charts import ChartSpec
+    from .analysis.stability import write_chart
+
+    keys = ("sweep", "fixed", "tuning_min", "tuning_max", "n_tuning", "A_min", "A_max", "n_amp", "extrapolate")
+    spec = ChartSpec(**{k: cfg[k] for k in keys if k in cfg})
+    amp = cfg.get("amplitude", True)
+    t_final, n_steps = cfg.get("t_final", 1500.0), cfg.get("n_steps", 96)
+    opts = " ".join(f"--{k.replace('_', '-')} {cfg[k]}" for k in keys[:-1] if k in cfg)
+    s = Section("chart", "Floquet stability chart and nonlinear amplitude map",
+                command=f"prctl chart {opts}{' --extrapolate' if cfg.get('extrapolate') else ''}"
+                        f"{'' if amp else ' --no-amplitude'} --t-final {t_final:g} --n-steps {n_steps} --out DIR")
+    summ = write_chart(spec, out / "chart", amplitude=amp, t_final=t_final, n_steps=n_steps, resume=False)
+    s.text.append(f"{summ['n_unstable']} of {summ['n_points']} grid points unstable; lowest onset amplitude "
+                  f"{_fmt(summ['min_onset_A_w'])} m; shooting not converged at {summ['not_converged']} points."
+                  + (" Coefficients EXTRAPOLATED (clamped) outside the tables." if summ["extrapolated"] else ""))
+    import csv
+
+    rows = list(csv.DictReader((out / "chart" / "floquet_cases.csv").open()))
+    cols = ["exp", "tuning", "A_w", "max_abs_multiplier", "floquet_exponent", "kind", "unstable",
+            "simulated_resonance", "experimental_resonance"]
+    s.tables.append(Table(cols, [[_fmt(float(r[c])) if c in ("tuning", "max_abs_multiplier", "floquet_exponent")
+                                  else r[c] for c in cols] for r in rows], "Floquet verdicts of the 22 experiments"))
+    s.figures.append((out / "chart" / "chart.png", "max |μ| with the |μ| = 1 boundary"))
+    if amp:
+        s.figures.append((out / "chart" / "amplitude.png", "steady roll amplitude of the nonlinear model"))
+    s.numbers = {"summary": summ, "cases": {r["exp"]: float(r["max_abs_multiplier"]) for r in rows}}
+    return s
+
+
+def _mpc_section(cfg, out: Path) -> Section:
+    from .mpc.scenarios import compare_controllers, run_scenario
+
+    mode, t_final, t_engage = cfg.get("mode", "prevention"), cfg.get("t_final", 600.0), cfg.get("t_engage", 300.0)
+    compiled = cfg.get("compiled", True)
+    acts = cfg.get("compare_actuators", ["tank", "speed"])
+    exps = cfg.get("compare_exps", "resonant")
+    s = Section("mpc", "NMPC closed loops against the baselines",
+                command=f"prctl mpc-compare --actuators {','.join(acts)} --mode {mode} --t-final {t_final:g} "
+                        f"--t-engage {t_engage:g}" + ("" if exps == "resonant" else f" --exps {','.join(map(str, exps))}")
+                        + ("" if compiled else " --no-compile") + " --out DIR")
+    rows = compare_controllers(out / "mpc" / "compare", actuators=acts, exps=None if exps == "resonant" else exps,
+                               mode=mode, t_final=t_final, t_engage=t_engage, compiled=compiled)
+    cols = ["exp", "actuator", "controller", "max_roll_deg", "rms_roll_deg", "final_roll_amplitude_deg",
+            "speed_loss_m_s", "failures", "extrapolated"]
+    s.tables.append(Table(cols, [[_fmt(r.get(c)) for c in cols] for r in rows], f"{mode} mode"))
+    t = [r for r in rows if r.get("solve_median_ms") is not None]
+    if t:
+        s.tables.append(Table(["exp", "actuator", "median [ms]", "p95 [ms]"],
+                              [[r["exp"], r["actuator"], _fmt(r["solve_median_ms"]), _fmt(r["solve_p95_ms"])]
+                               for r in t], "NMPC solve times (machine-dependent)"))
+    for item in cfg.get("closed_loops", []):
+        e, a, md = item.get("exp", 1172), item.get("actuator", "tank"), item.get("mode", "prevention")
+        d = out / "mpc" / f"{e}_{a}_{md}"
+        sm = run_scenario(e, a, mode=md, t_final=item.get("t_final", 800.0), t_engage=item.get("t_engage", 400.0),
+                          out=d, compiled=compiled)
+        s.figures.append((d / "closed_loop.png", f"exp {e}, {a}, {md}: max roll {sm['max_roll_deg']:.2f}° "
+                                                 f"(uncontrolled {sm['uncontrolled_max_roll_deg']:.2f}°)"))
+    s.numbers = {"compare": [{k: r.get(k) for k in cols} for r in rows]}
+    return s
+
+
+_BUILDERS = {"model": _model_section, "validation": _validation_section, "chart": _chart_section, "mpc": _mpc_section}
+
+
+# ----------------------------------------------------------------------------------------------- rendering
+def _md_table(t: Table) -> str:
+    lines = [f"*{t.caption}*", ""] if t.caption else []
+    lines.append("| " + " | ".join(t.headers) + " |")
+    lines.append("|" + "---|" * len(t.headers))
+    lines += ["| " + " | ".join(str(c) for c in r) + " |" for r in t.rows]
+    return "\n".join(lines)
+
+
+def _html_table(t: Table) -> str:
+    head = "".join(f"<th>{html.escape(h)}</th>" for h in t.headers)
+    body = "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in r) + "</tr>" for r in t.rows)
+    cap = f"<caption>{html.escape(t.caption)}</caption>" if t.caption else ""
+    return f"<table>{cap}<thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+
+
+_CSS = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto;line-height:1.4}"
+        "table{border-collapse:collapse;margin:1em 0;font-size:0.85em}td,th{border:1px solid #bbb;padding:2px 6px}"
+        "caption{font-style:italic;text-align:left}code{background:#f3f3f3;padding:1px 4px}.err{color:#b00}"
+        "img{max-width:100%}")
+
+
+def build_report(study: str | Path | None, out: str | Path) -> dict:
+    """Build ``out/report.html`` (self-contained), ``out/report.md`` (+ ``out/figures/``), ``out/report.json``."""
+    cfg = load_study(study)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    figdir = out / "figures"
+    figdir.mkdir(exist_ok=True)
+    sections = []
+    for key in SECTIONS:
+        if key not in cfg:
+            continue
+        try:
+            sec = _BUILDERS[key](cfg[key], out / "work")
+        except Exception as exc:  # noqa: BLE001 - a failed section is reported in place
+            sec = Section(key, key, error=f"{type(exc).__name__}: {exc}\n" + traceback.format_exc(limit=3))
+        sections.append(sec)
+    meta = {"title": cfg.get("title", "prctl report"), "study": str(study) if study else "(default)",
+            "git_revision": _git_revision(), "versions": _versions()}
+    md = [f"# {meta['title']}", "", f"Study file `{meta['study']}`, git revision `{meta['git_revision']}`, "
+          + ", ".join(f"{k} {v}" for k, v in meta["versions"].items()) + ".", ""]
+    hb = [f"<h1>{html.escape(meta['title'])}</h1><p>Study file <code>{html.escape(meta['study'])}</code>, "
+          f"git revision <code>{meta['git_revision']}</code>, "
+          + html.escape(", ".join(f"{k} {v}" for k, v in meta["versions"].items())) + "</p>"]
+    for sec in sections:
+        md += [f"## {sec.title}", ""]
+        hb.append(f"<h2>{html.escape(sec.title)}</h2>")
+        if sec.error:
+            md += ["**This section failed:**", "", "```", sec.error.strip(), "```", ""]
+            hb.append(f"<pre class='err'>{html.escape(sec.error)}</pre>")
+            continue
+        md += [f"Reproduce: `{sec.command}`", ""]
+        hb.append(f"<p>Reproduce: <code>{html.escape(sec.command)}</code></p>")
+        for t in sec.text:
+            md += [t, ""]
+            hb.append(f"<p>{html.escape(t)}</p>")
+        for t in sec.tables:
+            md += [_md_table(t), ""]
+            hb.append(_html_table(t))
+        for i, (p, cap) in enumerate(sec.figures):
+            if not Path(p).exists():
+                continue
+            name = f"{sec.key}_{i}_{Path(p).name}"
+            data = Path(p).read_bytes()
+            (figdir / name).write_bytes(data)
+            md += [f"![{cap}](figures/{name})", "", f"*{cap}*", ""]
+            b64 = base64.b64encode(data).decode()
+            hb.append(f"<figure><img src='data:image/png;base64,{b64}' alt='{html.escape(cap)}'>"
+                      f"<figcaption>{html.escape(cap)}</figcaption></figure>")
+    (out / "report.md").write_text("\n".join(md) + "\n")
+    (out / "report.html").write_text(f"<!doctype html><html><head><meta charset='utf-8'><title>"
+                                     f"{html.escape(meta['title'])}</title><style>{_CSS}</style></head><body>"
+                                     + "\n".join(hb) + "</body></html>\n")
+    result = {"meta": meta, "sections": {s.key: {"error": s.error, "numbers": s.numbers} for s in sections}}
+    (out / "report.json").write_text(json.dumps(result, indent=1, default=float))
+    return result

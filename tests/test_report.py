@@ -1,0 +1,84 @@
+"""The scripted report: a reduced study rebuilt in CI, its numbers against the library's."""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from prctl.analysis.stability import floquet_cases
+from prctl.analysis.validation import run_validation
+from prctl.cli import main
+from prctl.errors import PrctlError
+from prctl.report import build_report, load_study
+
+CI_STUDY = Path(__file__).resolve().parents[1] / "reports" / "ci.toml"
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    out = tmp_path_factory.mktemp("report")
+    return out, build_report(CI_STUDY, out)
+
+
+def test_reduced_report_builds_with_all_sections(report):
+    out, res = report
+    assert set(res["sections"]) == {"model", "validation", "chart", "mpc"}
+    assert all(v["error"] is None for v in res["sections"].values())
+    html = (out / "report.html").read_text()
+    assert "data:image/png;base64," in html and "<table>" in html  # self-contained
+    md = (out / "report.md").read_text()
+    assert "Reproduce: `prctl validate" in md and "git revision" in md
+    for line in md.splitlines():
+        if line.startswith("!["):
+            assert (out / line.split("](")[1].rstrip(")")).exists()
+
+
+def test_report_numbers_are_the_library_numbers(report, model):
+    _, res = report
+    val = run_validation(model, t_final=300.0, adaptive=False)
+    rows = res["sections"]["validation"]["numbers"]["rows"]
+    for r in val.rows:
+        assert rows[str(r.exp)]["max_roll_deg"] == r.max_roll_deg
+        assert rows[str(r.exp)]["resonance"] == r.resonance
+    cases = res["sections"]["chart"]["numbers"]["cases"]
+    for c in floquet_cases(model):
+        assert cases[str(c["exp"])] == pytest.approx(c["max_abs_multiplier"], rel=1e-7)  # 8 digits in the CSV
+    assert res["sections"]["model"]["numbers"]["omega_0"] == model.roll_natural_frequency()
+
+
+def test_same_study_same_numbers(report, tmp_path):
+    _, res = report
+    again = build_report(CI_STUDY, tmp_path)
+    strip = lambda r: json.dumps({k: v for k, v in r["sections"].items() if k != "mpc"}, sort_keys=True,  # noqa: E731
+                                 default=float)
+    assert strip(again) == strip(res)
+    a = [{k: v for k, v in r.items()} for r in again["sections"]["mpc"]["numbers"]["compare"]]
+    b = res["sections"]["mpc"]["numbers"]["compare"]
+    assert a == b
+
+
+def test_failed_section_is_reported_in_place(tmp_path):
+    study = tmp_path / "s.toml"
+    study.write_text('[model]\n[chart]\nA_min = -1.0\nn_tuning = 3\nn_amp = 2\namplitude = false\n')
+    res = build_report(study, tmp_path / "out")
+    assert res["sections"]["model"]["error"] is None
+    assert "non-negative" in res["sections"]["chart"]["error"]
+    assert "This section failed" in (tmp_path / "out" / "report.md").read_text()
+    rc = main(["report", str(study), "--out", str(tmp_path / "o2")])
+    assert rc == 1
+
+
+def test_bad_study_files(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[model\n")
+    with pytest.raises(PrctlError, match="malformed"):
+        load_study(bad)
+    bad.write_text("[chart]\nn_tuning = 3\ncolour = 'red'\n")
+    with pytest.raises(PrctlError, match="unknown keys"):
+        load_study(bad)
+    bad.write_text("[plots]\n")
+    with pytest.raises(PrctlError, match="unknown section"):
+        load_study(bad)
+    rc = main(["report", str(tmp_path / "missing.toml"), "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert rc == 2 and "not found" in err and len(err.strip().splitlines()) == 1
