@@ -198,10 +198,10 @@ def _mpc_section(cfg, out: Path) -> Section:
     compiled = cfg.get("compiled", True)
     acts = cfg.get("compare_actuators", ["tank", "speed"])
     exps = cfg.get("compare_exps", "resonant")
+    exp_opt = "" if exps == "resonant" else f" --exps {','.join(map(str, exps))}"
     s = Section("mpc", "NMPC closed loops against the baselines",
                 command=f"prctl mpc-compare --actuators {','.join(acts)} --mode {mode} --t-final {t_final:g} "
-                        f"--t-engage {t_engage:g}" + ("" if exps == "resonant" else f" --exps {','.join(map(str, exps))}")
-                        + ("" if compiled else " --no-compile") + " --out DIR")
+                        f"--t-engage {t_engage:g}{exp_opt}" + ("" if compiled else " --no-compile") + " --out DIR")
     rows = compare_controllers(out / "mpc" / "compare", actuators=acts, exps=None if exps == "resonant" else exps,
                                mode=mode, t_final=t_final, t_engage=t_engage, compiled=compiled)
     cols = ["exp", "actuator", "controller", "max_roll_deg", "rms_roll_deg", "final_roll_amplitude_deg",
