@@ -179,6 +179,34 @@ def _cmd_report(args) -> int:
     return 1 if failed else 0
 
 
+def _cmd_sweep(args) -> int:
+    import tomllib
+
+    from .sweep import SweepSpec, run_sweep
+
+    try:
+        cfg = tomllib.loads(Path(args.study).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise PrctlError(f"sweep file {args.study} not found") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise PrctlError(f"malformed sweep file {args.study}: {exc}") from None
+    bad = set(cfg) - {"evaluation", "grid", "points", "fixed", "extrapolate"}
+    if bad or "evaluation" not in cfg:
+        raise PrctlError(f"sweep file {args.study}: needs 'evaluation'; unknown keys: {', '.join(sorted(bad))}")
+    spec = SweepSpec(cfg["evaluation"], grid=cfg.get("grid"), points=tuple(cfg.get("points", ())) or None,
+                     fixed=cfg.get("fixed"), extrapolate=bool(cfg.get("extrapolate", False)))
+    out = _out_dir(args.out)
+    try:
+        rows = run_sweep(spec, out, workers=args.workers, scheduler=args.scheduler, resume=not args.restart,
+                         progress=None if args.quiet else lambda k, n: _progress("sweep", k, n))
+    except KeyboardInterrupt:
+        print(f"prctl: interrupted; finished points are in {out / 'points.csv'}; rerun to resume", file=sys.stderr)
+        return 130
+    err = sum(r["status"] == "error" for r in rows)
+    print(f"sweep: {len(rows)} points, {err} failed -> {out / 'points.csv'}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="prctl", description="Parametric roll of the Holden et al. (2007) container ship.")
     sub = p.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
@@ -254,6 +282,15 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument("--t-engage", type=float, default=300.0)
     mc.add_argument("--no-compile", action="store_true")
     mc.set_defaults(func=_cmd_mpc_compare)
+
+    sw = sub.add_parser("sweep", help="run a parameter sweep (TOML file) on local processes or a dask cluster")
+    sw.add_argument("study", help="sweep file: evaluation = floquet|simulate|closed_loop, [grid] or points")
+    sw.add_argument("--out", required=True)
+    sw.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
+    sw.add_argument("--scheduler", help="dask.distributed scheduler address, or 'serial'")
+    sw.add_argument("--restart", action="store_true", help="discard finished points instead of resuming")
+    sw.add_argument("--quiet", action="store_true")
+    sw.set_defaults(func=_cmd_sweep)
 
     rp = sub.add_parser("report", help="build an HTML + Markdown report from a TOML study file")
     rp.add_argument("study", nargs="?", help="study file (default: all sections with default parameters)")
