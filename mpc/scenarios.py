@@ -61,7 +61,7 @@ _COMPARE = {"tank": ("nmpc", "lqr", "none"), "utank": ("nmpc", "lqr", "none"), "
             "heading": ("nmpc", "none"), "speed+heading": ("nmpc", "none")}
 COMPARE_COLUMNS = ("exp", "actuator", "controller", "mode", "max_roll_deg", "max_roll_after_engage_deg",
                    "rms_roll_deg", "final_roll_amplitude_deg", "speed_loss_m_s", "actuator_rms_fraction",
-                   "solve_median_ms", "solve_p95_ms", "failures", "extrapolated", "plant_status")
+                   "max_tank_angle_deg", "solve_median_ms", "solve_p95_ms", "failures", "extrapolated", "plant_status")
 
 
 def compare_controllers(out: str | Path, *, actuators=("tank", "speed"), exps=None, mode: str = "prevention",
@@ -113,12 +113,15 @@ def compare_markdown(rows) -> str:
     def f(v, fmt="{:.2f}"):
         return "" if v is None else fmt.format(v)
 
-    lines = ["| exp | actuator | controller | max roll [°] | roll after engage: max / rms [°] | speed loss [m/s] | "
-             "effort (rms/max) | solve median / p95 [ms] | failures |", "|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| exp | actuator | controller | max roll [°] | roll after engage: max / rms [°] | final amplitude [°] | "
+             "speed loss [m/s] | effort (rms) | max tank angle [°] | solve median / p95 [ms] | failures | extrapolated |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         lines.append(
             f"| {r['exp']} | {r['actuator']} | {r['controller']} | {f(r.get('max_roll_deg'))} | "
-            f"{f(r.get('max_roll_after_engage_deg'))} / {f(r.get('rms_roll_deg'))} | {f(r.get('speed_loss_m_s'))} | "
-            f"{f(r.get('actuator_rms_fraction'))} | {f(r.get('solve_median_ms'), '{:.1f}')} / "
-            f"{f(r.get('solve_p95_ms'), '{:.1f}')} | {r.get('failures', '')} |")
+            f"{f(r.get('max_roll_after_engage_deg'))} / {f(r.get('rms_roll_deg'))} | "
+            f"{f(r.get('final_roll_amplitude_deg'))} | {f(r.get('speed_loss_m_s'))} | "
+            f"{f(r.get('actuator_rms_fraction'))} | {f(r.get('max_tank_angle_deg'), '{:.1f}')} | "
+            f"{f(r.get('solve_median_ms'), '{:.1f}')} / {f(r.get('solve_p95_ms'), '{:.1f}')} | {r.get('failures', '')} | "
+            f"{'yes' if r.get('extrapolated') else 'no'} |")
     return "\n".join(lines) + "\n"
