@@ -114,7 +114,8 @@ def compare_markdown(rows) -> str:
         return "" if v is None else fmt.format(v)
 
     lines = ["| exp | actuator | controller | max roll [°] | roll after engage: max / rms [°] | final amplitude [°] | "
-             "speed loss [m/s] | effort (rms) | max tank angle [°] | solve median / p95 [ms] | failures | extrapolated |",
+             "speed loss [m/s] | effort (rms) | max tank angle [°] | solve median / p95 [ms] | failures | "
+             "extrapolated |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         lines.append(
@@ -122,6 +123,6 @@ def compare_markdown(rows) -> str:
             f"{f(r.get('max_roll_after_engage_deg'))} / {f(r.get('rms_roll_deg'))} | "
             f"{f(r.get('final_roll_amplitude_deg'))} | {f(r.get('speed_loss_m_s'))} | "
             f"{f(r.get('actuator_rms_fraction'))} | {f(r.get('max_tank_angle_deg'), '{:.1f}')} | "
-            f"{f(r.get('solve_median_ms'), '{:.1f}')} / {f(r.get('solve_p95_ms'), '{:.1f}')} | {r.get('failures', '')} | "
-            f"{'yes' if r.get('extrapolated') else 'no'} |")
+            f"{f(r.get('solve_median_ms'), '{:.1f}')} / {f(r.get('solve_p95_ms'), '{:.1f}')} | "
+            f"{r.get('failures', '')} | {'yes' if r.get('extrapolated') else 'no'} |")
     return "\n".join(lines) + "\n"
