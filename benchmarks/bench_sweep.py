@@ -2,9 +2,10 @@
 
 Run:  .venv/bin/python benchmarks/bench_sweep.py [--points 24]
 
-The same Floquet sweep (a grid over ω, U, A_w, one point per task, each worker builds its model and
-compiles once) is run three ways in the same process; the table gives points per second, with and
-without the one-off worker start-up, which is reported separately.
+The same sweep is run three ways in the same process: closed loops (LQR tank and U-tank controllers,
+600 s each) over the experiments, one point per task, so that each task is real work (≈ 0.1-0.5 s) and
+not dominated by the per-worker start-up (model build, JIT); points per second side by side, the dask
+cluster's start-up reported separately.
 """
 
 from __future__ import annotations
@@ -13,18 +14,16 @@ import argparse
 import tempfile
 import time
 
-import numpy as np
-
 from prctl.sweep import SweepSpec, run_sweep
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--points", type=int, default=48)
+    ap.add_argument("--t-final", type=float, default=600.0)
     a = ap.parse_args(argv)
-    n = a.points
-    om = np.linspace(0.4425, 0.4893, max(2, n // 8)).round(5).tolist()
-    spec = SweepSpec("floquet", grid={"omega": om, "U": [5.0, 6.0], "A_w": [1.0, 2.0, 3.0, 3.5]})
+    exps = [1172, 1173, 1174, 1175, 1176, 1177, 1178, 1179, 1180, 1181, 1182, 1183, 1184, 1185, 1186, 1187]
+    spec = SweepSpec("closed_loop", grid={"exp": exps, "actuator": ["tank", "utank"]},
+                     fixed={"controller": "lqr", "t_final": a.t_final})
     npts = len(spec.expand())
     res = []
     for label, kw in (("1 local worker", dict(workers=1)), ("2 local workers", dict(workers=2)),
@@ -44,7 +43,7 @@ def main(argv=None):
                 run_sweep(spec, d, **kw)
                 dt, t_up = time.perf_counter() - t, 0.0
         res.append((label, dt, t_up))
-    print(f"Floquet sweep of {npts} points (one task per point)")
+    print(f"closed-loop sweep of {npts} points (LQR tank/U-tank, {a.t_final:g} s each, one task per point)")
     base = res[0][1]
     for label, dt, t_up in res:
         extra = f" (+ {t_up:.1f} s cluster start)" if t_up else ""

@@ -37,8 +37,12 @@ def test_casadi_equals_numpy(model, om, U):
     a = np.array(f(om, U)).ravel()
     b, flagged = model.coefficients.evaluate(om, U)
     assert not flagged
-    # the truncated-power form sums terms that cancel (≈ 10² larger than the value): round-off ~1e-14·10²
-    np.testing.assert_allclose(a, b, rtol=1e-12, atol=0)
+    # The truncated-power form sums terms up to ~10³ times the size of the coefficient's table values, which
+    # cancel; so the round-off is ~1e-16·10³ of each coefficient's scale (its largest |value| at the 22
+    # conditions), not of its local value (some cross zero between the points).
+    d = model.data
+    scale = np.abs(np.stack([model.coefficients.evaluate(e.omega, e.U)[0] for e in d.experiments])).max(axis=0)
+    assert np.all(np.abs(a - b) <= 1e-12 * scale)
 
 
 def test_spline_is_c2_at_knots():

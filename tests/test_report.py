@@ -82,3 +82,18 @@ def test_bad_study_files(tmp_path, capsys):
     rc = main(["report", str(tmp_path / "missing.toml"), "--out", str(tmp_path / "o")])
     err = capsys.readouterr().err
     assert rc == 2 and "not found" in err and len(err.strip().splitlines()) == 1
+
+
+def test_committed_paper_report_is_current(model):
+    """reports/paper/report.json (behind the committed report.md) holds what the code computes now:
+    the validation rows and the Floquet verdicts of the 22 experiments (1e-6 relative: the committed run
+    used the JIT, a machine without a C compiler the interpreter)."""
+    f = Path(__file__).resolve().parents[1] / "reports" / "paper" / "report.json"
+    res = json.loads(f.read_text())
+    rows = res["sections"]["validation"]["numbers"]["rows"]
+    for r in run_validation(model, adaptive=False).rows:
+        assert rows[str(r.exp)]["max_roll_deg"] == pytest.approx(r.max_roll_deg, rel=1e-6)
+        assert rows[str(r.exp)]["resonance"] == r.resonance
+    cases = res["sections"]["chart"]["numbers"]["cases"]
+    for c in floquet_cases(model):
+        assert cases[str(c["exp"])] == pytest.approx(c["max_abs_multiplier"], rel=1e-6)
