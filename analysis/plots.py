@@ -28,7 +28,7 @@ def plot_time_series(res, path, *, other=None, title="") -> Path:
     c = res.condition
     fig.suptitle(f"{title}  U={c.U:.4f} m/s, ω={c.omega:.4f} rad/s, A_w={c.A_w:g} m  [{res.status}]")
     fig.tight_layout()
-    fig.savefig(path, dpi=90)
+    fig.savefig(path, dpi=70)
     plt.close(fig)
     return Path(path)
 

@@ -124,6 +124,19 @@ def _model_section(cfg, out: Path) -> Section:
                            for x in modes], f"calm-water natural modes at ω = {om} rad/s, U = {U} m/s"))
     s.tables.append(Table(["symbol", "value"], [[k, _fmt(v)] for k, v in d.restoring.items()],
                           "Table 12: body-motion restoring coefficients (reconciled labels)"))
+    from .interp import COEFFICIENT_NAMES
+
+    src = {}
+    for tab in (d.added_mass, d.damping, d.heave_wave, d.roll_wave, d.pitch_wave):
+        for c in tab.columns:
+            src[c] = f"Table {tab.table} ({'ω_e via Table 6 (ω, U)' if tab.key == 'omega_e' else 'ω'})"
+    for c in ("F3_re", "F3_im", "F5_re", "F5_im"):
+        src[c] = "Table 16 (F e^{jα}, ω_e via Table 6 (ω, U))"
+    vals = m.coefficients.as_dict(om, U)
+    s.tables.append(Table(["coefficient", "value at (ω, U)", "source"],
+                          [[n, _fmt(vals[n]), src[n]] for n in COEFFICIENT_NAMES],
+                          f"condition-dependent coefficients, interpolated at ω = {om} rad/s, U = {U} m/s "
+                          "(exact at table points; policy in data/README.md)"))
     s.numbers = {"omega_0": m.roll_natural_frequency(), "modes": {x.dof: [x.omega_n, x.zeta] for x in modes}}
     return s
 
@@ -152,10 +165,14 @@ def _validation_section(cfg, out: Path) -> Section:
     s.text.append(f"Outcome: {c['true_positive']} true positives, {c['false_positive']} false positives, "
                   f"{c['true_negative']} true negatives, {c['false_negative']} false negatives.")
     fig = vdir / "figures"
-    for name, cap in (("figure24_max_roll_vs_tuning.png", "max roll against ω_e/ω_0 (Figure 24)"),
-                      ("exp_1172.png", "exp 1172 (Figure 2)"), ("exp_1176.png", "exp 1176, a false positive")):
-        if (fig / name).exists():
-            s.figures.append((fig / name, cap))
+    paper_fig = {1172: 2, 1173: 3, 1174: 4, 1175: 5, 1176: 6, 1177: 7, 1180: 8, 1178: 9, 1181: 10, 1179: 11,
+                 1182: 12, 1183: 13, 1186: 14, 1184: 15, 1187: 16, 1185: 17, 1188: 18, 1189: 19, 1192: 20,
+                 1190: 21, 1193: 22, 1191: 23}  # the paper's figure numbers
+    if (fig / "figure24_max_roll_vs_tuning.png").exists():
+        s.figures.append((fig / "figure24_max_roll_vs_tuning.png", "max roll against ω_e/ω_0 (Figure 24)"))
+    for e, k in sorted(paper_fig.items(), key=lambda kv: kv[1]):
+        if (fig / f"exp_{e}.png").exists():
+            s.figures.append((fig / f"exp_{e}.png", f"exp {e}: heave, roll, pitch, RK4 and CVODES (Figure {k})"))
     s.numbers = {"rows": {str(x.exp): {"max_roll_deg": x.max_roll_deg, "resonance": x.resonance,
                                        "tuning": x.tuning} for x in r.rows}, "confusion": c}
     return s
