@@ -106,6 +106,11 @@ class NMPC:
             if ichi is not None:
                 J += cfg.w_chi * ((X[ichi, k] - chi_ord) / np.radians(10.0)) ** 2
         rate = np.where(np.isfinite(bounds.rate), bounds.rate * cfg.Ts, np.inf)
+        lags = []  # (state index, input index, time constant, rate bound) of the speed / heading lags
+        if iU is not None:
+            lags.append((iU, plant.input_labels.index("U_c"), plant.speed.T_U, plant.speed.a_max))
+        if ichi is not None:
+            lags.append((ichi, plant.input_labels.index("chi_c"), plant.heading.T_chi, plant.heading.r_max))
         for k in range(N):
             du = U[:, k] - (u_prev if k == 0 else U[:, k - 1])
             J += cfg.w_u * ca.sumsqr(U[:, k] / us)
@@ -115,18 +120,10 @@ class NMPC:
                 g.append(du[fin.tolist()])
                 lbg.append(-rate[fin])
                 ubg.append(rate[fin])
-            if iU is not None:
-                s = plant.speed
-                j = plant.input_labels.index("U_c")
-                g.append((U[j, k] - X[iU, k]) / s.T_U)
-                lbg.append([-s.a_max])
-                ubg.append([s.a_max])
-            if ichi is not None:
-                hd = plant.heading
-                j = plant.input_labels.index("chi_c")
-                g.append((U[j, k] - X[ichi, k]) / hd.T_chi)
-                lbg.append([-hd.r_max])
-                ubg.append([hd.r_max])
+            for i_state, j_in, T_lag, bound in lags:  # keep the first-order lag out of its saturation
+                g.append((U[j_in, k] - X[i_state, k]) / T_lag)
+                lbg.append([-bound])
+                ubg.append([bound])
         w = ca.vertcat(ca.vec(X), ca.vec(U))
         lbx_X = -np.inf * np.ones((nx, N + 1))
         ubx_X = np.inf * np.ones((nx, N + 1))

@@ -162,23 +162,21 @@ def _copy_data(tmp_path):
     return d
 
 
-def test_malformed_files_raise_data_error(tmp_path):
+@pytest.mark.parametrize(
+    "fname,old,new,match",
+    [
+        ("table14_roll_wave.csv", "-2.3800E8", "oops", "not a number"),
+        ("table10_added_mass.csv", "0.5662,", "0.5662,1,", "fields"),
+        ("table16_excitation.csv", None, None, "not found"),
+        ("table13_heave_wave.csv", "-2.3750E6", "nan", "not finite"),
+    ],
+)
+def test_malformed_files_raise_data_error(tmp_path, fname, old, new, match):
     d = _copy_data(tmp_path)
-    f = d / "table14_roll_wave.csv"
-    f.write_text(f.read_text().replace("-2.3800E8", "oops"))
-    with pytest.raises(DataError, match="not a number"):
+    f = d / fname
+    if old is None:
+        f.unlink()
+    else:
+        f.write_text(f.read_text().replace(old, new))
+    with pytest.raises(DataError, match=match):
         load_ship_data(d)
-    d2 = _copy_data(tmp_path / "b")
-    f = d2 / "table10_added_mass.csv"
-    f.write_text(f.read_text().replace("0.5662,", "0.5662,1,"))
-    with pytest.raises(DataError, match="fields"):
-        load_ship_data(d2)
-    d3 = _copy_data(tmp_path / "c")
-    (d3 / "table16_excitation.csv").unlink()
-    with pytest.raises(DataError, match="not found"):
-        load_ship_data(d3)
-    d4 = _copy_data(tmp_path / "d")
-    f = d4 / "table13_heave_wave.csv"
-    f.write_text(f.read_text().replace("-2.3750E6", "nan"))
-    with pytest.raises(DataError, match="not finite"):
-        load_ship_data(d4)
