@@ -272,6 +272,8 @@ def build_report(study: str | Path | None, out: str | Path) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     figdir = out / "figures"
     figdir.mkdir(exist_ok=True)
+    for old in figdir.glob("*.png"):  # figures of an earlier build of this report
+        old.unlink()
     sections = []
     for key in SECTIONS:
         if key not in cfg:
