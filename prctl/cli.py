@@ -293,7 +293,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw.set_defaults(func=_cmd_sweep)
 
     rp = sub.add_parser("report", help="build an HTML + Markdown report from a TOML study file")
-    rp.add_argument("study", nargs="?", help="study file (default: all sections with default parameters)")
+    rp.add_argument("study", nargs="?", help="study file (default: the paper study, reports/paper.toml)")
     rp.add_argument("--out", required=True)
     rp.set_defaults(func=_cmd_report)
 

@@ -53,10 +53,9 @@ class Section:
 
 
 def load_study(path: str | Path | None) -> dict:
-    """Read and check a study file (default: reports/paper.toml's content shipped as prctl's default)."""
-    if path is None:
-        return {"title": "prctl report", "model": {}, "validation": {}, "chart": {}, "mpc": {}}
-    p = Path(path)
+    """Read and check a study file; ``None`` = the default study (a copy of reports/paper.toml shipped
+    inside the package, so that ``prctl report --out DIR`` reproduces the paper from any install)."""
+    p = Path(__file__).with_name("paper.toml") if path is None else Path(path)
     try:
         data = tomllib.loads(p.read_text(encoding="utf-8"))
     except FileNotFoundError:
@@ -283,7 +282,7 @@ def build_report(study: str | Path | None, out: str | Path) -> dict:
         except Exception as exc:  # noqa: BLE001 - a failed section is reported in place
             sec = Section(key, key, error=f"{type(exc).__name__}: {exc}\n" + traceback.format_exc(limit=3))
         sections.append(sec)
-    meta = {"title": cfg.get("title", "prctl report"), "study": str(study) if study else "(default)",
+    meta = {"title": cfg.get("title", "prctl report"), "study": str(study) if study else "(default: paper.toml)",
             "git_revision": _git_revision(), "versions": _versions()}
     md = [f"# {meta['title']}", "", f"Study file `{meta['study']}`, git revision `{meta['git_revision']}`, "
           + ", ".join(f"{k} {v}" for k, v in meta["versions"].items()) + ".", ""]

@@ -97,3 +97,10 @@ def test_committed_paper_report_is_current(model):
     cases = res["sections"]["chart"]["numbers"]["cases"]
     for c in floquet_cases(model):
         assert cases[str(c["exp"])] == pytest.approx(c["max_abs_multiplier"], rel=1e-6)
+
+
+def test_default_study_is_the_paper_study():
+    """`prctl report` without a study file builds reports/paper.toml (a copy ships inside the package)."""
+    root = Path(__file__).resolve().parents[1]
+    assert (root / "prctl" / "paper.toml").read_text() == (root / "reports" / "paper.toml").read_text()
+    assert load_study(None) == load_study(root / "reports" / "paper.toml")
