@@ -37,6 +37,16 @@ from .actuators import HeadingActuator, IdealTank, SpeedActuator, UTank, default
 __all__ = ["ControlledShip", "KINDS"]
 
 KINDS = ("none", "tank", "utank", "speed", "heading", "speed+heading")
+_U, _CHI = ("U", "m/s"), ("chi", "rad")
+#: kind -> (extra states, inputs), each as (name, unit)
+_LAYOUT = {
+    "none": ((), (("K_u", "N m"),)),
+    "tank": ((), (("K_u", "N m"),)),
+    "utank": ((("tau", "rad"), ("tau_dot", "rad/s")), (("u_pump", "N m"),)),
+    "speed": ((_U,), (("U_c", "m/s"),)),
+    "heading": ((_CHI,), (("chi_c", "rad"),)),
+    "speed+heading": ((_U, _CHI), (("U_c", "m/s"), ("chi_c", "rad"))),
+}
 
 
 @dataclass(frozen=True)
@@ -72,30 +82,11 @@ class ControlledShip:
         self.has_U = "speed" in kind
         self.has_chi = "heading" in kind
         self.fixed_coefficients = not (self.has_U or self.has_chi)
-        extra, extra_u, inputs, iu = [], [], [], []
-        if kind == "utank":
-            extra, extra_u = ["tau", "tau_dot"], ["rad", "rad/s"]
-        if self.has_U:
-            extra.append("U")
-            extra_u.append("m/s")
-        if self.has_chi:
-            extra.append("chi")
-            extra_u.append("rad")
-        if kind in ("none", "tank"):
-            inputs, iu = ["K_u"], ["N m"]
-        elif kind == "utank":
-            inputs, iu = ["u_pump"], ["N m"]
-        else:
-            if self.has_U:
-                inputs.append("U_c")
-                iu.append("m/s")
-            if self.has_chi:
-                inputs.append("chi_c")
-                iu.append("rad")
-        self.state_labels = (*STATE_LABELS, *extra)
-        self.state_units = (*STATE_UNITS, *extra_u)
-        self.input_labels = tuple(inputs)
-        self.input_units = tuple(iu)
+        extra, inputs = _LAYOUT[kind]
+        self.state_labels = (*STATE_LABELS, *(n for n, _ in extra))
+        self.state_units = (*STATE_UNITS, *(u for _, u in extra))
+        self.input_labels = tuple(n for n, _ in inputs)
+        self.input_units = tuple(u for _, u in inputs)
         self.nx, self.nu = len(self.state_labels), len(self.input_labels)
         nc = len(COEFFICIENT_NAMES)
         self.np = nc + 2 if self.fixed_coefficients else nc + 4
