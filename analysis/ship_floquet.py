@@ -94,7 +94,7 @@ def ship_period_map(model: ShipModel, *, method: str = "rk4", n_steps: int = 96)
     return model._cache[key]
 
 
-def _newton_function(model: ShipModel, pm: PeriodMap) -> ca.Function:
+def _newton_function(pm: PeriodMap) -> ca.Function:
     """MX Function p -> (x0 orbit, M, trace integral, residual), 8 Newton steps from rest, then monodromy."""
     P = ca.MX.sym("p", pm.npar)
     T = 2 * np.pi / P[pm.npar - 1]
@@ -161,7 +161,7 @@ def ship_floquet_batch(
     pm = ship_period_map(model, method=method, n_steps=n_steps)
     key = ("newton", method, n_steps)
     if key not in model._cache:
-        model._cache[key] = _newton_function(model, pm)
+        model._cache[key] = _newton_function(pm)
     newton = model._cache[key]
     n = len(conds)
     if method == "rk4":

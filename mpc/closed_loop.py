@@ -123,14 +123,13 @@ def run_closed_loop(plant: ControlledShip, controller, cond: Condition, *, t_fin
     X, Uin, ts, sts = [x.copy()], [], [], []
     u_prev = plant.idle_input(x, cond)
     plant_status, t_event = "ok", None
-    idle_u = plant.idle_input
     for k in range(n):
         t = k * Ts
         if t >= t_engage:
             cs = controller.step(x, t, u_prev)
             u, stt, dt = np.asarray(cs.u, float), cs.status, cs.solve_time
         else:
-            u, stt, dt = idle_u(x, cond), "idle", 0.0
+            u, stt, dt = plant.idle_input(x, cond), "idle", 0.0
         Uin.append(u)
         ts.append(dt)
         sts.append(stt)
@@ -148,7 +147,6 @@ def run_closed_loop(plant: ControlledShip, controller, cond: Condition, *, t_fin
         if plant_status != "ok":
             break
     X = np.array(X)
-    extrap = False
     if plant.has_U or plant.has_chi:
         U = X[:, plant.state_labels.index("U")] if plant.has_U else np.full(len(X), cond.U)
         chi = X[:, plant.state_labels.index("chi")] if plant.has_chi else np.full(len(X), cond.chi)

@@ -111,11 +111,12 @@ class NMPC:
             lags.append((iU, plant.input_labels.index("U_c"), plant.speed.T_U, plant.speed.a_max))
         if ichi is not None:
             lags.append((ichi, plant.input_labels.index("chi_c"), plant.heading.T_chi, plant.heading.r_max))
+        fin = np.flatnonzero(np.isfinite(rate))  # inputs with a rate bound
+        du_scale = np.where(np.isfinite(rate), rate, us)
         for k in range(N):
             du = U[:, k] - (u_prev if k == 0 else U[:, k - 1])
             J += cfg.w_u * ca.sumsqr(U[:, k] / us)
-            J += cfg.w_du * ca.sumsqr(du / np.where(np.isfinite(rate), rate, us))
-            fin = np.flatnonzero(np.isfinite(rate))
+            J += cfg.w_du * ca.sumsqr(du / du_scale)
             if fin.size:
                 g.append(du[fin.tolist()])
                 lbg.append(-rate[fin])
@@ -155,17 +156,18 @@ class NMPC:
             opts["hess_lag"] = ca.Function("hess_gn", [w, P, lam_f, lam_g], [ca.triu(lam_f * Hc)],
                                            ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
         self.compiled = bool(cfg.compiled and integrators.jit_available())
-        if self.compiled:  # one C compile of the NLP's functions and derivatives (about a minute)
-            opts.update({"jit": True, "compiler": "shell",
-                         "jit_options": {"flags": ["-O1"], "verbose": False}})
+        if self.compiled:  # one C compile of the NLP's functions and derivatives (7-30 s here)
+            opts.update(integrators.jit_opts(("-O1",)))
             self.solver = integrators.in_jit_dir(lambda: ca.nlpsol("nmpc", "ipopt", nlp, opts))
         else:
             self.solver = ca.nlpsol("nmpc", "ipopt", nlp, opts)
         self.nx, self.nu, self.N = nx, nu, N
         self.bounds = bounds
-        self._w = None
-        self._lam_x = None
-        self._lam_g = None
+        self.reset()
+
+    def reset(self):
+        """Forget the warm start and the stored plan (before a new closed-loop run)."""
+        self._w = self._lam_x = self._lam_g = None
         self._plan: np.ndarray | None = None  # (nu, N) last successful plan
         self._plan_age = 0
 
@@ -221,11 +223,3 @@ class NMPC:
         self._plan = None
         return ControlStep(self.plant.idle_input(x, self.cond), "fallback_safe", dt, msg, iters)
 
-
-def _reset(self):
-    """Forget the warm start and the stored plan (before a new closed-loop run)."""
-    self._w = self._lam_x = self._lam_g = None
-    self._plan, self._plan_age = None, 0
-
-
-NMPC.reset = _reset

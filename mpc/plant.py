@@ -27,7 +27,7 @@ import casadi as ca
 import numpy as np
 
 from prctl.errors import ConditionError
-from prctl.integrators import jit_function
+from prctl.integrators import jit_function, rk4_step
 from prctl.interp import COEFFICIENT_NAMES
 from prctl.model import STATE_LABELS, STATE_UNITS, Condition, ShipModel
 from prctl.waves import G
@@ -206,14 +206,11 @@ class ControlledShip:
             n = int(round(Ts / h))
             if n < 1 or abs(n * h - Ts) > 1e-9:
                 raise ConditionError(f"the sample time Ts={Ts} s must be a whole number of RK4 steps h={h} s")
+            step = rk4_step(self.f, h)
             x, u, p = ca.SX.sym("x", self.nx), ca.SX.sym("u", self.nu), ca.SX.sym("p", self.np)
             xk = x
             for _ in range(n):
-                k1 = self.f(xk, u, p)
-                k2 = self.f(xk + h / 2 * k1, u, p)
-                k3 = self.f(xk + h / 2 * k2, u, p)
-                k4 = self.f(xk + h * k3, u, p)
-                xk = xk + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+                xk = step(xk, u, p)
             self._steps[key] = jit_function("plant_step", [x, u, p], [xk], compiled=compiled)
         return self._steps[key]
 

@@ -38,16 +38,19 @@ def _jit_dir() -> str:
     return _JIT_DIR
 
 
-def _jit_opts() -> dict:
+def jit_opts(flags: tuple[str, ...] = ("-O2",)) -> dict:
+    """CasADi options that JIT-compile a Function (or an nlpsol) with the system C compiler into the
+    process's private JIT folder, which is removed at exit."""
     return {
         "jit": True,
         "compiler": "shell",
         "jit_cleanup": False,
-        "jit_options": {"flags": ["-O2"], "verbose": False, "cleanup": False, "directory": _jit_dir() + "/"},
+        "jit_options": {"flags": list(flags), "verbose": False, "cleanup": False, "directory": _jit_dir() + "/"},
     }
 
 
-def _in_jit_dir(build):
+def in_jit_dir(build):
+    """Run ``build()`` inside the JIT's private temporary folder (where CasADi writes its C files)."""
     import os
 
     cwd = os.getcwd()
@@ -69,7 +72,7 @@ def _probe_jit() -> bool:
         return False
     x = ca.SX.sym("x")
     try:
-        f = _in_jit_dir(lambda: ca.Function("probe", [x], [2 * x], _jit_opts()))
+        f = in_jit_dir(lambda: ca.Function("probe", [x], [2 * x], jit_opts()))
         return float(f(1.5)) == 3.0
     except Exception:  # noqa: BLE001 - any compiler failure means: no JIT here
         return False
@@ -86,19 +89,11 @@ def jit_available() -> bool:
     return JIT_AVAILABLE
 
 
-def in_jit_dir(build):
-    """Run ``build()`` inside the JIT's private temporary folder (where CasADi writes its C files)."""
-    return _in_jit_dir(build)
-
-
 def jit_function(name, inputs, outputs, *, compiled: bool = True) -> ca.Function:
     """``ca.Function`` JIT-compiled when ``compiled`` and a C compiler works, else interpreted (same result).
 
     Set the environment variable ``PRCTL_NO_JIT=1`` to never compile.
     """
-    global JIT_AVAILABLE
-    if compiled and JIT_AVAILABLE is None:
-        JIT_AVAILABLE = _probe_jit()
-    if compiled and JIT_AVAILABLE:
-        return _in_jit_dir(lambda: ca.Function(name, inputs, outputs, _jit_opts()))
+    if compiled and jit_available():
+        return in_jit_dir(lambda: ca.Function(name, inputs, outputs, jit_opts()))
     return ca.Function(name, inputs, outputs)
