@@ -129,13 +129,9 @@ class _CrossInterp:
     def __call__(self, omega, U):
         return self.s_om(omega) + self.s_U(U) - self.f0
 
-    def casadi_terms(self, basis):
-        """Value as a dot product with the shared bases {grid: basis vector}."""
-        return (ca.dot(ca.DM(self.s_om.power_coefficients()), basis[("omega", tuple(self.s_om.x))])
-                + ca.dot(ca.DM(self.s_U.power_coefficients()), basis[("U", tuple(self.s_U.x))]) - self.f0)
-
-    def grids(self):
-        return [("omega", tuple(self.s_om.x)), ("U", tuple(self.s_U.x))]
+    def spline(self, arg: str) -> Spline1D | None:
+        """The spline in ``arg`` ("omega" or "U"); the coefficient is their sum minus ``f0``."""
+        return self.s_om if arg == "omega" else self.s_U
 
 
 class _OmegaInterp:
@@ -145,11 +141,10 @@ class _OmegaInterp:
     def __call__(self, omega, U):
         return self.s(omega)
 
-    def casadi_terms(self, basis):
-        return ca.dot(ca.DM(self.s.power_coefficients()), basis[("omega", tuple(self.s.x))])
+    f0 = 0.0
 
-    def grids(self):
-        return [("omega", tuple(self.s.x))]
+    def spline(self, arg: str) -> Spline1D | None:
+        return self.s if arg == "omega" else None
 
 
 class CoefficientModel:
@@ -249,33 +244,31 @@ class CoefficientModel:
         S_ω(ω) − f(ω₀, U₀) for the cross tables, the whole value for the ω tables. With
         :meth:`casadi_U_part` it splits the coefficients for a fixed wave and a varying speed."""
         om = float(np.clip(omega, self.range.omega_min, self.range.omega_max))
+        return np.array([f.spline("omega")(om) - f.f0 for f in self._interps], dtype=float)
+
+    def _part_sym(self, x, arg: str):
+        """Symbolic spline parts in ``arg`` ("omega" or "U") of every coefficient (0 where it has none);
+        one truncated-power basis per knot grid, shared by all the splines on it."""
+        basis = {}
         out = []
         for f in self._interps:
-            out.append(f.s_om(om) - f.f0 if isinstance(f, _CrossInterp) else f.s(om))
-        return np.array(out, dtype=float)
+            s = f.spline(arg)
+            if s is None:
+                out.append(0)
+                continue
+            g = tuple(s.x)
+            if g not in basis:
+                basis[g] = Spline1D.power_basis(x, s.x)
+            out.append(ca.dot(ca.DM(s.power_coefficients()), basis[g]))
+        return ca.vertcat(*out)
 
     def casadi_U_part(self, U, *, clamp: bool = True):
         """Symbolic S_U(U) for the cross tables (0 for the ω-only ones), U clamped to the table if ``clamp``."""
         r = self.range
-        u = ca.fmin(ca.fmax(U, r.U_min), r.U_max) if clamp else U
-        basis = {}
-        out = []
-        for f in self._interps:
-            if isinstance(f, _CrossInterp):
-                g = tuple(f.s_U.x)
-                if g not in basis:
-                    basis[g] = Spline1D.power_basis(u, f.s_U.x)
-                out.append(ca.dot(ca.DM(f.s_U.power_coefficients()), basis[g]))
-            else:
-                out.append(0)
-        return ca.vertcat(*out)
+        return self._part_sym(ca.fmin(ca.fmax(U, r.U_min), r.U_max) if clamp else U, "U")
 
     def casadi(self, omega, U, *, clamp: bool = True):
         """Symbolic coefficient vector at symbolic (ω, U); clamped to the table edges if ``clamp``."""
         om, u = self._clamp_sym(omega, U) if clamp else (omega, U)
-        basis = {}
-        for f in self._interps:  # one truncated-power basis per knot grid, shared by all its splines
-            for g in f.grids():
-                if g not in basis:
-                    basis[g] = Spline1D.power_basis(om if g[0] == "omega" else u, np.array(g[1]))
-        return ca.vertcat(*[f.casadi_terms(basis) for f in self._interps])
+        f0 = ca.DM([f.f0 for f in self._interps])
+        return self._part_sym(om, "omega") + self._part_sym(u, "U") - f0
