@@ -180,21 +180,9 @@ def _cmd_report(args) -> int:
 
 
 def _cmd_sweep(args) -> int:
-    import tomllib
-
     from .sweep import SweepSpec, run_sweep
 
-    try:
-        cfg = tomllib.loads(Path(args.study).read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise PrctlError(f"sweep file {args.study} not found") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise PrctlError(f"malformed sweep file {args.study}: {exc}") from None
-    bad = set(cfg) - {"evaluation", "grid", "points", "fixed", "extrapolate"}
-    if bad or "evaluation" not in cfg:
-        raise PrctlError(f"sweep file {args.study}: needs 'evaluation'; unknown keys: {', '.join(sorted(bad))}")
-    spec = SweepSpec(cfg["evaluation"], grid=cfg.get("grid"), points=tuple(cfg.get("points", ())) or None,
-                     fixed=cfg.get("fixed"), extrapolate=bool(cfg.get("extrapolate", False)))
+    spec = SweepSpec.from_toml(args.study)
     out = _out_dir(args.out)
     try:
         rows = run_sweep(spec, out, workers=args.workers, scheduler=args.scheduler, resume=not args.restart,

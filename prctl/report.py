@@ -12,7 +12,6 @@ import base64
 import html
 import json
 import subprocess
-import tomllib
 import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -20,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import PrctlError
+from .tables import read_toml
 
 __all__ = ["build_report", "load_study", "SECTIONS"]
 
@@ -55,13 +55,7 @@ class Section:
 def load_study(path: str | Path | None) -> dict:
     """Read and check a study file; ``None`` = the default study (a copy of reports/paper.toml shipped
     inside the package, so that ``prctl report --out DIR`` reproduces the paper from any install)."""
-    p = Path(__file__).with_name("paper.toml") if path is None else Path(path)
-    try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise PrctlError(f"study file {path} not found") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise PrctlError(f"malformed study file {path}: {exc}") from None
+    data = read_toml(Path(__file__).with_name("paper.toml") if path is None else path, "study file")
     for k, v in data.items():
         if k in ("title", "description"):
             continue

@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import PrctlError
+from .tables import read_toml
 
 __all__ = ["SweepSpec", "run_sweep", "evaluate_point", "EVALUATIONS", "grid_points"]
 
@@ -47,6 +48,16 @@ class SweepSpec:
     points: tuple | None = None
     fixed: dict | None = None
     extrapolate: bool = False
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> SweepSpec:
+        """A sweep file: ``evaluation``, ``[grid]`` or ``points``, optional ``[fixed]`` and ``extrapolate``."""
+        cfg = read_toml(path, "sweep file")
+        bad = set(cfg) - {"evaluation", "grid", "points", "fixed", "extrapolate"}
+        if bad or "evaluation" not in cfg:
+            raise PrctlError(f"sweep file {path}: needs 'evaluation'; unknown keys: {', '.join(sorted(bad))}")
+        return cls(cfg["evaluation"], grid=cfg.get("grid"), points=tuple(cfg.get("points", ())) or None,
+                   fixed=cfg.get("fixed"), extrapolate=bool(cfg.get("extrapolate", False)))
 
     def expand(self) -> list[dict]:
         if self.evaluation not in EVALUATIONS:

@@ -19,7 +19,7 @@ from types import MappingProxyType
 
 import numpy as np
 
-from .errors import DataError, UnknownExperimentError
+from .errors import DataError, PrctlError, UnknownExperimentError
 
 __all__ = [
     "Experiment",
@@ -152,6 +152,18 @@ def _replace(obj, **changes):
     import dataclasses
 
     return dataclasses.replace(obj, **changes)
+
+
+def read_toml(path: str | Path, what: str) -> dict:
+    """A TOML file as a dict, or :class:`PrctlError` naming the ``what`` (e.g. "study file")."""
+    import tomllib
+
+    try:
+        return tomllib.loads(Path(path).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise PrctlError(f"{what} {path} not found") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise PrctlError(f"malformed {what} {path}: {exc}") from None
 
 
 def _read_rows(text: str, name: str) -> tuple[list[str], list[list[str]]]:

@@ -88,3 +88,17 @@ def test_dask_local_cluster(serial, tmp_path):
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cl:
         rows = run_sweep(SPEC, tmp_path, scheduler=cl.scheduler_address)
     assert _vals(rows) == _vals(serial)
+
+
+def test_sweep_file_errors(tmp_path, capsys):
+    from prctl.cli import main
+
+    good = tmp_path / "ok.toml"
+    good.write_text('evaluation = "floquet"\npoints = [{exp = 1172}]\n')
+    assert SweepSpec.from_toml(good) == SweepSpec("floquet", points=({"exp": 1172},))
+    for text, needle in (("evaluation = 'floquet'\ncolour = 1\n", "unknown keys: colour"), ("[grid\n", "malformed")):
+        bad = tmp_path / "bad.toml"
+        bad.write_text(text)
+        rc = main(["sweep", str(bad), "--out", str(tmp_path / "o")])
+        err = capsys.readouterr().err
+        assert rc == 2 and needle in err and len(err.strip().splitlines()) == 1
