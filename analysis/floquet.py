@@ -38,7 +38,7 @@ class PeriodMap:
         CVODES tolerances.
 
     Calling ``pm(x0, p, T)`` returns ``(xT, M, trace_integral)`` as NumPy arrays, with x0 of size n + 1.
-    :attr:`fun` is the CasADi Function (MX-callable) for use in larger graphs.
+    :attr:`graph` is the symbolic CasADi Function for use in larger graphs; :attr:`fun` its compiled twin.
     """
 
     def __init__(self, f: ca.Function, *, method: str = "rk4", n_steps: int = 96, rtol: float = 1e-12,
@@ -82,8 +82,9 @@ class PeriodMap:
         xT = zT[:nx]
         M = ca.reshape(zT[nx : nx + n * n], n, n)
         q = zT[nx + n * n]
-        build = jit_function if method == "rk4" else (lambda name, i, o, compiled: ca.Function(name, i, o))
-        self.fun = build("period_map", [X0, P, T], [xT, M, q], compiled=compiled)
+        #: the symbolic period map, for use inside larger graphs (e.g. Newton shooting)
+        self.graph = ca.Function("period_map", [X0, P, T], [xT, M, q])
+        self.fun = jit_function("period_map", [X0, P, T], [xT, M, q], compiled=compiled and method == "rk4")
 
     def __call__(self, x0, p, T):
         xT, M, q = self.fun(x0, p, T)

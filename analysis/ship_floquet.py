@@ -89,9 +89,7 @@ def _phase_last(model: ShipModel) -> ca.Function:
 def ship_period_map(model: ShipModel, *, method: str = "rk4", n_steps: int = 96) -> PeriodMap:
     """The (cached) one-period map of the ship with its 6 × 6 monodromy."""
     key = ("period_map", method, n_steps)
-    if key not in model._cache:
-        model._cache[key] = PeriodMap(_phase_last(model), method=method, n_steps=n_steps)
-    return model._cache[key]
+    return model.functions.get(key, lambda: PeriodMap(_phase_last(model), method=method, n_steps=n_steps))
 
 
 def _newton_function(pm: PeriodMap) -> ca.Function:
@@ -103,11 +101,11 @@ def _newton_function(pm: PeriodMap) -> ca.Function:
     for j, i in enumerate(_HP):
         sel[i, j] = 1
     for _ in range(_N_NEWTON):
-        xT, M, _ = pm.fun(ca.mtimes(sel, y), P, T)
+        xT, M, _ = pm.graph(ca.mtimes(sel, y), P, T)
         G = xT[_HP] - y
         J = M[_HP, _HP] - ca.DM.eye(4)
         y = y - ca.solve(J, G)
-    xT, M, q = pm.fun(ca.mtimes(sel, y), P, T)
+    xT, M, q = pm.graph(ca.mtimes(sel, y), P, T)
     res = ca.mmax(ca.fabs(xT[_HP] - y))
     return ca.Function("newton", [P], [ca.mtimes(sel, y)[:6], M, q, res])
 
@@ -160,18 +158,18 @@ def ship_floquet_batch(
     P = np.stack([p for p, _ in params], axis=1)
     pm = ship_period_map(model, method=method, n_steps=n_steps)
     key = ("newton", method, n_steps)
-    if key not in model._cache:
-        model._cache[key] = _newton_function(pm)
-    newton = model._cache[key]
+    newton = model.functions.get(key, lambda: _newton_function(pm))
     n = len(conds)
     if method == "rk4":
         nt = threads or os.cpu_count() or 1
         fkey = ("newton_map", method, n_steps, n, nt)
-        if fkey not in model._cache:
+
+        def build():
             mapped = newton.map(n, "thread", nt) if n > 1 else newton
             Pm = ca.MX.sym("P", P.shape[0], n)
-            model._cache[fkey] = jit_function(f"newton_map_{n}", [Pm], list(mapped(Pm)))
-        X, M, q, r = model._cache[fkey](P)
+            return jit_function(f"newton_map_{n}", [Pm], list(mapped(Pm)))
+
+        X, M, q, r = model.functions.get(fkey, build)(P)
         X = np.array(X).T
         Ms = np.array(M).reshape(6, n, 6).transpose(1, 0, 2)
         qs = np.array(q).ravel()

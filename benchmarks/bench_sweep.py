@@ -14,7 +14,7 @@ import argparse
 import tempfile
 import time
 
-from prctl.sweep import SweepSpec, run_sweep
+from prctl.app.sweep import SweepSpec, run_sweep
 
 
 def main(argv=None):

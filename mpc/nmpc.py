@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from prctl import integrators
+from prctl.cache import compile_cache, jit_available
 from prctl.model import Condition
 
 from .plant import ControlledShip
@@ -155,10 +155,9 @@ class NMPC:
             Hc = ca.hessian(J, w)[0]
             opts["hess_lag"] = ca.Function("hess_gn", [w, P, lam_f, lam_g], [ca.triu(lam_f * Hc)],
                                            ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
-        self.compiled = bool(cfg.compiled and integrators.jit_available())
-        if self.compiled:  # one C compile of the NLP's functions and derivatives (7-30 s here)
-            opts.update(integrators.jit_opts(("-O1",)))
-            self.solver = integrators.in_jit_dir(lambda: ca.nlpsol("nmpc", "ipopt", nlp, opts))
+        self.compiled = bool(cfg.compiled and jit_available())
+        if self.compiled:  # the NLP's functions and derivatives from the persistent compile cache
+            self.solver = compile_cache().nlpsol("nmpc", "ipopt", nlp, opts, flags=("-O1",))
         else:
             self.solver = ca.nlpsol("nmpc", "ipopt", nlp, opts)
         self.nx, self.nu, self.N = nx, nu, N

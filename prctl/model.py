@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from .cache import FunctionCache
 from .errors import ConditionError
 from .interp import COEFFICIENT_NAMES, CoefficientModel
 from .tables import Experiment, ShipData, load_ship_data
@@ -132,7 +133,8 @@ class ShipModel:
         self.f = ca.Function("f", [x, u, p], [xdot], ["x", "u", "p"], ["xdot"])
         self.jac_x = ca.Function("jac_x", [x, u, p], [ca.jacobian(xdot, x)], ["x", "u", "p"], ["A"])
         self.jac_u = ca.Function("jac_u", [x, u, p], [ca.jacobian(xdot, u)], ["x", "u", "p"], ["B"])
-        self._cache: dict = {}
+        #: Functions built for this model (simulator batches, period maps, ...), shared by all users
+        self.functions = FunctionCache()
 
     # ------------------------------------------------------------------ symbolic pieces
     def mass_matrix(self, c) -> ca.SX:

@@ -149,23 +149,23 @@ class _RK4Batch:
 
 def _rk4_batch(model: ShipModel, h: float, n_steps: int, compiled: bool = True) -> _RK4Batch:
     key = ("rk4", float(h), n_steps, compiled)
-    if key not in model._cache:
-        model._cache[key] = _RK4Batch(model, h, n_steps, compiled)
-    return model._cache[key]
+    return model.functions.get(key, lambda: _RK4Batch(model, h, n_steps, compiled))
 
 
 def _cvodes(model: ShipModel, h: float, n_out: int, rtol: float, atol: float) -> ca.Function:
     key = ("cvodes", float(h), n_out, rtol, atol)
-    if key not in model._cache:
+
+    def build():
         x = ca.SX.sym("x", N_STATES)
         up = ca.SX.sym("up", N_INPUTS + model.f.size1_in(2))
         ode = model.f(x, up[:N_INPUTS], up[N_INPUTS:])
         grid = np.arange(1, n_out + 1) * h
-        model._cache[key] = ca.integrator(
+        return ca.integrator(
             "cv", "cvodes", {"x": x, "p": up, "ode": ode}, 0.0, grid,
             {"abstol": atol, "reltol": rtol, "max_num_steps": 100000},
         )
-    return model._cache[key]
+
+    return model.functions.get(key, build)
 
 
 def _x0(cond: Condition, x0) -> np.ndarray:

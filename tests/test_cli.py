@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from prctl.cli import main
+from prctl.app.cli import main
 
 
 def run(capsys, *argv):

@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from prctl.cli import main
+from prctl.app.cli import main
 from prctl.errors import ConditionError
 from prctl.mpc.actuators import default_utank
 from prctl.mpc.closed_loop import run_closed_loop

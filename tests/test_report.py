@@ -7,9 +7,9 @@ import pytest
 
 from prctl.analysis.stability import floquet_cases
 from prctl.analysis.validation import run_validation
-from prctl.cli import main
+from prctl.app.cli import main
+from prctl.app.report import build_report, load_study
 from prctl.errors import PrctlError
-from prctl.report import build_report, load_study
 
 CI_STUDY = Path(__file__).resolve().parents[1] / "reports" / "ci.toml"
 
@@ -102,5 +102,5 @@ def test_committed_paper_report_is_current(model):
 def test_default_study_is_the_paper_study():
     """`prctl report` without a study file builds reports/paper.toml (a copy ships inside the package)."""
     root = Path(__file__).resolve().parents[1]
-    assert (root / "prctl" / "paper.toml").read_text() == (root / "reports" / "paper.toml").read_text()
+    assert (root / "app" / "paper.toml").read_text() == (root / "reports" / "paper.toml").read_text()
     assert load_study(None) == load_study(root / "reports" / "paper.toml")

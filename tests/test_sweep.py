@@ -2,16 +2,14 @@
 
 import csv
 import json
-import os
 import signal
 import subprocess
 import sys
-import time
 
 import pytest
 
+from prctl.app.sweep import SweepSpec, run_sweep
 from prctl.errors import PrctlError
-from prctl.sweep import SweepSpec, run_sweep
 
 SPEC = SweepSpec("floquet", grid={"omega": [0.45, 0.47], "U": [5.0, 6.5], "A_w": [1.5, 3.0]})
 KEY = ("max_abs_multiplier", "exponent", "kind")
@@ -42,30 +40,40 @@ def test_failing_point_is_recorded(tmp_path):
     assert rows[0]["max_roll_deg"] > 0
 
 
+_KILL_DRIVER = """
+import sys, json, threading
+import prctl.app.sweep as sw
+real, n_ok = sw.evaluate_point, [0]
+def evaluate_point(*a, **k):
+    if n_ok[0] == {stop}:          # the third point never finishes: tell the test, then block until killed
+        print("blocked", flush=True)
+        threading.Event().wait()
+    n_ok[0] += 1
+    return real(*a, **k)
+sw.evaluate_point = evaluate_point
+sw.run_sweep(sw.SweepSpec(**json.loads(sys.argv[1])), sys.argv[2], scheduler="serial")
+"""
+
+
 def test_resume_after_kill(serial, tmp_path):
-    """A sweep process killed with SIGKILL mid-run keeps its finished points; the rerun computes only the rest."""
+    """A sweep process killed with SIGKILL mid-run keeps its finished points; the rerun computes only the rest.
+
+    Deterministic: the subprocess's third evaluation blocks and says so on stdout; the test waits for that
+    line (no clock), then kills the process while it is inside that point.
+    """
     spec = SweepSpec("floquet", grid=SPEC.grid)
     arg = json.dumps({"evaluation": spec.evaluation, "grid": spec.grid})
-    env = {**os.environ, "PRCTL_NO_JIT": "1"}  # interpreted: slow enough to be killed mid-run
-    proc = subprocess.Popen([sys.executable, "-m", "prctl.sweep", arg, str(tmp_path), "serial"], env=env,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen([sys.executable, "-c", _KILL_DRIVER.format(stop=2), arg, str(tmp_path)],
+                            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    try:
+        assert proc.stdout.readline().strip() == "blocked"
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
     path = tmp_path / "points.csv"
-    t0 = time.time()
-    n = 0
-    while time.time() - t0 < 120:
-        if path.exists():
-            with path.open() as fh:
-                n = max(0, len(fh.read().strip().splitlines()) - 1)
-            if n >= 2:
-                break
-        if proc.poll() is not None:
-            break
-        time.sleep(0.05)
-    proc.send_signal(signal.SIGKILL)
-    proc.wait()
-    assert 2 <= n < 8, n
     with path.open() as fh:
         kept = len(list(csv.DictReader(fh)))
+    assert kept == 2
     seen = []
     rows = run_sweep(spec, tmp_path, scheduler="serial", progress=lambda k, t: seen.append(k))
     assert seen == list(range(kept + 1, 9))  # only the missing points were computed
@@ -91,7 +99,7 @@ def test_dask_local_cluster(serial, tmp_path):
 
 
 def test_sweep_file_errors(tmp_path, capsys):
-    from prctl.cli import main
+    from prctl.app.cli import main
 
     good = tmp_path / "ok.toml"
     good.write_text('evaluation = "floquet"\npoints = [{exp = 1172}]\n')

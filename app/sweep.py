@@ -16,7 +16,6 @@ import csv
 import itertools
 import json
 import os
-import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -24,8 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import PrctlError
-from .tables import read_toml
+from prctl.errors import PrctlError
+from prctl.tables import read_toml
 
 __all__ = ["SweepSpec", "run_sweep", "evaluate_point", "EVALUATIONS", "grid_points"]
 
@@ -88,7 +87,7 @@ _MODEL = None
 def _model():
     global _MODEL
     if _MODEL is None:
-        from .model import ShipModel
+        from prctl.model import ShipModel
 
         _MODEL = ShipModel()
     return _MODEL
@@ -98,11 +97,11 @@ def evaluate_point(evaluation: str, params: dict, extrapolate: bool = False) -> 
     """Evaluate one point (runs in a worker). Returns the result columns plus status/error/seconds."""
     t0 = time.perf_counter()
     try:
-        from .model import Condition
+        from prctl.model import Condition
 
         m = _model()
         if evaluation == "closed_loop":
-            from .mpc.scenarios import run_scenario
+            from prctl.mpc.scenarios import run_scenario
 
             s = run_scenario(params.get("exp", 1172), params.get("actuator", "tank"),
                              mode=params.get("mode", "prevention"), controller=params.get("controller", "lqr"),
@@ -117,13 +116,13 @@ def evaluate_point(evaluation: str, params: dict, extrapolate: bool = False) -> 
                                  z0=float(params.get("z0", 0.05)), phi0=np.radians(float(params.get("phi0_deg", 0.5))))
             tuning = cond.omega_e / m.roll_natural_frequency()
             if evaluation == "floquet":
-                from .analysis.ship_floquet import ship_floquet
+                from prctl.analysis.ship_floquet import ship_floquet
 
                 f = ship_floquet(m, cond, extrapolate=extrapolate)
                 res = {"max_abs_multiplier": f.verdict.max_abs, "exponent": f.verdict.exponent,
                        "kind": f.verdict.kind, "tuning": tuning}
             else:
-                from .simulate import simulate
+                from prctl.simulate import simulate
 
                 T = float(params.get("t_final", 1000.0))
                 r = simulate(m, cond, t_final=T, extrapolate=extrapolate)
@@ -214,12 +213,3 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int | None = None, s
     finally:
         fh.close()
     return [rows[i] for i in sorted(rows)]
-
-
-def _main():  # pragma: no cover - used by the kill-and-resume test in a subprocess
-    spec = SweepSpec(**json.loads(sys.argv[1]))
-    run_sweep(spec, sys.argv[2], scheduler=sys.argv[3] if len(sys.argv) > 3 else "serial")
-
-
-if __name__ == "__main__":  # pragma: no cover
-    _main()

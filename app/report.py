@@ -18,8 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import PrctlError
-from .tables import read_toml
+from prctl.errors import PrctlError
+from prctl.tables import read_toml
 
 __all__ = ["build_report", "load_study", "SECTIONS"]
 
@@ -100,8 +100,8 @@ def _versions() -> dict:
 
 # ----------------------------------------------------------------------------------------------- sections
 def _model_section(cfg, out: Path) -> Section:
-    from .linear import natural_modes
-    from .model import ShipModel
+    from prctl.linear import natural_modes
+    from prctl.model import ShipModel
 
     m = ShipModel()
     om, U = cfg.get("omega", 0.464), cfg.get("U", 5.4806)
@@ -117,7 +117,7 @@ def _model_section(cfg, out: Path) -> Section:
                            for x in modes], f"calm-water natural modes at ω = {om} rad/s, U = {U} m/s"))
     s.tables.append(Table(["symbol", "value"], [[k, _fmt(v)] for k, v in d.restoring.items()],
                           "Table 12: body-motion restoring coefficients (reconciled labels)"))
-    from .interp import COEFFICIENT_NAMES
+    from prctl.interp import COEFFICIENT_NAMES
 
     src = {}
     for tab in (d.added_mass, d.damping, d.heave_wave, d.roll_wave, d.pitch_wave):
@@ -135,7 +135,7 @@ def _model_section(cfg, out: Path) -> Section:
 
 
 def _validation_section(cfg, out: Path) -> Section:
-    from .analysis.validation import run_validation, write_validation
+    from prctl.analysis.validation import run_validation, write_validation
 
     t_final, h = cfg.get("t_final", 1000.0), cfg.get("h", 1.0)
     adaptive = cfg.get("adaptive", True)
@@ -172,8 +172,8 @@ def _validation_section(cfg, out: Path) -> Section:
 
 
 def _chart_section(cfg, out: Path) -> Section:
-    from .analysis.charts import ChartSpec
-    from .analysis.stability import write_chart
+    from prctl.analysis.charts import ChartSpec
+    from prctl.analysis.stability import write_chart
 
     keys = ("sweep", "fixed", "tuning_min", "tuning_max", "n_tuning", "A_min", "A_max", "n_amp", "extrapolate")
     spec = ChartSpec(**{k: cfg[k] for k in keys if k in cfg})
@@ -202,7 +202,7 @@ def _chart_section(cfg, out: Path) -> Section:
 
 
 def _mpc_section(cfg, out: Path) -> Section:
-    from .mpc.scenarios import compare_controllers, run_scenario
+    from prctl.mpc.scenarios import compare_controllers, run_scenario
 
     mode, t_final, t_engage = cfg.get("mode", "prevention"), cfg.get("t_final", 600.0), cfg.get("t_engage", 300.0)
     compiled = cfg.get("compiled", True)

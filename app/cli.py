@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import PrctlError
+from prctl.errors import PrctlError
 
 __all__ = ["main"]
 
@@ -46,7 +46,7 @@ def _cmd_validate(args) -> int:
 
 
 def _condition(args, model):
-    from .model import Condition
+    from prctl.model import Condition
 
     if args.exp is not None:
         if any(v is not None for v in (args.omega, args.U, args.A_w)):
@@ -64,9 +64,8 @@ def _condition(args, model):
 
 def _cmd_simulate(args) -> int:
     from prctl.analysis.plots import plot_time_series
-
-    from .model import ShipModel
-    from .simulate import simulate
+    from prctl.model import ShipModel
+    from prctl.simulate import simulate
 
     model = ShipModel()
     cond = _condition(args, model)
@@ -91,8 +90,8 @@ def _cmd_simulate(args) -> int:
 
 
 def _cmd_modes(args) -> int:
-    from .linear import natural_modes
-    from .model import ShipModel
+    from prctl.linear import natural_modes
+    from prctl.model import ShipModel
 
     modes = natural_modes(ShipModel(), args.omega, args.U, extrapolate=args.extrapolate)
     lines = ["dof,omega_n_rad_s,period_s,zeta,omega_uncoupled_rad_s"]

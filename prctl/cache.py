@@ -1,0 +1,231 @@
+"""Persistent compile cache for CasADi Functions and NLP solvers, and the per-model Function cache.
+
+Compiling generated C code takes seconds to tens of seconds (an NMPC's NLP: 7-30 s); the same model
+always generates the same C code, so the shared object is kept in a user cache folder and reused by every
+later process. The key is a SHA-256 of
+
+* the generated C source (so any change of the model, horizon or options gives a new entry),
+* the compiler's path and ``--version`` line, the flags, and
+* CasADi's version.
+
+An entry that fails to load (truncated, corrupt, built by another ABI) is deleted and rebuilt. Nothing
+changes the process's working directory: sources and objects are written by path, a new object first
+under a unique temporary name and then renamed into place (atomic, so concurrent processes and dask
+worker threads may build the same entry safely).
+
+Environment: ``PRCTL_CACHE_DIR`` (folder; default ``platformdirs.user_cache_dir("prctl")/jit``),
+``PRCTL_NO_JIT=1`` (never compile: CasADi's virtual machine, same results, slower).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+import threading
+import uuid
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import casadi as ca
+
+__all__ = ["CompileCache", "FunctionCache", "compile_cache", "jit_available", "CacheInfo"]
+
+
+def _default_dir() -> Path:
+    env = os.environ.get("PRCTL_CACHE_DIR")
+    if env:
+        return Path(env)
+    import platformdirs
+
+    return Path(platformdirs.user_cache_dir("prctl")) / "jit"
+
+
+@dataclass(frozen=True)
+class CacheInfo:
+    """What the compile cache holds: folder, number of shared objects and their total size [bytes]."""
+
+    directory: Path
+    entries: int
+    size_bytes: int
+    compiler: str | None
+
+
+class CompileCache:
+    """A folder of compiled shared objects keyed by a hash of their C source, compiler, flags and CasADi.
+
+    Parameters
+    ----------
+    directory : path, optional
+        Where the objects live (default: ``$PRCTL_CACHE_DIR`` or the user cache folder).
+    """
+
+    def __init__(self, directory: str | Path | None = None):
+        self._dir = Path(directory) if directory is not None else None
+        self._lock = threading.Lock()
+        self._compiler: tuple[str, str] | None | bool = False  # False = not probed yet
+
+    @property
+    def directory(self) -> Path:
+        d = self._dir if self._dir is not None else _default_dir()
+        d.mkdir(parents=True, exist_ok=True)
+        return d
+
+    # ------------------------------------------------------------------ compiler
+    def compiler(self) -> tuple[str, str] | None:
+        """(path, version line) of the C compiler, or None where there is none or ``PRCTL_NO_JIT`` is set."""
+        if os.environ.get("PRCTL_NO_JIT"):
+            return None
+        if self._compiler is False:
+            cc = shutil.which("gcc") or shutil.which("cc")
+            if cc is None:
+                self._compiler = None
+            else:
+                try:
+                    v = subprocess.run([cc, "--version"], capture_output=True, text=True, timeout=30, check=True)
+                    self._compiler = (cc, v.stdout.splitlines()[0] if v.stdout else "")
+                except (OSError, subprocess.SubprocessError):
+                    self._compiler = None
+        return self._compiler
+
+    def available(self) -> bool:
+        """Whether compiled code can be built here (a C compiler works and the cache folder is writable)."""
+        if self.compiler() is None:
+            return False
+        try:
+            x = ca.SX.sym("x")
+            f = self.function(ca.Function("prctl_probe", [x], [2 * x]))
+            return float(f(1.5)) == 3.0
+        except Exception:  # noqa: BLE001 - any failure means: no compiled code here
+            return False
+
+    def key(self, source: str, flags: tuple[str, ...]) -> str:
+        cc = self.compiler()
+        h = hashlib.sha256()
+        for part in (source, repr(cc), " ".join(flags), ca.__version__):
+            h.update(part.encode())
+            h.update(b"\0")
+        return h.hexdigest()[:32]
+
+    # ------------------------------------------------------------------ building
+    def shared_object(self, name: str, source: str, flags: tuple[str, ...] = ("-O2",)) -> Path:
+        """The shared object compiled from ``source`` (built now if the cache does not hold it)."""
+        cc = self.compiler()
+        if cc is None:
+            raise RuntimeError("no C compiler (or PRCTL_NO_JIT is set)")
+        key = self.key(source, flags)
+        so = self.directory / f"{name}-{key}.so"
+        if so.exists():
+            return so
+        tmp = self.directory / f".{name}-{key}-{uuid.uuid4().hex}"
+        src = tmp.with_suffix(".c")
+        obj = tmp.with_suffix(".so")
+        try:
+            src.write_text(source)
+            subprocess.run([cc[0], "-shared", "-fPIC", *flags, str(src), "-o", str(obj), "-lm"], check=True,
+                           capture_output=True, timeout=1800)
+            os.replace(obj, so)
+        finally:
+            src.unlink(missing_ok=True)
+            obj.unlink(missing_ok=True)
+        return so
+
+    def _load(self, name: str, source: str, flags, loader):
+        for attempt in range(2):
+            so = self.shared_object(name, source, flags)
+            try:
+                return loader(str(so))
+            except RuntimeError:
+                if attempt:  # rebuilt and still unloadable: a real failure
+                    raise
+                so.unlink(missing_ok=True)  # corrupt entry: rebuild once
+        raise AssertionError("unreachable")
+
+    def function(self, f: ca.Function, flags: tuple[str, ...] = ("-O2",)) -> ca.Function:
+        """The compiled twin of ``f`` (same name, inputs and outputs; evaluation only, no derivatives)."""
+        cg = ca.CodeGenerator(f"{f.name()}.c", {"with_header": False})
+        cg.add(f)
+        return self._load(f.name(), cg.dump(), flags, lambda so: ca.external(f.name(), so))
+
+    def nlpsol(self, name: str, plugin: str, nlp: dict, opts: dict, flags: tuple[str, ...] = ("-O1",)):
+        """``ca.nlpsol`` whose NLP functions and derivatives come from a cached shared object.
+
+        The solver is first built interpreted (cheap); the functions it derived (objective, constraints,
+        their gradient, Jacobian and Hessian of the Lagrangian) are generated as C, compiled once and loaded.
+        A user-supplied ``hess_lag`` option stays as given (it is interpreted).
+        """
+        plain = ca.nlpsol(name, plugin, nlp, opts)
+        cg = ca.CodeGenerator("nlp.c", {"with_header": False})
+        cg.add(plain.oracle())
+        for fname in plain.get_function():
+            g = plain.get_function(fname)
+            if g.name() == fname:  # derived functions; a user's own (e.g. hess_lag) keeps its name
+                cg.add(g)
+        return self._load(f"nlp_{name}", cg.dump(), flags, lambda so: ca.nlpsol(name, plugin, so, opts))
+
+    # ------------------------------------------------------------------ housekeeping
+    def info(self) -> CacheInfo:
+        d = self._dir if self._dir is not None else _default_dir()
+        objs = sorted(d.glob("*.so")) if d.exists() else []
+        cc = self.compiler()
+        return CacheInfo(d, len(objs), sum(p.stat().st_size for p in objs), None if cc is None else cc[1])
+
+    def clear(self) -> int:
+        """Remove every cached object; returns how many were removed."""
+        d = self._dir if self._dir is not None else _default_dir()
+        n = 0
+        if d.exists():
+            for p in list(d.glob("*.so")) + list(d.glob(".*")):
+                if p.is_file():
+                    p.unlink(missing_ok=True)
+                    n += p.suffix == ".so"
+        return n
+
+
+_DEFAULT = CompileCache()
+_AVAILABLE: bool | None = None
+
+
+def compile_cache() -> CompileCache:
+    """The process's compile cache (folder from ``PRCTL_CACHE_DIR`` or the user cache folder)."""
+    return _DEFAULT
+
+
+def jit_available() -> bool:
+    """Whether compiled code can be used here (probed once per process; ``PRCTL_NO_JIT`` always says no)."""
+    global _AVAILABLE
+    if os.environ.get("PRCTL_NO_JIT"):
+        return False
+    if _AVAILABLE is None:
+        _AVAILABLE = _DEFAULT.available()
+    return _AVAILABLE
+
+
+class FunctionCache:
+    """Functions built for one model, keyed by what they depend on (step, horizon, method ...).
+
+    ``cache.get(key, build)`` returns the stored object or calls ``build()`` once and stores it.
+    Thread-safe; shared by the simulator, the Floquet analysis and the controllers of that model.
+    """
+
+    def __init__(self):
+        self._store: dict = {}
+        self._lock = threading.RLock()
+
+    def get(self, key, build: Callable[[], object]):
+        with self._lock:
+            if key not in self._store:
+                self._store[key] = build()
+            return self._store[key]
+
+    def __contains__(self, key) -> bool:
+        return key in self._store
+
+    def __len__(self) -> int:
+        return len(self._store)
+
+    def clear(self) -> None:
+        with self._lock:
+            self._store.clear()
