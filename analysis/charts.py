@@ -135,6 +135,45 @@ class ChartResult:
     def field(self, name: str) -> np.ndarray:
         return self.fields[name]
 
+    def to_dataset(self):
+        """The chart as an ``xarray.Dataset``: dims (A_w, tuning), coordinates with units, one variable a field."""
+        import xarray as xr
+
+        units = {"max_abs_multiplier": "1", "exponent": "1/s", "residual": "SI", "liouville_error": "1",
+                 "steady_roll_deg": "deg", "max_roll_deg": "deg"}
+        coords = {
+            "A_w": ("A_w", np.asarray(self.A_w, float), {"units": "m", "long_name": "wave amplitude"}),
+            "tuning": ("tuning", np.asarray(self.tuning, float),
+                       {"units": "1", "long_name": "encounter over natural roll frequency omega_e/omega_0"}),
+            "omega": ("tuning", np.asarray(self.omega, float), {"units": "rad/s", "long_name": "wave frequency"}),
+            "U": ("tuning", np.asarray(self.U, float), {"units": "m/s", "long_name": "ship speed"}),
+        }
+        data = {}
+        for name, v in self.fields.items():
+            a = np.asarray(v)
+            if a.dtype == bool or name == "extrapolated":
+                a = a.astype(np.int8)  # NetCDF has no bool: 1 = true
+                attrs = {"units": "1", "flag_values": "0, 1", "flag_meanings": "false true"}
+            elif a.dtype.kind in "OUS":
+                a = a.astype(str)
+                attrs = {}
+            else:
+                a = a.astype(float)
+                attrs = {"units": units.get(name, "1")}
+            data[name] = (("A_w", "tuning"), a, attrs)
+        from dataclasses import asdict
+
+        spec = {k: ("" if v is None else v) for k, v in asdict(self.spec).items()}
+        spec = {k: (int(v) if isinstance(v, bool) else v) for k, v in spec.items()}
+        return xr.Dataset(data, coords=coords, attrs={"quantity": self.quantity, "extrapolated": int(self.extrapolated),
+                                                      "table_range_omega_rad_s": "0.4425-0.4893",
+                                                      "table_range_U_m_s": "4.6555-7.6675", **spec})
+
+    def to_netcdf(self, path) -> Path:
+        """Write :meth:`to_dataset` to NetCDF-4 (h5netcdf engine)."""
+        self.to_dataset().to_netcdf(path, engine="h5netcdf")
+        return Path(path)
+
 
 _FLOQ_COLS = ["i_amp", "i_tuning", "tuning", "omega", "U", "A_w", "max_abs_multiplier", "exponent", "kind",
               "residual", "liouville_error", "status", "extrapolated"]

@@ -77,8 +77,8 @@ def write_chart(spec: ChartSpec, out: str | Path, *, model: ShipModel | None = N
                 resume: bool = True, t_final: float = 1500.0, n_steps: int = 96, progress=None) -> dict:
     """Compute and write the Floquet chart (and the nonlinear amplitude map) into ``out``.
 
-    Files: ``chart.csv`` (grid), ``chart.png``, ``boundary.csv``, ``floquet_cases.csv``,
-    ``amplitude.csv``/``amplitude.png`` (unless ``amplitude=False``), ``chart.json`` (settings and a
+    Files: ``chart.csv`` and ``chart.nc`` (grid; NetCDF with dims and units), ``chart.png``, ``boundary.csv``, ``floquet_cases.csv``,
+    ``amplitude.csv``/``amplitude.nc``/``amplitude.png`` (unless ``amplitude=False``), ``chart.json`` (settings and a
     summary); intermediate per-row results under ``out/partial`` make the run resumable.
     """
     from .plots import plot_amplitude_map, plot_stability_chart
@@ -91,6 +91,7 @@ def write_chart(spec: ChartSpec, out: str | Path, *, model: ShipModel | None = N
                          progress=(lambda k, n: progress("floquet", k, n)) if progress else None)
     _write_grid(fl, out / "chart.csv", ["max_abs_multiplier", "exponent", "kind", "residual", "liouville_error",
                                         "status", "extrapolated"])
+    fl.to_netcdf(out / "chart.nc")
     b = boundary(fl)
     with (out / "boundary.csv").open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=["tuning", "A_w", "edge"])
@@ -108,6 +109,7 @@ def write_chart(spec: ChartSpec, out: str | Path, *, model: ShipModel | None = N
         am = amplitude_map(model, spec, out=part, resume=resume, t_final=t_final,
                            progress=(lambda k, n: progress("amplitude", k, n)) if progress else None)
         _write_grid(am, out / "amplitude.csv", ["steady_roll_deg", "max_roll_deg", "status", "extrapolated"])
+        am.to_netcdf(out / "amplitude.nc")
         plot_amplitude_map(am, out / "amplitude.png", floquet=fl, cases=cases)
         lin = fl.field("max_abs_multiplier") > 1
         nonlin = am.field("steady_roll_deg") >= 5.0

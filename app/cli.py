@@ -1,21 +1,35 @@
-"""Command-line interface: ``prctl validate | simulate | modes``.
+"""Command-line interface of prctl.
 
-Each subcommand calls one library function and writes into ``--out``. Bad input ends with one readable
-line on stderr and a non-zero exit code (2 for bad input, 1 for I/O failures).
+Each subcommand parses, checks every argument (and the output folder) before any compile or computation,
+calls one library function and writes into ``--out``. Errors are one line ``prctl: error: ...`` on stderr,
+never a traceback. Exit codes: 0 ok, 1 runtime failure, 2 bad input, 3 partial (a sweep or report with
+failed points or sections; the count is in the last line).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from prctl import __version__
 from prctl.errors import PrctlError
+from prctl.linear import natural_modes
+from prctl.model import Condition, ShipModel
+from prctl.simulate import simulate
+from prctl.waves import BREAKING_STEEPNESS, HEAD_SEA_RANGE, TESTED_A_W_MAX, heading_offset, steepness
 
-__all__ = ["main"]
+from .progress import Progress
+
+__all__ = ["main", "build_parser", "EXIT_OK", "EXIT_FAILURE", "EXIT_BAD_INPUT", "EXIT_PARTIAL"]
+
+
+EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT, EXIT_PARTIAL = 0, 1, 2, 3
 
 
 class _Parser(argparse.ArgumentParser):
@@ -24,17 +38,81 @@ class _Parser(argparse.ArgumentParser):
                   if " " in self.prog else f"prctl: error: {message} (see 'prctl --help')\n")
 
 
+# ---------------------------------------------------------------------- argument types (checked at parse time)
+def _number(kind, cond, what):
+    def parse(text):
+        try:
+            v = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"invalid {kind.__name__} value: {text!r}") from None
+        if kind is float and not np.isfinite(v):
+            raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
+        if not cond(v):
+            raise argparse.ArgumentTypeError(f"must be {what}, got {text!r}")
+        return v
+
+    parse.__name__ = kind.__name__
+    return parse
+
+
+_finite = _number(float, lambda v: True, "finite")
+_pos = _number(float, lambda v: v > 0, "positive")
+_nonneg = _number(float, lambda v: v >= 0, "non-negative")
+_pos_int = _number(int, lambda v: v >= 1, "a positive integer")
+
+
+def _int_at_least(n):
+    return _number(int, lambda v: v >= n, f"an integer >= {n}")
+
+
+def _list_of(choices, what):
+    def parse(text):
+        items = [t.strip() for t in text.split(",") if t.strip()]
+        bad = [t for t in items if t not in choices]
+        if not items or bad:
+            raise argparse.ArgumentTypeError(f"unknown {what} {', '.join(bad) or repr(text)}; "
+                                              f"choose from {', '.join(choices)}")
+        return items
+
+    return parse
+
+
+def _exp_list(text):
+    try:
+        items = [int(t) for t in text.split(",") if t.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"experiment ids must be integers, got {text!r}") from None
+    if not items:
+        raise argparse.ArgumentTypeError("give at least one experiment id")
+    return items
+
+
 def _out_dir(path: str) -> Path:
+    """Create ``--out`` and check that it is writable, before any work."""
+    if path is None or not str(path).strip():
+        raise PrctlError("--out must name a directory (got an empty string)")
     p = Path(path)
     if p.exists() and not p.is_dir():
         raise PrctlError(f"--out {path} exists and is not a directory")
-    p.mkdir(parents=True, exist_ok=True)
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=p, prefix=".prctl-write-test-"):
+            pass
+    except OSError as exc:
+        raise PrctlError(f"--out {path} is not writable: {exc.strerror or exc}") from None
     return p
+
+
+def _whole_steps(name: str, T: float, h: float) -> None:
+    n = round(T / h)
+    if T <= 0 or abs(n * h - T) > 1e-9 * max(1.0, T):
+        raise PrctlError(f"{name}={T:g} s is not a positive whole number of {h:g} s steps")
 
 
 def _cmd_validate(args) -> int:
     from prctl.analysis.validation import run_validation, write_validation
 
+    _whole_steps("--t-final", args.t_final, args.h)
     out = _out_dir(args.out)
     res = run_validation(t_final=args.t_final, h=args.h, adaptive=not args.no_adaptive,
                          resonance_deg=args.resonance_deg)
@@ -42,31 +120,46 @@ def _cmd_validate(args) -> int:
     c = res.confusion
     print(f"validated 22 experiments: {c['true_positive']} TP, {c['false_positive']} FP, "
           f"{c['true_negative']} TN, {c['false_negative']} FN -> {out / 'validation.csv'}")
-    return 0
+    return EXIT_OK
+
+
+#: initial roll of a custom condition when none is given [deg]: the upright state is an equilibrium, so a run
+#: started at exactly φ0 = 0 stays upright even where it is unstable (Floquet).
+DEFAULT_PHI0_DEG = 0.5
 
 
 def _condition(args, model):
-    from prctl.model import Condition
-
+    """The run's Condition from --exp or --omega/--U/--A-w, checked against the model's validity."""
     if args.exp is not None:
         if any(v is not None for v in (args.omega, args.U, args.A_w)):
             raise PrctlError("give either --exp or --omega/--U/--A-w, not both")
         c = model.condition(args.exp)
         z0 = c.z0 if args.z0 is None else args.z0
         phi0 = c.phi0 if args.phi0_deg is None else np.radians(args.phi0_deg)
-        return Condition(c.omega, c.U, c.A_w, np.radians(args.chi_deg), z0, phi0, label=c.label)
-    missing = [n for n, v in (("--omega", args.omega), ("--U", args.U), ("--A-w", args.A_w)) if v is None]
-    if missing:
-        raise PrctlError(f"give --exp ID, or all of --omega, --U, --A-w (missing {', '.join(missing)})")
-    return Condition(args.omega, args.U, args.A_w, np.radians(args.chi_deg), args.z0 or 0.0,
-                     np.radians(args.phi0_deg or 0.0), label="custom")
+        cond = Condition(c.omega, c.U, c.A_w, np.radians(args.chi_deg), z0, phi0, label=c.label)
+    else:
+        missing = [n for n, v in (("--omega", args.omega), ("--U", args.U), ("--A-w", args.A_w)) if v is None]
+        if missing:
+            raise PrctlError(f"give --exp ID, or all of --omega, --U, --A-w (missing {', '.join(missing)})")
+        phi0_deg = DEFAULT_PHI0_DEG if args.phi0_deg is None else args.phi0_deg
+        cond = Condition(args.omega, args.U, args.A_w, np.radians(args.chi_deg), args.z0 or 0.0,
+                         np.radians(phi0_deg), label="custom")
+    off = heading_offset(cond.chi)
+    if off > HEAD_SEA_RANGE + 1e-12 and not args.extrapolate:
+        raise PrctlError(f"--chi-deg {args.chi_deg:g} is {np.degrees(off):.1f} deg off head seas; the model is for "
+                         f"head seas (within {np.degrees(HEAD_SEA_RANGE):.0f} deg of 180); --extrapolate to run anyway")
+    st = float(steepness(cond.A_w, cond.omega))
+    if st > BREAKING_STEEPNESS:
+        raise PrctlError(f"--A-w {cond.A_w:g} m at omega {cond.omega:g} rad/s is a wave of steepness H/lambda = "
+                         f"{st:.3f} > {BREAKING_STEEPNESS} (it breaks): outside any wave model")
+    model.coefficients.check(cond.omega, cond.U, extrapolate=args.extrapolate)
+    return cond
 
 
 def _cmd_simulate(args) -> int:
     from prctl.analysis.plots import plot_time_series
-    from prctl.model import ShipModel
-    from prctl.simulate import simulate
 
+    _whole_steps("--t-final", args.t_final, args.h)
     model = ShipModel()
     cond = _condition(args, model)
     out = _out_dir(args.out)
@@ -74,41 +167,54 @@ def _cmd_simulate(args) -> int:
                    extrapolate=args.extrapolate, capsize_deg=args.capsize_deg)
     res.to_csv(out / "simulation.csv")
     plot_time_series(res, out / "simulation.png", title=f"{cond.label}")
+    notes = []
+    if cond.phi0 == 0.0:
+        notes.append("phi0 = 0: the upright state is an equilibrium of the model; roll stays 0 whether or not it "
+                     "is stable (give --phi0-deg to test stability)")
+    if args.exp is None and args.phi0_deg is None:
+        notes.append(f"phi0 not given: started at the default {DEFAULT_PHI0_DEG} deg")
+    if cond.A_w > TESTED_A_W_MAX:
+        notes.append(f"A_w = {cond.A_w:g} m is above the tank tests' largest amplitude ({TESTED_A_W_MAX} m)")
+    off = heading_offset(cond.chi)
     summary = {
-        "condition": {"omega": cond.omega, "U": cond.U, "A_w": cond.A_w, "chi_deg": float(np.degrees(cond.chi)),
-                      "omega_e": cond.omega_e, "z0": cond.z0, "phi0_deg": float(np.degrees(cond.phi0))},
+        "experiment": int(cond.label) if cond.label.isdigit() else None,
+        "condition": {"omega_rad_s": cond.omega, "U_m_s": cond.U, "A_w_m": cond.A_w,
+                      "chi_deg": float(np.degrees(cond.chi)), "omega_e_rad_s": cond.omega_e, "z0_m": cond.z0,
+                      "phi0_deg": float(np.degrees(cond.phi0))},
         "tuning": cond.omega_e / model.roll_natural_frequency(cond.omega, cond.U),
-        "method": res.method, "status": res.status, "message": res.message, "t_event": res.t_event,
-        "extrapolated": res.extrapolated,
+        "method": res.method, "status": res.status, "message": res.message, "t_event_s": res.t_event,
+        "extrapolated": bool(res.extrapolated),
+        "heading_offset_deg": float(np.degrees(off)), "heading_extrapolated": bool(off > HEAD_SEA_RANGE + 1e-12),
+        "amplitude_beyond_tests": bool(cond.A_w > TESTED_A_W_MAX),
         "max_roll_deg": float(np.degrees(res.max_abs("phi"))), "max_heave_m": res.max_abs("z"),
-        "max_pitch_deg": float(np.degrees(res.max_abs("theta"))),
+        "max_pitch_deg": float(np.degrees(res.max_abs("theta"))), "notes": notes,
     }
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     flag = " (coefficients EXTRAPOLATED, clamped to the table edge)" if res.extrapolated else ""
     print(f"{res.status}: max roll {summary['max_roll_deg']:.2f} deg, {res.message}{flag} -> {out}")
-    return 0
+    for n in notes:
+        print(f"note: {n}")
+    return EXIT_OK
 
 
 def _cmd_modes(args) -> int:
-    from prctl.linear import natural_modes
-    from prctl.model import ShipModel
-
-    modes = natural_modes(ShipModel(), args.omega, args.U, extrapolate=args.extrapolate)
+    model = ShipModel()
+    model.coefficients.check(args.omega, args.U, extrapolate=args.extrapolate)
+    out = _out_dir(args.out) if args.out is not None else None
+    modes = natural_modes(model, args.omega, args.U, extrapolate=args.extrapolate)
     lines = ["dof,omega_n_rad_s,period_s,zeta,omega_uncoupled_rad_s"]
     print(f"calm-water natural modes (coefficients at omega={args.omega} rad/s, U={args.U} m/s):")
     for m in modes:
         print(f"  {m.dof:5s}  omega_n = {m.omega_n:.4f} rad/s  T = {m.period:6.2f} s  zeta = {m.zeta:.4f}"
               f"  (uncoupled {m.omega_uncoupled:.4f} rad/s)")
         lines.append(f"{m.dof},{m.omega_n:.6g},{m.period:.6g},{m.zeta:.6g},{m.omega_uncoupled:.6g}")
-    if args.out:
-        (_out_dir(args.out) / "modes.csv").write_text("\n".join(lines) + "\n")
-    return 0
+    if out is not None:
+        (out / "modes.csv").write_text("\n".join(lines) + "\n")
+    return EXIT_OK
 
 
-def _progress(stage: str, k: int, n: int) -> None:
-    if k != n and k % max(1, n // 10):
-        return
-    print(f"\r[{stage}] {k}/{n} rows", end="\n" if k == n else "", file=sys.stderr, flush=True)
+def _progress(args, stage):
+    return None if getattr(args, "quiet", False) else Progress(stage)
 
 
 def _cmd_chart(args) -> int:
@@ -118,10 +224,14 @@ def _cmd_chart(args) -> int:
     spec = ChartSpec(sweep=args.sweep, fixed=args.fixed, tuning_min=args.tuning_min, tuning_max=args.tuning_max,
                      n_tuning=args.n_tuning, A_min=args.A_min, A_max=args.A_max, n_amp=args.n_amp,
                      extrapolate=args.extrapolate)
+    spec.resolved(ShipModel())  # all checks before any work
+    _whole_steps("--t-final", args.t_final, 1.0)
     out = _out_dir(args.out)
+    prog = _progress(args, "chart")
     try:
         s = write_chart(spec, out, amplitude=not args.no_amplitude, resume=not args.restart, t_final=args.t_final,
-                        n_steps=args.n_steps, progress=None if args.quiet else _progress)
+                        n_steps=args.n_steps, progress=None if prog is None else (lambda st, k, n: prog.stage_of(
+                            st)(k, n)))
     except KeyboardInterrupt:
         print(f"prctl: interrupted; finished rows are kept in {out / 'partial'}; rerun the same command to resume",
               file=sys.stderr)
@@ -129,120 +239,184 @@ def _cmd_chart(args) -> int:
     flag = " (coefficients EXTRAPOLATED)" if s["extrapolated"] else ""
     print(f"chart: {s['n_unstable']}/{s['n_points']} grid points unstable, lowest onset A_w = "
           f"{s['min_onset_A_w']}{flag} -> {out}")
-    return 0
+    return EXIT_OK
 
 
 def _cmd_stability(args) -> int:
     from prctl.analysis.stability import floquet_cases, write_floquet_cases
 
+    out = _out_dir(args.out)
     rows = floquet_cases(n_steps=args.n_steps)
-    p = write_floquet_cases(rows, _out_dir(args.out))
+    p = write_floquet_cases(rows, out)
     agree = sum(r["unstable"] == r["experimental_resonance"] for r in rows)
     print(f"Floquet verdict agrees with the tank in {agree}/22 experiments -> {p}")
-    return 0
+    return EXIT_OK
+
+
+def _mpc_checks(args, actuators, model):
+    """Everything an mpc run needs, checked before any build: durations against the controller's sample
+    time, engagement time in recovery mode only, the experiments."""
+    from prctl.mpc.nmpc import NMPCConfig
+
+    if args.mode == "prevention" and args.t_engage is not None:
+        raise PrctlError("--t-engage applies to --mode recovery only (prevention acts from t = 0)")
+    t_engage = (args.t_final / 2 if args.t_engage is None else args.t_engage) if args.mode == "recovery" else 0.0
+    for a in actuators:
+        Ts = NMPCConfig.for_kind(a).Ts
+        _whole_steps(f"--t-final (actuator {a}, sample time {Ts:g} s)", args.t_final, Ts)
+        if args.mode == "recovery":
+            if not 0 < t_engage < args.t_final:
+                raise PrctlError(f"--t-engage {t_engage:g} s must lie inside (0, --t-final {args.t_final:g}) s")
+            _whole_steps(f"--t-engage (actuator {a}, sample time {Ts:g} s)", t_engage, Ts)
+    return t_engage
 
 
 def _cmd_mpc(args) -> int:
     from prctl.mpc.scenarios import run_scenario
 
+    model = ShipModel()
+    model.condition(args.exp)
+    t_engage = _mpc_checks(args, [args.actuator], model)
     out = _out_dir(args.out)
     s = run_scenario(args.exp, args.actuator, mode=args.mode, controller=args.controller, t_final=args.t_final,
-                     t_engage=args.t_engage, out=out, compiled=not args.no_compile)
+                     t_engage=t_engage, out=out, compiled=not args.no_compile, model=model,
+                     progress=_progress(args, "mpc"))
     st = s.get("solve_time_ms", {})
     flag = " (coefficients EXTRAPOLATED: speed outside the tables)" if s["extrapolated"] else ""
     print(f"{s['controller']} {s['actuator']} {s['mode']}: max roll {s['max_roll_deg']:.2f} deg "
           f"(uncontrolled {s['uncontrolled_max_roll_deg']:.2f}), "
           f"final amplitude {s['final_roll_amplitude_deg']:.2f} deg,"
           f" failures {s['failures']}" + (f", solve median {st['median']:.1f} ms" if st else "") + f"{flag} -> {out}")
-    return 0
+    return EXIT_OK
 
 
 def _cmd_mpc_compare(args) -> int:
     from prctl.mpc.scenarios import compare_controllers
 
+    model = ShipModel()
+    for e in args.exps or ():
+        model.condition(e)
+    t_engage = _mpc_checks(args, args.actuators, model)
     out = _out_dir(args.out)
-    exps = [int(e) for e in args.exps.split(",")] if args.exps else None
-    rows = compare_controllers(out, actuators=args.actuators.split(","), exps=exps, mode=args.mode,
-                               t_final=args.t_final, t_engage=args.t_engage, compiled=not args.no_compile)
-    print(f"{len(rows)} closed loops -> {out / 'compare.md'}")
-    return 0
+    rows = compare_controllers(out, actuators=args.actuators, exps=args.exps, mode=args.mode,
+                               t_final=args.t_final, t_engage=t_engage, compiled=not args.no_compile, model=model,
+                               progress=_progress(args, "mpc-compare"))
+    bad = [r for r in rows if r.get("plant_status") not in ("ok",)]
+    print(f"{len(rows)} closed loops ({len(bad)} capsized) -> {out / 'compare.md'}")
+    return EXIT_OK
 
 
 def _cmd_report(args) -> int:
-    from .report import build_report
+    from .report import build_report, load_study
 
-    res = build_report(args.study, _out_dir(args.out))
+    load_study(args.study)  # a bad study file is an error before any work
+    out = _out_dir(args.out)
+    res = build_report(args.study, out, progress=_progress(args, "report"))
     failed = [k for k, v in res["sections"].items() if v["error"]]
-    print(f"report with {len(res['sections'])} sections" + (f" ({', '.join(failed)} FAILED, see the report)"
+    n = len(res["sections"])
+    print(f"report with {n} sections" + (f" ({', '.join(failed)} FAILED, see the report)"
           if failed else "") + f" -> {Path(args.out) / 'report.html'}")
-    return 1 if failed else 0
+    print(f"sections: {n - len(failed)} ok, {len(failed)} failed")
+    return EXIT_OK if not failed else (EXIT_FAILURE if len(failed) == n else EXIT_PARTIAL)
+
+
+_SCHEDULER = re.compile(r"^(tcp|tls|inproc|ucx|ws|wss)://[^\s:/]+(:\d+)?/?$|^[A-Za-z0-9.\-]+:\d+$")
 
 
 def _cmd_sweep(args) -> int:
     from .sweep import SweepSpec, run_sweep
 
+    if args.scheduler is not None and args.scheduler != "serial" and not _SCHEDULER.match(args.scheduler):
+        raise PrctlError(f"--scheduler {args.scheduler!r} is not 'serial' or a dask scheduler address "
+                         "such as tcp://HOST:8786")
+    if args.scheduler is not None and args.workers is not None:
+        raise PrctlError("give --workers (local processes) or --scheduler, not both")
     spec = SweepSpec.from_toml(args.study)
+    if args.extrapolate:
+        from dataclasses import replace
+
+        spec = replace(spec, extrapolate=True)
+    spec.validate()
     out = _out_dir(args.out)
     try:
         rows = run_sweep(spec, out, workers=args.workers, scheduler=args.scheduler, resume=not args.restart,
-                         progress=None if args.quiet else lambda k, n: _progress("sweep", k, n))
+                         progress=_progress(args, "sweep"))
     except KeyboardInterrupt:
         print(f"prctl: interrupted; finished points are in {out / 'points.csv'}; rerun to resume", file=sys.stderr)
         return 130
     err = sum(r["status"] == "error" for r in rows)
     print(f"sweep: {len(rows)} points, {err} failed -> {out / 'points.csv'}")
-    return 0
+    return EXIT_OK if err == 0 else (EXIT_FAILURE if err == len(rows) else EXIT_PARTIAL)
+
+
+def _cmd_cache(args) -> int:
+    from prctl.cache import compile_cache
+
+    c = compile_cache()
+    if args.action == "clear":
+        n = c.clear()
+        print(f"removed {n} compiled objects from {c.info().directory}")
+        return EXIT_OK
+    i = c.info()
+    print(f"compile cache: {i.directory}\n  {i.entries} compiled objects, {i.size_bytes / 1e6:.1f} MB\n"
+          f"  compiler: {i.compiler or 'none (interpreted CasADi VM; PRCTL_NO_JIT or no C compiler)'}")
+    return EXIT_OK
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="prctl", description="Parametric roll of the Holden et al. (2007) container ship.")
+    p = _Parser(prog="prctl", description="Parametric roll of the Holden et al. (2007) container ship.",
+                epilog="exit codes: 0 ok, 1 runtime failure, 2 bad input, 3 partial (some points/sections failed)")
+    p.add_argument("--version", action="version", version=f"prctl {__version__}")
     sub = p.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
 
     v = sub.add_parser("validate", help="run the 22 ballistic experiments and write tables and figures")
     v.add_argument("--out", required=True, help="output directory")
-    v.add_argument("--t-final", type=float, default=1000.0, help="duration [s] (default 1000)")
-    v.add_argument("--h", type=float, default=1.0, help="RK4 step [s] (default 1, as the paper)")
+    v.add_argument("--t-final", type=_pos, default=1000.0, help="duration [s] (default 1000)")
+    v.add_argument("--h", type=_pos, default=1.0, help="RK4 step [s] (default 1, as the paper)")
     v.add_argument("--no-adaptive", action="store_true", help="skip the CVODES comparison")
     v.add_argument("--no-figures", action="store_true", help="write tables only")
-    v.add_argument("--resonance-deg", type=float, default=5.0, help="resonance threshold [deg] (default 5)")
+    v.add_argument("--resonance-deg", type=_pos, default=5.0, help="resonance threshold [deg] (default 5)")
     v.set_defaults(func=_cmd_validate)
 
     s = sub.add_parser("simulate", help="simulate one condition (an experiment or U, omega, A_w)")
     s.add_argument("--out", required=True, help="output directory")
     s.add_argument("--exp", help="experiment id of Table 6 (e.g. 1172)")
-    s.add_argument("--omega", type=float, help="wave frequency [rad/s]")
-    s.add_argument("--U", type=float, help="ship speed [m/s]")
-    s.add_argument("--A-w", dest="A_w", type=float, help="wave amplitude [m]")
-    s.add_argument("--chi-deg", type=float, default=180.0, help="wave heading [deg] (180 = head seas)")
-    s.add_argument("--z0", type=float, help="initial heave [m]")
-    s.add_argument("--phi0-deg", type=float, help="initial roll [deg]")
-    s.add_argument("--t-final", type=float, default=1000.0, help="duration [s]")
-    s.add_argument("--h", type=float, default=1.0, help="RK4 step / output interval [s]")
+    s.add_argument("--omega", type=_finite, help="wave frequency [rad/s]")
+    s.add_argument("--U", type=_finite, help="ship speed [m/s]")
+    s.add_argument("--A-w", dest="A_w", type=_finite, help="wave amplitude [m]")
+    s.add_argument("--chi-deg", type=_finite, default=180.0,
+                   help="wave heading [deg] (180 = head seas; the model covers 150-210, wider with --extrapolate)")
+    s.add_argument("--z0", type=_finite, help="initial heave [m]")
+    s.add_argument("--phi0-deg", type=_finite,
+                   help=f"initial roll [deg] (default: the experiment's, or {DEFAULT_PHI0_DEG} for a custom condition)")
+    s.add_argument("--t-final", type=_pos, default=1000.0, help="duration [s]")
+    s.add_argument("--h", type=_pos, default=1.0, help="RK4 step / output interval [s]")
     s.add_argument("--method", choices=["rk4", "cvodes"], default="rk4")
-    s.add_argument("--capsize-deg", type=float, default=60.0, help="roll angle that ends the run [deg]")
+    s.add_argument("--capsize-deg", type=_pos, default=60.0, help="roll angle that ends the run [deg]")
     s.add_argument("--extrapolate", action="store_true",
-                   help="allow conditions outside the tables (coefficients clamped to the edge, flagged)")
+                   help="allow conditions outside the tables or off head seas (coefficients clamped, flagged)")
     s.set_defaults(func=_cmd_simulate)
 
     m = sub.add_parser("modes", help="print calm-water heave, roll, pitch natural frequencies and damping")
-    m.add_argument("--omega", type=float, default=0.4640, help="wave frequency for the coefficients [rad/s]")
-    m.add_argument("--U", type=float, default=5.4806, help="speed for the coefficients [m/s]")
+    m.add_argument("--omega", type=_pos, default=0.4640, help="wave frequency for the coefficients [rad/s]")
+    m.add_argument("--U", type=_nonneg, default=5.4806, help="speed for the coefficients [m/s]")
     m.add_argument("--extrapolate", action="store_true")
     m.add_argument("--out", help="optional output directory for modes.csv")
     m.set_defaults(func=_cmd_modes)
+
     c = sub.add_parser("chart", help="Floquet stability chart over (omega_e/omega_0, A_w) and the nonlinear map")
     c.add_argument("--out", required=True, help="output directory (finished rows are kept for --resume)")
     c.add_argument("--sweep", choices=["U", "omega"], default="U",
                    help="vary the tuning by speed at fixed omega (U, default) or by wave frequency at fixed U")
-    c.add_argument("--fixed", type=float, help="the fixed omega [rad/s] (sweep U) or U [m/s] (sweep omega)")
-    c.add_argument("--tuning-min", type=float, help="lowest omega_e/omega_0 (default: table range)")
-    c.add_argument("--tuning-max", type=float, help="highest omega_e/omega_0 (default: table range)")
-    c.add_argument("--n-tuning", type=int, default=100)
-    c.add_argument("--A-min", dest="A_min", type=float, default=0.0, help="lowest wave amplitude [m]")
-    c.add_argument("--A-max", dest="A_max", type=float, default=4.0, help="highest wave amplitude [m]")
-    c.add_argument("--n-amp", type=int, default=60)
-    c.add_argument("--n-steps", type=int, default=96, help="RK4 steps per encounter period (Floquet)")
-    c.add_argument("--t-final", type=float, default=1500.0, help="duration of the nonlinear runs [s]")
+    c.add_argument("--fixed", type=_finite, help="the fixed omega [rad/s] (sweep U) or U [m/s] (sweep omega)")
+    c.add_argument("--tuning-min", type=_pos, help="lowest omega_e/omega_0 (default: table range)")
+    c.add_argument("--tuning-max", type=_pos, help="highest omega_e/omega_0 (default: table range)")
+    c.add_argument("--n-tuning", type=_int_at_least(2), default=100)
+    c.add_argument("--A-min", dest="A_min", type=_finite, default=0.0, help="lowest wave amplitude [m]")
+    c.add_argument("--A-max", dest="A_max", type=_finite, default=4.0, help="highest wave amplitude [m]")
+    c.add_argument("--n-amp", type=_pos_int, default=60)
+    c.add_argument("--n-steps", type=_int_at_least(4), default=96, help="RK4 steps per encounter period (Floquet)")
+    c.add_argument("--t-final", type=_pos, default=1500.0, help="duration of the nonlinear runs [s]")
     c.add_argument("--no-amplitude", action="store_true", help="skip the nonlinear amplitude map")
     c.add_argument("--restart", action="store_true", help="discard finished rows instead of resuming")
     c.add_argument("--extrapolate", action="store_true", help="allow clamped coefficients outside the tables")
@@ -255,26 +429,31 @@ def build_parser() -> argparse.ArgumentParser:
     mp.add_argument("--actuator", required=True, choices=["tank", "utank", "speed", "heading", "speed+heading"])
     mp.add_argument("--mode", choices=["prevention", "recovery"], default="prevention")
     mp.add_argument("--controller", choices=["nmpc", "lqr", "rule", "none"], default="nmpc")
-    mp.add_argument("--t-final", type=float, default=800.0, help="duration [s]")
-    mp.add_argument("--t-engage", type=float, default=400.0, help="recovery mode: controller switched on [s]")
-    mp.add_argument("--no-compile", action="store_true", help="do not JIT-compile the NLP (slower solves)")
+    mp.add_argument("--t-final", type=_pos, default=800.0, help="duration [s]")
+    mp.add_argument("--t-engage", type=_pos, help="recovery mode: controller switched on [s] (default t_final/2)")
+    mp.add_argument("--no-compile", action="store_true", help="do not compile the NLP (slower solves)")
+    mp.add_argument("--quiet", action="store_true", help="no progress on stderr")
     mp.set_defaults(func=_cmd_mpc)
 
     mc = sub.add_parser("mpc-compare", help="NMPC against baselines over the resonant experiments")
     mc.add_argument("--out", required=True)
-    mc.add_argument("--actuators", default="tank,speed", help="comma-separated actuators")
-    mc.add_argument("--exps", help="comma-separated experiment ids (default: the 13 resonant in the tank)")
+    mc.add_argument("--actuators", type=_list_of(("tank", "utank", "speed", "heading", "speed+heading"),
+                                                 "actuator"), default=["tank", "speed"],
+                    help="comma-separated actuators")
+    mc.add_argument("--exps", type=_exp_list, help="comma-separated experiment ids (default: the 13 resonant)")
     mc.add_argument("--mode", choices=["prevention", "recovery"], default="prevention")
-    mc.add_argument("--t-final", type=float, default=600.0)
-    mc.add_argument("--t-engage", type=float, default=300.0)
+    mc.add_argument("--t-final", type=_pos, default=600.0)
+    mc.add_argument("--t-engage", type=_pos, help="recovery mode: controller switched on [s] (default t_final/2)")
     mc.add_argument("--no-compile", action="store_true")
+    mc.add_argument("--quiet", action="store_true", help="no progress on stderr")
     mc.set_defaults(func=_cmd_mpc_compare)
 
     sw = sub.add_parser("sweep", help="run a parameter sweep (TOML file) on local processes or a dask cluster")
     sw.add_argument("study", help="sweep file: evaluation = floquet|simulate|closed_loop, [grid] or points")
     sw.add_argument("--out", required=True)
-    sw.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
-    sw.add_argument("--scheduler", help="dask.distributed scheduler address, or 'serial'")
+    sw.add_argument("--workers", type=_pos_int, help="local worker processes (default: all cores)")
+    sw.add_argument("--scheduler", help="dask.distributed scheduler address (tcp://HOST:PORT), or 'serial'")
+    sw.add_argument("--extrapolate", action="store_true", help="allow clamped coefficients outside the tables")
     sw.add_argument("--restart", action="store_true", help="discard finished points instead of resuming")
     sw.add_argument("--quiet", action="store_true")
     sw.set_defaults(func=_cmd_sweep)
@@ -282,12 +461,17 @@ def build_parser() -> argparse.ArgumentParser:
     rp = sub.add_parser("report", help="build an HTML + Markdown report from a TOML study file")
     rp.add_argument("study", nargs="?", help="study file (default: the paper study, reports/paper.toml)")
     rp.add_argument("--out", required=True)
+    rp.add_argument("--quiet", action="store_true", help="no progress on stderr")
     rp.set_defaults(func=_cmd_report)
 
     st = sub.add_parser("stability", help="Floquet verdicts for the 22 experiments (floquet_cases.csv)")
     st.add_argument("--out", required=True)
-    st.add_argument("--n-steps", type=int, default=96, help="RK4 steps per encounter period")
+    st.add_argument("--n-steps", type=_int_at_least(4), default=96, help="RK4 steps per encounter period")
     st.set_defaults(func=_cmd_stability)
+
+    ca_ = sub.add_parser("cache", help="the persistent compile cache: info or clear")
+    ca_.add_argument("action", choices=["info", "clear"])
+    ca_.set_defaults(func=_cmd_cache)
     return p
 
 
@@ -298,13 +482,17 @@ def main(argv: list[str] | None = None) -> int:
         return args.func(args)
     except PrctlError as exc:
         print(f"prctl: error: {exc}", file=sys.stderr)
-        return 2
+        return EXIT_BAD_INPUT
     except OSError as exc:
         print(f"prctl: error: {exc.strerror or exc} ({exc.filename or ''})", file=sys.stderr)
-        return 1
+        return EXIT_FAILURE
     except KeyboardInterrupt:
         print("prctl: interrupted", file=sys.stderr)
         return 130
+    except Exception as exc:  # noqa: BLE001 - a runtime failure is one line, never a traceback
+        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+        print(f"prctl: error: runtime failure: {type(exc).__name__}: {msg[:300]}", file=sys.stderr)
+        return EXIT_FAILURE
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -258,7 +258,7 @@ _CSS = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto;line-heigh
         "img{max-width:100%}")
 
 
-def build_report(study: str | Path | None, out: str | Path) -> dict:
+def build_report(study: str | Path | None, out: str | Path, *, progress=None) -> dict:
     """Build ``out/report.html`` (self-contained), ``out/report.md`` (+ ``out/figures/``), ``out/report.json``."""
     cfg = load_study(study)
     out = Path(out)
@@ -268,14 +268,17 @@ def build_report(study: str | Path | None, out: str | Path) -> dict:
     for old in figdir.glob("*.png"):  # figures of an earlier build of this report
         old.unlink()
     sections = []
-    for key in SECTIONS:
-        if key not in cfg:
-            continue
+    todo = [k for k in SECTIONS if k in cfg]
+    for i, key in enumerate(todo):
+        if progress:
+            progress(i, len(todo))
         try:
             sec = _BUILDERS[key](cfg[key], out / "work")
         except Exception as exc:  # noqa: BLE001 - a failed section is reported in place
             sec = Section(key, key, error=f"{type(exc).__name__}: {exc}\n" + traceback.format_exc(limit=3))
         sections.append(sec)
+    if progress:
+        progress(len(todo), len(todo))
     meta = {"title": cfg.get("title", "prctl report"), "study": str(study) if study else "(default: paper.toml)",
             "git_revision": _git_revision(), "versions": _versions()}
     md = [f"# {meta['title']}", "", f"Study file `{meta['study']}`, git revision `{meta['git_revision']}`, "

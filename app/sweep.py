@@ -24,17 +24,21 @@ from pathlib import Path
 import numpy as np
 
 from prctl.errors import PrctlError
+from prctl.model import Condition, ShipModel
+from prctl.simulate import simulate
 from prctl.tables import read_toml
 
 __all__ = ["SweepSpec", "run_sweep", "evaluate_point", "EVALUATIONS", "grid_points"]
 
 EVALUATIONS = ("floquet", "simulate", "closed_loop")
 _RESULT_COLS = {
-    "floquet": ["max_abs_multiplier", "exponent", "kind", "tuning"],
+    "floquet": ["max_abs_multiplier", "exponent_1_s", "kind", "tuning"],
     "simulate": ["max_roll_deg", "steady_roll_deg", "sim_status", "tuning"],
     "closed_loop": ["max_roll_deg", "final_roll_amplitude_deg", "speed_loss_m_s", "failures", "plant_status"],
 }
-_PARAMS = ("omega", "U", "A_w", "phi0_deg", "z0", "t_final", "exp", "actuator", "controller", "mode")
+#: sweep-file parameter -> output column (units in the name)
+_PARAMS = {"omega": "omega_rad_s", "U": "U_m_s", "A_w": "A_w_m", "phi0_deg": "phi0_deg", "z0": "z0_m",
+           "t_final": "t_final_s", "exp": "exp", "actuator": "actuator", "controller": "controller", "mode": "mode"}
 
 
 @dataclass(frozen=True)
@@ -55,6 +59,8 @@ class SweepSpec:
         bad = set(cfg) - {"evaluation", "grid", "points", "fixed", "extrapolate"}
         if bad or "evaluation" not in cfg:
             raise PrctlError(f"sweep file {path}: needs 'evaluation'; unknown keys: {', '.join(sorted(bad))}")
+        if not isinstance(cfg.get("extrapolate", False), bool):
+            raise PrctlError(f"sweep file {path}: extrapolate must be true or false")
         return cls(cfg["evaluation"], grid=cfg.get("grid"), points=tuple(cfg.get("points", ())) or None,
                    fixed=cfg.get("fixed"), extrapolate=bool(cfg.get("extrapolate", False)))
 
@@ -74,8 +80,27 @@ class SweepSpec:
             out.append({"point": i, **q})
         return out
 
+    def validate(self) -> list[dict]:
+        """Expand and check every point (condition, ranges, durations) before any work; returns the points."""
+        pts = self.expand()
+        m = _model()
+        for p in pts:
+            try:
+                _resolve(m, self.evaluation, p, self.extrapolate)
+            except PrctlError as exc:
+                raise PrctlError(f"sweep point {p['point']} ({_describe(p)}): {exc}") from None
+            except (TypeError, ValueError) as exc:
+                raise PrctlError(f"sweep point {p['point']} ({_describe(p)}): {exc}") from None
+        return pts
+
+
+def _describe(p: dict) -> str:
+    return ", ".join(f"{k}={v}" for k, v in p.items() if k != "point")
+
 
 def grid_points(grid: dict):
+    if not isinstance(grid, dict):
+        raise PrctlError("grid must be a table of parameter = [values]")
     keys = list(grid)
     for vals in itertools.product(*[list(np.atleast_1d(grid[k])) for k in keys]):
         yield {k: (v.item() if hasattr(v, "item") else v) for k, v in zip(keys, vals, strict=True)}
@@ -87,58 +112,103 @@ _MODEL = None
 def _model():
     global _MODEL
     if _MODEL is None:
-        from prctl.model import ShipModel
-
         _MODEL = ShipModel()
     return _MODEL
 
 
-def evaluate_point(evaluation: str, params: dict, extrapolate: bool = False) -> dict:
-    """Evaluate one point (runs in a worker). Returns the result columns plus status/error/seconds."""
-    t0 = time.perf_counter()
-    try:
-        from prctl.model import Condition
+def _positive_duration(v, h: float = 1.0) -> float:
+    T = float(v)
+    n = round(T / h) if np.isfinite(T) else 0
+    if not np.isfinite(T) or T <= 0 or abs(n * h - T) > 1e-9 * max(1.0, T):
+        raise PrctlError(f"t_final must be a positive whole number of {h:g} s steps, got {v}")
+    return T
 
+
+def _resolve(m: ShipModel, evaluation: str, params: dict, extrapolate: bool) -> tuple[Condition, dict]:
+    """The point's condition (checked against the tables) and its other settings."""
+    if "exp" in params:
+        if isinstance(params["exp"], bool) or not isinstance(params["exp"], int | str):
+            raise PrctlError(f"exp must be an experiment id, got {params['exp']!r}")
+        c = m.condition(params["exp"])
+        cond = Condition(c.omega, c.U, c.A_w, z0=c.z0, phi0=c.phi0, label=c.label)
+        if any(k in params for k in ("omega", "U", "A_w")):
+            raise PrctlError("give exp or omega/U/A_w, not both")
+    else:
+        missing = [k for k in ("omega", "U", "A_w") if k not in params]
+        if missing and evaluation != "closed_loop":
+            raise PrctlError(f"needs exp or omega, U, A_w (missing {', '.join(missing)})")
+        if missing:
+            c = m.condition(1172)
+            cond = Condition(c.omega, c.U, c.A_w, z0=c.z0, phi0=c.phi0, label=c.label)
+        else:
+            cond = Condition(float(params["omega"]), float(params["U"]), float(params["A_w"]),
+                             z0=float(params.get("z0", 0.05)), phi0=np.radians(float(params.get("phi0_deg", 0.5))))
+    settings = {}
+    if evaluation == "closed_loop":
+        from prctl.mpc.scenarios import ACTUATORS, CONTROLLERS
+
+        a, ctl = params.get("actuator", "tank"), params.get("controller", "lqr")
+        if a not in ACTUATORS:
+            raise PrctlError(f"unknown actuator {a!r}; choose one of {', '.join(ACTUATORS)}")
+        if ctl not in CONTROLLERS:
+            raise PrctlError(f"unknown controller {ctl!r}; choose one of {', '.join(CONTROLLERS)}")
+        if params.get("mode", "prevention") not in ("prevention", "recovery"):
+            raise PrctlError(f"mode must be prevention or recovery, got {params.get('mode')!r}")
+        settings["t_final"] = _positive_duration(params.get("t_final", 600.0), 10.0)
+    else:
+        m.coefficients.check(cond.omega, cond.U, extrapolate=extrapolate)
+        if evaluation == "simulate":
+            settings["t_final"] = _positive_duration(params.get("t_final", 1000.0))
+    return cond, settings
+
+
+def evaluate_point(evaluation: str, params: dict, extrapolate: bool = False) -> dict:
+    """Evaluate one point (runs in a worker). Returns the result columns plus the point's condition,
+    ``extrapolated``, status/error/seconds."""
+    t0 = time.perf_counter()
+    res = {k: None for k in _RESULT_COLS[evaluation]}
+    try:
         m = _model()
+        cond, settings = _resolve(m, evaluation, params, extrapolate)
+        res.update(omega_rad_s=cond.omega, U_m_s=cond.U, A_w_m=cond.A_w)
         if evaluation == "closed_loop":
             from prctl.mpc.scenarios import run_scenario
 
-            s = run_scenario(params.get("exp", 1172), params.get("actuator", "tank"),
+            s = run_scenario(int(params.get("exp", 1172)), params.get("actuator", "tank"),
                              mode=params.get("mode", "prevention"), controller=params.get("controller", "lqr"),
-                             t_final=float(params.get("t_final", 600.0)), model=m, compiled=False)
-            res = {k: s.get(k) for k in _RESULT_COLS["closed_loop"]}
+                             t_final=settings["t_final"], model=m, compiled=False)
+            res.update({k: s.get(k) for k in _RESULT_COLS["closed_loop"]}, extrapolated=bool(s["extrapolated"]))
         else:
-            if "exp" in params:
-                c = m.condition(params["exp"])
-                cond = Condition(c.omega, c.U, c.A_w, z0=c.z0, phi0=c.phi0)
-            else:
-                cond = Condition(float(params["omega"]), float(params["U"]), float(params["A_w"]),
-                                 z0=float(params.get("z0", 0.05)), phi0=np.radians(float(params.get("phi0_deg", 0.5))))
             tuning = cond.omega_e / m.roll_natural_frequency()
             if evaluation == "floquet":
                 from prctl.analysis.ship_floquet import ship_floquet
 
                 f = ship_floquet(m, cond, extrapolate=extrapolate)
-                res = {"max_abs_multiplier": f.verdict.max_abs, "exponent": f.verdict.exponent,
-                       "kind": f.verdict.kind, "tuning": tuning}
+                res.update({"max_abs_multiplier": f.verdict.max_abs, "exponent_1_s": f.verdict.exponent,
+                            "kind": f.verdict.kind, "tuning": tuning, "extrapolated": bool(f.extrapolated)})
             else:
-                from prctl.simulate import simulate
-
-                T = float(params.get("t_final", 1000.0))
+                T = settings["t_final"]
                 r = simulate(m, cond, t_final=T, extrapolate=extrapolate)
-                res = {"max_roll_deg": float(np.degrees(r.max_abs("phi"))),
-                       "steady_roll_deg": float(np.degrees(r.max_abs("phi", r.time[-1] - min(200.0, T / 4)))),
-                       "sim_status": r.status, "tuning": tuning}
+                res.update({"max_roll_deg": float(np.degrees(r.max_abs("phi"))),
+                            "steady_roll_deg": float(np.degrees(r.max_abs("phi", r.time[-1] - min(200.0, T / 4)))),
+                            "sim_status": r.status, "tuning": tuning, "extrapolated": bool(r.extrapolated)})
         res.update(status="ok", error="")
     except Exception as exc:  # noqa: BLE001 - a failing point is recorded and the sweep goes on
-        res = {k: None for k in _RESULT_COLS[evaluation]}
         res.update(status="error", error=f"{type(exc).__name__}: {str(exc).splitlines()[0][:300]}")
     res["seconds"] = time.perf_counter() - t0
     return res
 
 
 def _columns(evaluation):
-    return ["point", *_PARAMS, *_RESULT_COLS[evaluation], "status", "error", "seconds"]
+    return ["point", *_PARAMS.values(), *_RESULT_COLS[evaluation], "extrapolated", "status", "error", "seconds"]
+
+
+def _cell(v):
+    if v is None:
+        return ""
+    if isinstance(v, bool | np.bool_):
+        return "true" if v else "false"
+    return v
 
 
 def _done(path: Path) -> dict[int, dict]:
@@ -155,7 +225,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int | None = None, s
     ``scheduler``: ``None`` = local processes (``workers``, default ``os.cpu_count()``), ``"serial"``, or
     the address of a dask.distributed scheduler (``tcp://host:8786``; requires ``pip install prctl[dask]``).
     """
-    pts = spec.expand()
+    pts = spec.validate()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     meta = {"evaluation": spec.evaluation, "points": pts, "extrapolate": spec.extrapolate}
@@ -180,8 +250,8 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int | None = None, s
 
     def record(p, res):
         nonlocal n_done
-        row = {**{k: p.get(k, "") for k in ("point", *_PARAMS)}, **res}
-        w.writerow({k: ("" if row.get(k) is None else row.get(k)) for k in cols})
+        row = {"point": p["point"], **{col: p.get(k, "") for k, col in _PARAMS.items()}, **res}
+        w.writerow({k: _cell(row.get(k)) for k in cols})
         fh.flush()
         os.fsync(fh.fileno())
         rows[p["point"]] = row

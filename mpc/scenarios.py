@@ -14,7 +14,7 @@ from .controllers import LQRTank, NMPCController, NoControl, SpeedRule
 from .nmpc import NMPC, NMPCConfig
 from .plant import KINDS, ControlledShip
 
-__all__ = ["run_scenario", "compare_controllers", "CONTROLLERS"]
+__all__ = ["run_scenario", "compare_controllers", "CONTROLLERS", "ACTUATORS"]
 
 CONTROLLERS = ("nmpc", "lqr", "rule", "none")
 ACTUATORS = tuple(k for k in KINDS if k != "none")

@@ -11,6 +11,7 @@ import csv
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 import casadi as ca
 import numpy as np
@@ -22,6 +23,9 @@ from .model import N_INPUTS, N_STATES, STATE_LABELS, STATE_UNITS, Condition, Shi
 __all__ = ["SimulationResult", "simulate", "simulate_batch", "METHODS"]
 
 METHODS = ("rk4", "cvodes")
+#: status of a simulation
+SimStatus = Literal["ok", "capsized", "diverged", "failed"]
+
 _CHUNK = 100.0  # [s] adaptive runs are integrated in chunks so that a failure keeps what was computed
 
 
@@ -51,7 +55,7 @@ class SimulationResult:
 
     time: np.ndarray
     states: np.ndarray
-    status: str
+    status: SimStatus
     message: str
     t_event: float | None
     method: str
@@ -60,11 +64,26 @@ class SimulationResult:
     labels: tuple[str, ...] = STATE_LABELS
     units: tuple[str, ...] = STATE_UNITS
 
-    def __getattr__(self, name):
-        labels = object.__getattribute__(self, "labels")
-        if name in labels:
-            return object.__getattribute__(self, "states")[:, labels.index(name)]
-        raise AttributeError(name)
+    def state(self, label: str) -> np.ndarray:
+        """One state's time series in SI units, e.g. ``res.state("phi")`` [rad]."""
+        if label not in self.labels:
+            raise KeyError(f"no state {label!r}; states are {', '.join(self.labels)}")
+        return self.states[:, self.labels.index(label)]
+
+    @property
+    def phi(self) -> np.ndarray:
+        """Roll angle [rad]."""
+        return self.state("phi")
+
+    @property
+    def theta(self) -> np.ndarray:
+        """Pitch angle [rad]."""
+        return self.state("theta")
+
+    @property
+    def z(self) -> np.ndarray:
+        """Heave [m]."""
+        return self.state("z")
 
     @property
     def ok(self) -> bool:
@@ -77,16 +96,17 @@ class SimulationResult:
         return float(np.max(np.abs(v))) if v.size else float("nan")
 
     def to_csv(self, path: str | Path) -> None:
-        """Write time, heave [m], roll and pitch [deg] and all states in SI units."""
+        """Write the time series: header line only (metadata go to the caller's sidecar JSON), units in the
+        column names: ``time_s, z_m, phi_deg, theta_deg, z_dot_m_s, phi_dot_rad_s, theta_dot_rad_s, psi_rad``
+        (roll and pitch in degrees at this edge, everything else SI)."""
         path = Path(path)
+        cols = ["time_s", "z_m", "phi_deg", "theta_deg", "z_dot_m_s", "phi_dot_rad_s", "theta_dot_rad_s", "psi_rad"]
         with path.open("w", newline="") as fh:
             w = csv.writer(fh)
-            fh.write(f"# prctl simulation, method={self.method}, status={self.status}: {self.message}\n")
-            w.writerow(["time_s", "z_m", "phi_deg", "theta_deg"] + [f"{lab}_{u}" for lab, u in zip(
-                self.labels, self.units, strict=True)])
+            w.writerow(cols)
             for t, x in zip(self.time, self.states, strict=True):
-                w.writerow([f"{t:.6g}", f"{x[0]:.9g}", f"{np.degrees(x[1]):.9g}", f"{np.degrees(x[2]):.9g}"]
-                           + [f"{v:.12g}" for v in x])
+                w.writerow([f"{t:.6g}", f"{x[0]:.9g}", f"{np.degrees(x[1]):.9g}", f"{np.degrees(x[2]):.9g}",
+                            *(f"{v:.12g}" for v in x[3:7])])
 
 
 def _n_steps(t_final: float, h: float) -> int:
@@ -264,7 +284,10 @@ def simulate_batch(
     return out
 
 
-def simulate(model: ShipModel, condition: Condition, **kwargs) -> SimulationResult:
-    """Simulate one condition; keyword options as :func:`simulate_batch` (``x0`` a single state)."""
-    x0 = kwargs.pop("x0", None)
-    return simulate_batch(model, [condition], x0=None if x0 is None else [x0], **kwargs)[0]
+def simulate(model: ShipModel, condition: Condition, *, t_final: float = 1000.0, method: str = "rk4",
+             h: float = 1.0, x0=None, extrapolate: bool = False, rtol: float = 1e-10, atol: float = 1e-12,
+             capsize_deg: float = 60.0, compiled: bool = True) -> SimulationResult:
+    """Simulate one condition; options as :func:`simulate_batch` (``x0`` a single state)."""
+    return simulate_batch(model, [condition], t_final=t_final, method=method, h=h,
+                          x0=None if x0 is None else [x0], extrapolate=extrapolate, rtol=rtol, atol=atol,
+                          capsize_deg=capsize_deg, compiled=compiled)[0]

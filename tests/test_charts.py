@@ -96,6 +96,18 @@ def test_cli_chart_and_stability(tmp_path, capsys):
         assert (tmp_path / f).exists(), f
     s = json.loads((tmp_path / "chart.json").read_text())
     assert s["n_points"] == 20 and s["not_converged"] == 0
+    # NetCDF round trip: the same numbers as the CSV, with dims, coordinates and units
+    import xarray as xr
+
+    with xr.open_dataset(tmp_path / "chart.nc", engine="h5netcdf") as ds:
+        assert ds["max_abs_multiplier"].dims == ("A_w", "tuning") and ds.sizes == {"A_w": 4, "tuning": 5}
+        assert ds["U"].attrs["units"] == "m/s" and ds["A_w"].attrs["units"] == "m"
+        grid = list(csv.DictReader((tmp_path / "chart.csv").open()))
+        for r in grid:
+            i = int(np.argmin(np.abs(ds["A_w"].values - float(r["A_w"]))))
+            j = int(np.argmin(np.abs(ds["tuning"].values - float(r["tuning"]))))
+            assert float(ds["max_abs_multiplier"][i, j]) == pytest.approx(float(r["max_abs_multiplier"]), rel=1e-7)
+            assert str(ds["kind"].values[i, j]) == r["kind"]
     rc = main(["stability", "--out", str(tmp_path / "s")])
     assert rc == 0
     rows = list(csv.DictReader((tmp_path / "s" / "floquet_cases.csv").open()))

@@ -12,7 +12,7 @@ from prctl.app.sweep import SweepSpec, run_sweep
 from prctl.errors import PrctlError
 
 SPEC = SweepSpec("floquet", grid={"omega": [0.45, 0.47], "U": [5.0, 6.5], "A_w": [1.5, 3.0]})
-KEY = ("max_abs_multiplier", "exponent", "kind")
+KEY = ("max_abs_multiplier", "exponent_1_s", "kind")
 
 
 def _vals(rows):
@@ -31,13 +31,35 @@ def test_local_processes_equal_serial(serial, tmp_path):
         assert len(list(csv.DictReader(fh))) == 8
 
 
-def test_failing_point_is_recorded(tmp_path):
-    spec = SweepSpec("simulate", points=({"exp": 1172}, {"omega": 0.30, "U": 5.0, "A_w": 1.0}, {"exp": 9}),
-                     fixed={"t_final": 200})
+def test_bad_points_are_refused_before_any_work(tmp_path):
+    for pts, needle in ((({"exp": 1172}, {"omega": 0.30, "U": 5.0, "A_w": 1.0}), "outside the tabulated range"),
+                        (({"exp": 1172}, {"exp": 9}), "unknown experiment"),
+                        (({"exp": 1172, "t_final": 100.5},), "whole number")):
+        with pytest.raises(PrctlError, match=needle):
+            run_sweep(SweepSpec("simulate", points=pts), tmp_path / "x", scheduler="serial")
+        assert not (tmp_path / "x" / "points.csv").exists()
+
+
+def test_failing_point_is_recorded(tmp_path, monkeypatch):
+    """A point that fails at run time is recorded with its error; the others finish; the row keeps its condition."""
+    import prctl.app.sweep as sw
+
+    real = sw.simulate
+
+    def flaky(model, cond, **kw):
+        if cond.label == "1173":
+            raise RuntimeError("injected failure")
+        return real(model, cond, **kw)
+
+    monkeypatch.setattr(sw, "simulate", flaky)
+    spec = SweepSpec("simulate", points=({"exp": 1172}, {"exp": 1173}), fixed={"t_final": 200})
     rows = run_sweep(spec, tmp_path, scheduler="serial")
-    assert [r["status"] for r in rows] == ["ok", "error", "error"]
-    assert "outside the tabulated range" in rows[1]["error"] and "unknown experiment" in rows[2]["error"]
-    assert rows[0]["max_roll_deg"] > 0
+    assert [r["status"] for r in rows] == ["ok", "error"]
+    assert "injected failure" in rows[1]["error"] and rows[0]["max_roll_deg"] > 0
+    with (tmp_path / "points.csv").open() as fh:
+        got = list(csv.DictReader(fh))
+    assert float(got[1]["omega_rad_s"]) == pytest.approx(0.4425) and got[0]["extrapolated"] == "false"
+    assert got[0]["exp"] == "1172" and float(got[0]["U_m_s"]) > 0
 
 
 _KILL_DRIVER = """

@@ -1,0 +1,40 @@
+"""Progress for long jobs: a bar redrawn in place on a terminal, plain newline-terminated lines otherwise.
+
+``Progress(stage)(k, n)`` reports k of n done. On a TTY the line is redrawn (``\\r``); in a log (not a TTY) a
+line is printed at every tenth of the work and at the end, each ending in a newline, so logs stay readable.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+
+class Progress:
+    def __init__(self, stage: str, *, stream=None, unit: str = ""):
+        self.stage = stage
+        self.stream = stream if stream is not None else sys.stderr
+        self.unit = unit
+        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.t0 = time.monotonic()
+        self._last_tenth = -1
+
+    def __call__(self, k: int, n: int) -> None:
+        n = max(int(n), 1)
+        el = time.monotonic() - self.t0
+        unit = f" {self.unit}" if self.unit else ""
+        if self.tty:
+            w = 30
+            f = int(w * k / n)
+            bar = "#" * f + "." * (w - f)
+            end = "\n" if k >= n else ""
+            print(f"\r[{self.stage}] [{bar}] {k}/{n}{unit} {el:6.0f} s", end=end, file=self.stream, flush=True)
+            return
+        tenth = int(10 * k / n)
+        if tenth != self._last_tenth or k >= n:
+            self._last_tenth = tenth
+            print(f"[{self.stage}] {k}/{n}{unit} ({el:.0f} s)", file=self.stream, flush=True)
+
+    def stage_of(self, stage: str) -> Progress:
+        """A progress reporter for another stage on the same stream."""
+        return Progress(stage, stream=self.stream, unit=self.unit)
