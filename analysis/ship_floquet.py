@@ -183,6 +183,8 @@ def ship_floquet_batch(
     return _results(model, conds, params, X, Ms, qs, rs, tol)
 
 
-def ship_floquet(model: ShipModel, condition: Condition, **kwargs) -> FloquetResult:
+def ship_floquet(model: ShipModel, condition: Condition, *, method: str = "rk4", n_steps: int = 96,
+                 tol: float = 1e-8, extrapolate: bool = False) -> FloquetResult:
     """Floquet analysis of one condition; options as :func:`ship_floquet_batch`."""
-    return ship_floquet_batch(model, [condition], **kwargs)[0]
+    return ship_floquet_batch(model, [condition], method=method, n_steps=n_steps, tol=tol,
+                              extrapolate=extrapolate)[0]

@@ -77,9 +77,9 @@ def write_chart(spec: ChartSpec, out: str | Path, *, model: ShipModel | None = N
                 resume: bool = True, t_final: float = 1500.0, n_steps: int = 96, progress=None) -> dict:
     """Compute and write the Floquet chart (and the nonlinear amplitude map) into ``out``.
 
-    Files: ``chart.csv`` and ``chart.nc`` (grid; NetCDF with dims and units), ``chart.png``, ``boundary.csv``, ``floquet_cases.csv``,
-    ``amplitude.csv``/``amplitude.nc``/``amplitude.png`` (unless ``amplitude=False``), ``chart.json`` (settings and a
-    summary); intermediate per-row results under ``out/partial`` make the run resumable.
+    Files: ``chart.csv`` and ``chart.nc`` (grid; NetCDF with dims and units), ``chart.png``, ``boundary.csv``,
+    ``floquet_cases.csv``, ``amplitude.csv``/``amplitude.nc``/``amplitude.png`` (unless ``amplitude=False``),
+    ``chart.json`` (settings and a summary); intermediate per-row results under ``out/partial`` make the run resumable.
     """
     from .plots import plot_amplitude_map, plot_stability_chart
 

@@ -272,18 +272,26 @@ def _mpc_checks(args, actuators, model):
 
 
 def _cmd_mpc(args) -> int:
-    from prctl.mpc.scenarios import run_scenario
+    from .closed_loops import run_scenario
 
     model = ShipModel()
     model.condition(args.exp)
+    if args.controller == "lqr" and args.actuator not in ("tank", "utank"):
+        raise PrctlError(f"the LQR baseline is for the tank actuators, not {args.actuator!r}")
+    if args.controller == "rule" and "speed" not in args.actuator:
+        raise PrctlError(f"the speed-change rule needs a speed actuator, not {args.actuator!r}")
     t_engage = _mpc_checks(args, [args.actuator], model)
     out = _out_dir(args.out)
     s = run_scenario(args.exp, args.actuator, mode=args.mode, controller=args.controller, t_final=args.t_final,
-                     t_engage=t_engage, out=out, compiled=not args.no_compile, model=model,
+                     t_engage=t_engage, feedback=args.feedback, noise=args.noise, mismatch=args.mismatch,
+                     seed=args.seed, out=out, compiled=not args.no_compile, model=model,
                      progress=_progress(args, "mpc"))
     st = s.get("solve_time_ms", {})
     flag = " (coefficients EXTRAPOLATED: speed outside the tables)" if s["extrapolated"] else ""
-    print(f"{s['controller']} {s['actuator']} {s['mode']}: max roll {s['max_roll_deg']:.2f} deg "
+    label = "STATE FEEDBACK (reads the plant's exact state and wave)" if s["feedback"] == "state" else (
+        f"output feedback, noise {s['noise']}")
+    print(f"{s['controller']} {s['actuator']} {s['mode']} [{label}; mismatch {s['mismatch']['profile']}]: "
+          f"max roll {s['max_roll_deg']:.2f} deg "
           f"(uncontrolled {s['uncontrolled_max_roll_deg']:.2f}), "
           f"final amplitude {s['final_roll_amplitude_deg']:.2f} deg,"
           f" failures {s['failures']}" + (f", solve median {st['median']:.1f} ms" if st else "") + f"{flag} -> {out}")
@@ -291,7 +299,7 @@ def _cmd_mpc(args) -> int:
 
 
 def _cmd_mpc_compare(args) -> int:
-    from prctl.mpc.scenarios import compare_controllers
+    from .closed_loops import compare_controllers
 
     model = ShipModel()
     for e in args.exps or ():
@@ -299,11 +307,38 @@ def _cmd_mpc_compare(args) -> int:
     t_engage = _mpc_checks(args, args.actuators, model)
     out = _out_dir(args.out)
     rows = compare_controllers(out, actuators=args.actuators, exps=args.exps, mode=args.mode,
-                               t_final=args.t_final, t_engage=t_engage, compiled=not args.no_compile, model=model,
-                               progress=_progress(args, "mpc-compare"))
+                               t_final=args.t_final, t_engage=t_engage, feedback=args.feedback, noise=args.noise,
+                               compiled=not args.no_compile, model=model, progress=_progress(args, "mpc-compare"))
     bad = [r for r in rows if r.get("plant_status") not in ("ok",)]
     print(f"{len(rows)} closed loops ({len(bad)} capsized) -> {out / 'compare.md'}")
     return EXIT_OK
+
+
+def _cmd_mpc_robust(args) -> int:
+    from .closed_loops import robust_study
+
+    model = ShipModel()
+    for e in args.exps or ():
+        model.condition(e)
+    args.mode, args.t_engage = "prevention", None
+    _mpc_checks(args, args.actuators, model)
+    _check_scheduler(args)
+    out = _out_dir(args.out)
+    res = robust_study(out, actuators=args.actuators, exps=args.exps, draws=args.draws, seed=args.seed,
+                       t_final=args.t_final, workers=args.workers, scheduler=args.scheduler,
+                       compiled=not args.no_compile, model=model, progress=_progress(args, "mpc-robust"))
+    print(open(out / "robust.md").read().rstrip())
+    n, err = len(res["rows"]), res["errors"]
+    print(f"mpc-robust: {n} runs, {err} failed -> {out / 'robust.md'}")
+    return EXIT_OK if err == 0 else (EXIT_FAILURE if err == n else EXIT_PARTIAL)
+
+
+def _check_scheduler(args):
+    if args.scheduler is not None and args.scheduler != "serial" and not _SCHEDULER.match(args.scheduler):
+        raise PrctlError(f"--scheduler {args.scheduler!r} is not 'serial' or a dask scheduler address "
+                         "such as tcp://HOST:8786")
+    if args.scheduler is not None and args.workers is not None:
+        raise PrctlError("give --workers (local processes) or --scheduler, not both")
 
 
 def _cmd_report(args) -> int:
@@ -326,11 +361,7 @@ _SCHEDULER = re.compile(r"^(tcp|tls|inproc|ucx|ws|wss)://[^\s:/]+(:\d+)?/?$|^[A-
 def _cmd_sweep(args) -> int:
     from .sweep import SweepSpec, run_sweep
 
-    if args.scheduler is not None and args.scheduler != "serial" and not _SCHEDULER.match(args.scheduler):
-        raise PrctlError(f"--scheduler {args.scheduler!r} is not 'serial' or a dask scheduler address "
-                         "such as tcp://HOST:8786")
-    if args.scheduler is not None and args.workers is not None:
-        raise PrctlError("give --workers (local processes) or --scheduler, not both")
+    _check_scheduler(args)
     spec = SweepSpec.from_toml(args.study)
     if args.extrapolate:
         from dataclasses import replace
@@ -431,6 +462,13 @@ def build_parser() -> argparse.ArgumentParser:
     mp.add_argument("--controller", choices=["nmpc", "lqr", "rule", "none"], default="nmpc")
     mp.add_argument("--t-final", type=_pos, default=800.0, help="duration [s]")
     mp.add_argument("--t-engage", type=_pos, help="recovery mode: controller switched on [s] (default t_final/2)")
+    mp.add_argument("--feedback", choices=["output", "state"], default="output",
+                    help="output: sensors + estimator (default); state: the plant's exact state and wave (labelled)")
+    mp.add_argument("--noise", choices=["imu", "none"], default="imu", help="sensor noise model (default imu)")
+    mp.add_argument("--mismatch", choices=["none", "tank-test"], default="none",
+                    help="plant vs controller model: none, or factors drawn from the tank-test profile")
+    mp.add_argument("--seed", type=_number(int, lambda v: v >= 0, "a non-negative integer"), default=0,
+                    help="seeds the noise, the mismatch draw and the prior's error signs")
     mp.add_argument("--no-compile", action="store_true", help="do not compile the NLP (slower solves)")
     mp.add_argument("--quiet", action="store_true", help="no progress on stderr")
     mp.set_defaults(func=_cmd_mpc)
@@ -444,9 +482,25 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument("--mode", choices=["prevention", "recovery"], default="prevention")
     mc.add_argument("--t-final", type=_pos, default=600.0)
     mc.add_argument("--t-engage", type=_pos, help="recovery mode: controller switched on [s] (default t_final/2)")
+    mc.add_argument("--feedback", choices=["output", "state"], default="output")
+    mc.add_argument("--noise", choices=["imu", "none"], default="imu")
     mc.add_argument("--no-compile", action="store_true")
     mc.add_argument("--quiet", action="store_true", help="no progress on stderr")
     mc.set_defaults(func=_cmd_mpc_compare)
+
+    mr = sub.add_parser("mpc-robust", help="robustness study: tank-test plant draws x controllers x feedback")
+    mr.add_argument("--out", required=True)
+    mr.add_argument("--actuators", type=_list_of(("tank", "utank", "speed"), "actuator"),
+                    default=["tank", "utank", "speed"])
+    mr.add_argument("--exps", type=_exp_list, help="comma-separated experiment ids (default: the 13 resonant)")
+    mr.add_argument("--draws", type=_pos_int, default=5, help="plant draws per experiment (default 5)")
+    mr.add_argument("--seed", type=_number(int, lambda v: v >= 0, "a non-negative integer"), default=1)
+    mr.add_argument("--t-final", type=_pos, default=600.0)
+    mr.add_argument("--workers", type=_pos_int, help="local worker processes (default: all cores)")
+    mr.add_argument("--scheduler", help="dask.distributed scheduler address (tcp://HOST:PORT), or 'serial'")
+    mr.add_argument("--no-compile", action="store_true")
+    mr.add_argument("--quiet", action="store_true")
+    mr.set_defaults(func=_cmd_mpc_robust)
 
     sw = sub.add_parser("sweep", help="run a parameter sweep (TOML file) on local processes or a dask cluster")
     sw.add_argument("study", help="sweep file: evaluation = floquet|simulate|closed_loop, [grid] or points")

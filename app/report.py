@@ -66,7 +66,42 @@ def load_study(path: str | Path | None) -> dict:
         bad = set(v) - _ALLOWED[k]
         if bad:
             raise PrctlError(f"study file {path}: unknown keys in [{k}]: {', '.join(sorted(bad))}")
+    try:
+        _check_values(data)
+    except (PrctlError, TypeError, ValueError) as exc:
+        raise PrctlError(f"study file {path}: {exc}") from None
     return data
+
+
+def _check_values(data: dict) -> None:
+    """The values of a study, checked before any section runs (the same checks as the CLI's)."""
+    from prctl.analysis.charts import ChartSpec
+    from prctl.model import ShipModel
+
+    model = ShipModel()
+    if "chart" in data:
+        c = data["chart"]
+        keys = ("sweep", "fixed", "tuning_min", "tuning_max", "n_tuning", "A_min", "A_max", "n_amp", "extrapolate")
+        ChartSpec(**{k: c[k] for k in keys if k in c}).resolved(model)
+        if not int(c.get("n_steps", 96)) >= 4:
+            raise PrctlError("[chart] n_steps must be >= 4")
+        T = float(c.get("t_final", 1500.0))
+        if not (T > 0 and T == round(T)):
+            raise PrctlError(f"[chart] t_final must be a positive whole number of seconds, got {T}")
+    if "mpc" in data:
+        from .closed_loops import ACTUATORS
+
+        c = data["mpc"]
+        for a in c.get("compare_actuators", []):
+            if a not in ACTUATORS:
+                raise PrctlError(f"[mpc] unknown actuator {a!r}")
+        exps = c.get("compare_exps", "resonant")
+        for e in ([] if exps == "resonant" else exps):
+            model.condition(e)
+        for item in c.get("closed_loops", []):
+            model.condition(item.get("exp", 1172))
+            if item.get("actuator", "tank") not in ACTUATORS:
+                raise PrctlError(f"[mpc] unknown actuator {item.get('actuator')!r}")
 
 
 def _fmt(v):
@@ -202,7 +237,7 @@ def _chart_section(cfg, out: Path) -> Section:
 
 
 def _mpc_section(cfg, out: Path) -> Section:
-    from prctl.mpc.scenarios import compare_controllers, run_scenario
+    from .closed_loops import compare_controllers, run_scenario
 
     mode, t_final, t_engage = cfg.get("mode", "prevention"), cfg.get("t_final", 600.0), cfg.get("t_engage", 300.0)
     compiled = cfg.get("compiled", True)
@@ -216,7 +251,8 @@ def _mpc_section(cfg, out: Path) -> Section:
                                mode=mode, t_final=t_final, t_engage=t_engage, compiled=compiled)
     cols = ["exp", "actuator", "controller", "max_roll_deg", "rms_roll_deg", "final_roll_amplitude_deg",
             "speed_loss_m_s", "failures", "extrapolated"]
-    s.tables.append(Table(cols, [[_fmt(r.get(c)) for c in cols] for r in rows], f"{mode} mode"))
+    s.tables.append(Table(cols, [[_fmt(r.get(c)) for c in cols] for r in rows],
+                          f"{mode} mode; output feedback (IMU-grade sensors + EKF), the paper's model as plant"))
     t = [r for r in rows if r.get("solve_median_ms") is not None]
     if t:
         s.tables.append(Table(["exp", "actuator", "median [ms]", "p95 [ms]"],

@@ -145,7 +145,7 @@ def _resolve(m: ShipModel, evaluation: str, params: dict, extrapolate: bool) -> 
                              z0=float(params.get("z0", 0.05)), phi0=np.radians(float(params.get("phi0_deg", 0.5))))
     settings = {}
     if evaluation == "closed_loop":
-        from prctl.mpc.scenarios import ACTUATORS, CONTROLLERS
+        from .closed_loops import ACTUATORS, CONTROLLERS
 
         a, ctl = params.get("actuator", "tank"), params.get("controller", "lqr")
         if a not in ACTUATORS:
@@ -172,7 +172,7 @@ def evaluate_point(evaluation: str, params: dict, extrapolate: bool = False) -> 
         cond, settings = _resolve(m, evaluation, params, extrapolate)
         res.update(omega_rad_s=cond.omega, U_m_s=cond.U, A_w_m=cond.A_w)
         if evaluation == "closed_loop":
-            from prctl.mpc.scenarios import run_scenario
+            from .closed_loops import run_scenario
 
             s = run_scenario(int(params.get("exp", 1172)), params.get("actuator", "tank"),
                              mode=params.get("mode", "prevention"), controller=params.get("controller", "lqr"),
@@ -218,18 +218,40 @@ def _done(path: Path) -> dict[int, dict]:
         return {int(r["point"]): r for r in csv.DictReader(fh) if r.get("status") in ("ok", "error")}
 
 
-def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int | None = None, scheduler: str | None = None,
-              resume: bool = True, progress: Callable[[int, int], None] | None = None) -> list[dict]:
-    """Run the sweep; returns all rows (finished earlier and now), ordered by point index.
+def _sweep_task(evaluation: str, extrapolate: bool, p: dict) -> dict:
+    res = evaluate_point(evaluation, p, extrapolate)
+    return {"point": p["point"], **{col: p.get(k, "") for k, col in _PARAMS.items()}, **res}
+
+
+def _guarded(fn, p: dict) -> dict:
+    """``fn(p)`` with the time taken; an exception becomes a row with status=error (the sweep goes on)."""
+    t0 = time.perf_counter()
+    try:
+        row = {"point": p["point"], **fn(p)}
+        row.setdefault("status", "ok")
+        row.setdefault("error", "")
+    except Exception as exc:  # noqa: BLE001 - a failing point is recorded and the sweep goes on
+        row = {"point": p["point"], **{k: v for k, v in p.items() if k != "compiled"}, "status": "error",
+               "error": f"{type(exc).__name__}: {str(exc).splitlines()[0][:300] if str(exc) else ''}"}
+    row.setdefault("seconds", time.perf_counter() - t0)
+    return row
+
+
+def run_tasks(fn, points: list[dict], out: Path, filename: str, columns: list[str], *, meta: dict,
+              workers: int | None = None, scheduler: str | None = None, resume: bool = True,
+              progress: Callable[[int, int], None] | None = None) -> list[dict]:
+    """The engine: ``fn(point) -> row`` for every point (each has an integer ``point``), rows appended to
+    ``out/filename`` (fsync'ed) as they finish, resumable (``meta`` identifies the study in ``study.json``).
 
     ``scheduler``: ``None`` = local processes (``workers``, default ``os.cpu_count()``), ``"serial"``, or
     the address of a dask.distributed scheduler (``tcp://host:8786``; requires ``pip install prctl[dask]``).
     """
-    pts = spec.validate()
+    import functools
+
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    meta = {"evaluation": spec.evaluation, "points": pts, "extrapolate": spec.extrapolate}
-    mpath, path = out / "sweep.json", out / "points.csv"
+    cols = ["point", *columns, "status", "error", "seconds"]
+    mpath, path = out / (Path(filename).stem + ".json"), out / filename
     if path.exists() and resume:
         old = json.loads(mpath.read_text()) if mpath.exists() else None
         if old != json.loads(json.dumps(meta)):
@@ -238,19 +260,18 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int | None = None, s
         path.unlink()
     mpath.write_text(json.dumps(meta, indent=1))
     done = _done(path) if resume else {}
-    todo = [p for p in pts if p["point"] not in done]
-    cols = _columns(spec.evaluation)
+    todo = [p for p in points if p["point"] not in done]
     new_file = not path.exists()
     fh = path.open("a", newline="")
-    w = csv.DictWriter(fh, fieldnames=cols)
+    w = csv.DictWriter(fh, fieldnames=cols, extrasaction="ignore")
     if new_file:
         w.writeheader()
     rows = dict(done)
-    n_total, n_done = len(pts), len(done)
+    n_total, n_done = len(points), len(done)
+    task = functools.partial(_guarded, fn)
 
-    def record(p, res):
+    def record(p, row):
         nonlocal n_done
-        row = {"point": p["point"], **{col: p.get(k, "") for k, col in _PARAMS.items()}, **res}
         w.writerow({k: _cell(row.get(k)) for k in cols})
         fh.flush()
         os.fsync(fh.fileno())
@@ -262,12 +283,12 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int | None = None, s
     try:
         if scheduler == "serial" or not todo:
             for p in todo:
-                record(p, evaluate_point(spec.evaluation, p, spec.extrapolate))
+                record(p, task(p))
         elif scheduler is None:
             from concurrent.futures import ProcessPoolExecutor, as_completed
 
             with ProcessPoolExecutor(max_workers=workers or os.cpu_count()) as ex:
-                futs = {ex.submit(evaluate_point, spec.evaluation, p, spec.extrapolate): p for p in todo}
+                futs = {ex.submit(task, p): p for p in todo}
                 for f in as_completed(futs):
                     record(futs[f], f.result())
         else:
@@ -276,10 +297,23 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int | None = None, s
             except ImportError:
                 raise PrctlError("--scheduler needs dask.distributed: pip install 'prctl[dask]'") from None
             with Client(scheduler, timeout=30) as client:
-                futs = [client.submit(evaluate_point, spec.evaluation, p, spec.extrapolate, pure=False) for p in todo]
+                futs = [client.submit(task, p, pure=False) for p in todo]
                 index = {f.key: p for f, p in zip(futs, todo, strict=True)}
                 for f in as_completed(futs):
                     record(index[f.key], f.result())
     finally:
         fh.close()
     return [rows[i] for i in sorted(rows)]
+
+
+def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int | None = None, scheduler: str | None = None,
+              resume: bool = True, progress: Callable[[int, int], None] | None = None) -> list[dict]:
+    """Run the sweep into ``out/points.csv``; returns all rows (finished earlier and now), by point index."""
+    import functools
+
+    pts = spec.validate()
+    meta = {"evaluation": spec.evaluation, "points": pts, "extrapolate": spec.extrapolate}
+    cols = _columns(spec.evaluation)[1:-3]
+    return run_tasks(functools.partial(_sweep_task, spec.evaluation, spec.extrapolate), pts, Path(out),
+                     "points.csv", cols, meta=meta, workers=workers, scheduler=scheduler, resume=resume,
+                     progress=progress)

@@ -14,8 +14,8 @@ Every bound is derived here from the ship's size or the actuator's dimensions (n
   sqrt(c_ττ/a_ττ) equals the ship's ω_0. u_p is the pump's generalised force [N m] on the fluid.
 * :class:`IdealTank` — an ideal roll moment with the same largest moment as the U-tank (its quasi-static
   moment c_4τ τ_max) and a rate bound (full moment in ``rise_time`` seconds).
-* :class:`SpeedActuator` — surge as a first-order lag U' = (U_c − U)/T_U with |U'| ≤ a_max.
-* :class:`HeadingActuator` — heading as a first-order lag χ' = (χ_c − χ)/T_χ with |χ'| ≤ r_max.
+* :class:`SpeedActuator` — surge as a first-order lag U' = (U_c − U)/T_U, −a_dec ≤ U' ≤ a_acc.
+* :class:`HeadingActuator` — heading by the first-order Nomoto model χ' = r, T_N r' + r = K_N δ.
 """
 
 from __future__ import annotations
@@ -50,9 +50,18 @@ class UTank:
     zeta_t : float
         Damping ratio of the tank fluid mode [-].
     tau_max : float
-        Largest tank angle [rad] (reservoir free height; keeps the small-angle model valid).
+        Largest tank angle the controller may use [rad] (20°: a margin to the end stop, keeps the
+        small-angle model valid).
     rise_time : float
         Time for the pump to reverse its full force [s] (rate bound).
+    duct_speed_max : float
+        Largest fluid speed in the duct [m/s]; the duct speed is A_r (W/2) τ' / A_d, so it bounds τ'.
+    pump_power_max : float
+        Largest pump power |u_p τ'| [W] (an assumption: a pump/air-valve system of a few MW moving ~950 t
+        of fluid; about 10 % of the main engine of a ship this size).
+
+    The reservoirs end at τ_stop = h_r/(W/2) (the fluid level reaches the reservoir bottom on one side):
+    the plant has a stiff end stop there (:attr:`tau_stop`), the controller keeps |τ| ≤ τ_max.
     """
 
     W: float = 25.0
@@ -65,6 +74,8 @@ class UTank:
     zeta_t: float = 0.10
     tau_max: float = 0.35
     rise_time: float = 5.0
+    duct_speed_max: float = 12.0
+    pump_power_max: float = 4.0e6
 
     @property
     def A_r(self) -> float:
@@ -98,6 +109,16 @@ class UTank:
     @property
     def c_t4(self) -> float:
         return self.Q_t * G
+
+    @property
+    def tau_stop(self) -> float:
+        """Tank angle at which one reservoir runs empty [rad]: h_r / (W/2)."""
+        return self.h_r / (self.W / 2)
+
+    @property
+    def tau_dot_max(self) -> float:
+        """Largest τ' [rad/s] from the duct-speed limit: v_d = A_r (W/2) τ' / A_d."""
+        return self.duct_speed_max * self.A_d / (self.A_r * self.W / 2)
 
     @property
     def omega_t(self) -> float:
@@ -152,10 +173,15 @@ def default_utank(omega_0: float, **kw) -> UTank:
 
 @dataclass(frozen=True)
 class IdealTank:
-    """Ideal roll moment: |K_u| ≤ max_moment [N m], |dK_u/dt| ≤ 2 max_moment / rise_time."""
+    """Ideal roll moment: |K_u| ≤ max_moment [N m], |dK_u/dt| ≤ 2 max_moment / rise_time.
+
+    A real tank moves its moment with its fluid: a tank of fluid period T_t ≈ 21 s (tuned to the roll,
+    2π/ω_0) reverses its moment from −max to +max in about half a period, so the default
+    ``rise_time`` is T_t/2 = π/ω_t (10.6 s for the default tank).
+    """
 
     max_moment: float
-    rise_time: float = 5.0
+    rise_time: float = 10.6
 
     @property
     def rate_max(self) -> float:
@@ -164,34 +190,49 @@ class IdealTank:
 
 @dataclass(frozen=True)
 class SpeedActuator:
-    """Surge as U' = (U_c − U)/T_U, |U'| ≤ a_max.
+    """Surge as U' = (U_c − U)/T_U with −a_dec ≤ U' ≤ a_acc.
 
-    Defaults for the 281 m, 77 000 t ship: a_max = 0.03 m/s² (≈ thrust 2.5 MN, about the resistance at
-    service speed, over mass plus 5 % surge added mass: 2.5e6 / 8.1e7); T_U = 300 s (m / (2R/U) at
-    12 m/s). Speed limits U_min, U_max [m/s]: 3-9 m/s (the tables cover 4.66-7.67 m/s; outside them the
-    coefficients are extrapolated by clamping and flagged).
+    From the resistance R = k U² (R ≈ 2.5 MN at 12 m/s service speed: k = 1.74e4 kg/m) and mass plus
+    5 % surge added mass m' = 8.1e7 kg: the linearised time constant m'/(2 k U) is 420 s at 5.5 m/s
+    (``T_U``); coasting (no thrust) decelerates at R/m' = 0.0065 m/s² at 5.5 m/s and 0.01 m/s² at 7 m/s
+    (``a_dec`` = 0.01 m/s², a little astern power); the engine accelerates at (T_max − R)/m' ≈ 0.02 m/s²
+    (``a_acc``). Speed limits U_min, U_max [m/s]: 3-9 m/s (the tables cover 4.66-7.67 m/s; outside them
+    the coefficients are extrapolated by clamping and flagged).
     """
 
-    a_max: float = 0.03
-    T_U: float = 300.0
+    a_acc: float = 0.02
+    a_dec: float = 0.01
+    T_U: float = 420.0
     U_min: float = 3.0
     U_max: float = 9.0
+
+    @property
+    def a_max(self) -> float:
+        """The larger of the two acceleration limits [m/s²]."""
+        return max(self.a_acc, self.a_dec)
 
 
 @dataclass(frozen=True)
 class HeadingActuator:
-    """Heading as χ' = (χ_c − χ)/T_χ, |χ'| ≤ r_max, |χ − π| ≤ dchi_max.
+    """Heading by a first-order Nomoto yaw model: χ' = r, T_N r' + r = K_N δ, |δ| ≤ δ_max.
 
-    r_max = U/R with a tactical turning radius R ≈ 3 L_pp ≈ 840 m: 0.0065 rad/s at 5.5 m/s (0.37 °/s).
-    dchi_max = 30°: the model's hull-wave coefficients are for head seas; away from χ = 180° it leaves
-    out the direct roll excitation by oblique waves (∝ sin χ), sway and yaw, and the change of the
-    hull-wave coefficients with the wavelength seen along the hull (λ/|cos χ|). The model keeps the
-    head-sea coefficients at the effective speed U|cos χ| and changes only ω_e; 30° keeps |cos χ| ≥ 0.87.
+    The input is the rudder angle δ [rad]. T_N = 60 s and K_N = r_max/δ_max, so that full rudder gives the
+    steady turn rate r_max = U/R with a tactical turning radius R ≈ 3 L_pp ≈ 840 m: 0.0065 rad/s at
+    5.5 m/s (0.37 °/s). |χ − π| ≤ dchi_max = 30°: the model's hull-wave coefficients are for head seas;
+    away from χ = 180° it leaves out the direct roll excitation by oblique waves (∝ sin χ), sway and yaw
+    coupling, and the change of the hull-wave coefficients with the wavelength seen along the hull
+    (λ/|cos χ|). The model keeps the head-sea coefficients at the effective speed U|cos χ| and changes
+    only ω_e; 30° keeps |cos χ| ≥ 0.87.
     """
 
     r_max: float = 0.0065
-    T_chi: float = 30.0
+    T_N: float = 60.0
+    delta_max: float = np.radians(35.0)
     dchi_max: float = np.radians(30.0)
+
+    @property
+    def K_N(self) -> float:
+        return self.r_max / self.delta_max
 
 
 @dataclass(frozen=True)

@@ -1,10 +1,21 @@
-"""Closed loops against the nonlinear plant, their summaries, files and plots."""
+"""Closed loops: a plant and a controller that are separate objects, joined by sensors only.
+
+* The **plant** is a :class:`ControlledShip` of the *true* ship (the scenario's mismatch applied to the
+  paper's coefficients; the U-tank with its end stop), integrated by RK4 at its own step ``h_plant``.
+* The **controller** has its own model (the paper's ship) and sees :class:`Measurement` samples every
+  ``dt_sensor`` seconds: noisy heave, roll, pitch, rates and the actuator's own states (output feedback), or,
+  only when the scenario says ``feedback="state"`` (and the results are labelled so), the plant's exact state
+  and wave.
+* A :class:`Scenario` (condition, mode, durations, feedback, noise, mismatch, seed) flows through the run as
+  one value; the controller gets what a ship would know of it (:class:`RunInfo`: its orders and a sea
+  prior that is wrong by the scenario's prior errors).
+"""
 
 from __future__ import annotations
 
 import csv
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -12,9 +23,86 @@ import numpy as np
 from prctl.errors import ConditionError
 from prctl.model import Condition
 
+from .controllers import RunInfo
+from .mismatch import Mismatch
 from .plant import ControlledShip
+from .sensors import Measurement, SensorSuite
 
-__all__ = ["ClosedLoopResult", "run_closed_loop", "write_closed_loop"]
+__all__ = ["Scenario", "ClosedLoopResult", "run_closed_loop", "write_closed_loop", "FEEDBACKS"]
+
+FEEDBACKS = ("output", "state")
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One closed-loop run.
+
+    Attributes
+    ----------
+    condition : Condition
+        The true sea and the ordered speed and heading.
+    mode : {"prevention", "recovery"}
+        Prevention: the controller acts from t = 0; recovery: from ``t_engage`` (roll builds up before; a
+        U-tank's valves are closed, its fluid locked at τ = 0).
+    t_final, t_engage : float [s]
+    feedback : {"output", "state"}
+    noise : {"imu", "none"}
+    mismatch : Mismatch
+        The plant's factors (drawn, reported in the summary).
+    seed : int
+        Seeds the sensor noise and the signs of the prior errors.
+    prior_error : (float, float)
+        Relative error magnitudes of the sea prior handed to the controller: ω_e (default 10 %) and A_w
+        (50 %); their signs are drawn from ``seed``. Zero with state feedback.
+    h_plant, dt_sensor : float [s]
+        Plant RK4 step (0.25 s) and sensor sample time (1 s, the estimator's step).
+    capsize_deg : float
+    """
+
+    condition: Condition
+    mode: str = "prevention"
+    t_final: float = 600.0
+    t_engage: float = 0.0
+    feedback: str = "output"
+    noise: str = "imu"
+    mismatch: Mismatch = field(default_factory=Mismatch)
+    seed: int = 0
+    prior_error: tuple[float, float] = (0.10, 0.50)
+    h_plant: float = 0.25
+    dt_sensor: float = 1.0
+    capsize_deg: float = 60.0
+
+    def __post_init__(self):
+        if self.mode not in ("prevention", "recovery"):
+            raise ConditionError(f"mode must be 'prevention' or 'recovery', got {self.mode!r}")
+        if self.feedback not in FEEDBACKS:
+            raise ConditionError(f"feedback must be one of {', '.join(FEEDBACKS)}, got {self.feedback!r}")
+        if self.mode == "prevention" and self.t_engage != 0:
+            raise ConditionError("t_engage applies to recovery mode only")
+        if self.mode == "recovery" and not 0 < self.t_engage < self.t_final:
+            raise ConditionError(f"t_engage={self.t_engage} s must lie in (0, t_final={self.t_final}) s")
+        m = round(self.dt_sensor / self.h_plant)
+        if m < 1 or abs(m * self.h_plant - self.dt_sensor) > 1e-9:
+            raise ConditionError("the sensor sample time must be a whole number of plant steps")
+
+    def run_info(self) -> RunInfo:
+        """What the controller is told: the orders and the sea prior (wrong by ``prior_error``)."""
+        c = self.condition
+        if self.feedback == "state":
+            return RunInfo(c.U, c.chi, c.omega_e, c.A_w)
+        rng = np.random.default_rng([self.seed, 7])
+        s1, s2 = rng.choice([-1.0, 1.0], size=2)
+        return RunInfo(c.U, c.chi, c.omega_e * (1 + s1 * self.prior_error[0]),
+                       c.A_w * (1 + s2 * self.prior_error[1]))
+
+    def summary(self) -> dict:
+        c = self.condition
+        return {"feedback": self.feedback, "noise": self.noise if self.feedback == "output" else "none (state)",
+                "mismatch": self.mismatch.summary(), "seed": self.seed, "mode": self.mode,
+                "t_final_s": self.t_final, "t_engage_s": self.t_engage,
+                "experiment": int(c.label) if c.label.isdigit() else None,
+                "condition": {"omega_rad_s": c.omega, "U_m_s": c.U, "A_w_m": c.A_w,
+                              "chi_deg": float(np.degrees(c.chi)), "omega_e_rad_s": c.omega_e}}
 
 
 @dataclass(frozen=True)
@@ -23,11 +111,12 @@ class ClosedLoopResult:
 
     Attributes
     ----------
-    time : (m+1,) plant times every h [s]; states : (m+1, nx) SI at those times;
+    time : (m+1,) plant record times every ``dt_sensor`` [s]; states : (m+1, nx) the plant's SI states;
     sample_time : (n,) control sample times [s]; inputs : (n, nu) applied on [t_k, t_k + Ts);
-    solve_time : (n,) [s]; status : per-sample controller status; controller, kind, mode : str;
-    t_engage : float [s]; condition : Condition; plant_status : "ok" or "capsized"; t_event : float | None;
-    extrapolated : bool (coefficients clamped at some point of the run).
+    solve_time : (n,) [s]; status : per-sample controller status; controller, kind : str;
+    scenario : Scenario; plant_status : "ok" or "capsized"; t_event : float | None;
+    extrapolated : bool (coefficients clamped at some point of the run); estimates : (m+1, 4) the
+    observer's (t, ω̂, Â_w, ψ̂).
     """
 
     time: np.ndarray
@@ -40,45 +129,80 @@ class ClosedLoopResult:
     input_labels: tuple[str, ...]
     controller: str
     kind: str
-    mode: str
-    t_engage: float
-    condition: Condition
+    scenario: Scenario
     plant_status: str
     t_event: float | None
     extrapolated: bool
     input_scale: np.ndarray
+    estimates: np.ndarray
+    tank_angle_limit: float | None = None
+
+    @property
+    def condition(self) -> Condition:
+        return self.scenario.condition
+
+    @property
+    def mode(self) -> str:
+        return self.scenario.mode
+
+    @property
+    def t_engage(self) -> float:
+        return self.scenario.t_engage
 
     def state(self, name: str) -> np.ndarray:
         return self.states[:, self.state_labels.index(name)]
 
+    def estimator_errors(self) -> dict:
+        """Final relative errors of ω_e and A_w [%] and the rms phase error over the last 200 s [deg]."""
+        c = self.condition
+        E = self.estimates
+        if E.size == 0:
+            return {}
+        t, om, A, psi = E[:, 0], E[:, 1], E[:, 2], E[:, 3]
+        U = self.state("U")[: len(t)] if "U" in self.state_labels else np.full(len(t), c.U)
+        chi = self.state("chi")[: len(t)] if "chi" in self.state_labels else np.full(len(t), c.chi)
+        we_hat = np.abs(om - om**2 * U * np.cos(chi) / 9.81)
+        we = np.abs(c.omega - c.omega**2 * U * np.cos(chi) / 9.81)
+        dpsi = (psi - self.state("psi")[: len(t)] + np.pi) % (2 * np.pi) - np.pi
+        last = t >= t[-1] - 200
+        return {"omega_e_error_pct_final": float(100 * (we_hat[-1] / we[-1] - 1)),
+                "A_w_error_pct_final": float(100 * (A[-1] / c.A_w - 1)) if c.A_w > 0 else None,
+                "phase_error_deg_rms_last_200s": float(np.degrees(np.sqrt(np.mean(dpsi[last] ** 2))))}
+
     def summary(self) -> dict:
         t, phi = self.time, self.state("phi")
         after = t >= self.t_engage
-        st = np.array([s for s in self.status])
+        st = np.array(self.status)
         engaged = np.array(self.sample_time >= self.t_engage)
         solves = self.solve_time[engaged & np.isin(st, ["ok", "fallback_shifted", "fallback_safe"])]
         deg = np.degrees
         out = {
-            "controller": self.controller, "actuator": self.kind, "mode": self.mode, "t_engage_s": self.t_engage,
-            "experiment": self.condition.label, "max_roll_deg": float(deg(np.abs(phi).max())),
+            "controller": self.controller, "actuator": self.kind, **self.scenario.summary(),
+            "max_roll_deg": float(deg(np.abs(phi).max())),
             "max_roll_after_engage_deg": float(deg(np.abs(phi[after]).max())) if after.any() else None,
             "rms_roll_deg": float(deg(np.sqrt(np.mean(phi[after] ** 2)))) if after.any() else None,
             "final_roll_amplitude_deg": float(deg(np.abs(phi[t >= t[-1] - 100]).max())),
-            "plant_status": self.plant_status, "t_event_s": self.t_event, "extrapolated": self.extrapolated,
+            "plant_status": self.plant_status, "t_event_s": self.t_event, "extrapolated": bool(self.extrapolated),
             "failures": int(np.sum(np.isin(st, ["fallback_shifted", "fallback_safe"]))),
-            "status_counts": {k: int(v) for k, v in zip(*np.unique(st, return_counts=True), strict=True)},
+            "status_counts": {str(k): int(v) for k, v in zip(*np.unique(st, return_counts=True), strict=True)},
+            "estimator": self.estimator_errors() if self.scenario.feedback == "output" else None,
         }  # fmt: skip
         if "U" in self.state_labels:
             U = self.state("U")
             out["speed_loss_m_s"] = float(self.condition.U - np.mean(U[after])) if after.any() else 0.0
             out["min_speed_m_s"] = float(U.min())
             out["max_speed_m_s"] = float(U.max())
+            out["final_U_m_s"] = float(U[-1])
         else:
             out["speed_loss_m_s"] = 0.0
+            out["final_U_m_s"] = float(self.condition.U)
+        chi = self.state("chi") if "chi" in self.state_labels else np.full(len(t), self.condition.chi)
+        out["final_chi_deg"] = float(deg(chi[-1]))
         if "chi" in self.state_labels:
-            out["max_heading_change_deg"] = float(deg(np.abs(self.state("chi") - self.condition.chi).max()))
+            out["max_heading_change_deg"] = float(deg(np.abs(chi - self.condition.chi).max()))
         if "tau" in self.state_labels:
             out["max_tank_angle_deg"] = float(deg(np.abs(self.state("tau")).max()))
+            out["tank_angle_limit_deg"] = float(deg(self.tank_angle_limit))
         eng_in = self.inputs[engaged]
         if self.kind in ("tank", "utank", "none") and eng_in.size:
             out["actuator_rms_fraction"] = float(np.sqrt(np.mean((eng_in[:, 0] / self.input_scale[0]) ** 2)))
@@ -90,86 +214,109 @@ class ClosedLoopResult:
         return out
 
 
-def run_closed_loop(plant: ControlledShip, controller, cond: Condition, *, t_final: float = 600.0,
-                    Ts: float = 2.0, mode: str = "prevention", t_engage: float = 0.0, h: float = 1.0,
-                    capsize_deg: float = 60.0, extrapolate: bool = True, x0=None) -> ClosedLoopResult:
-    """Run ``controller`` on the nonlinear plant (RK4, step ``h``, input held over each sample ``Ts``).
+def run_closed_loop(plant: ControlledShip, controller, scenario: Scenario, *, sensors: SensorSuite | None = None,
+                    progress=None) -> ClosedLoopResult:
+    """Run ``controller`` on ``plant`` for ``scenario``.
 
-    ``mode="prevention"``: the controller acts from t = 0; ``"recovery"``: it is idle until ``t_engage``
-    (roll builds up; a U-tank's valves are closed, its fluid locked at τ = 0) and acts from then on.
-    A solver failure inside the controller is handled there (fallback) and logged; the loop goes on.
-    A capsize (|φ| > capsize_deg) ends the run with ``plant_status = "capsized"``; all samples so far are kept.
+    The plant steps at ``scenario.h_plant``; every ``dt_sensor`` the sensors sample it and the controller
+    observes; every ``controller.Ts`` it acts (input held over the sample). Output feedback: the controller
+    gets ``sensors.measure(...)`` only. A solver failure inside the controller is handled there (fallback) and
+    logged; the loop goes on. A capsize (|φ| > capsize_deg) ends the run with ``plant_status = "capsized"``;
+    all samples so far are kept.
     """
-    if mode not in ("prevention", "recovery"):
-        raise ConditionError(f"mode must be 'prevention' or 'recovery', got {mode!r}")
-    if mode == "prevention":
-        t_engage = 0.0
-    if not (0 <= t_engage < t_final):
-        raise ConditionError(f"t_engage={t_engage} s must lie in [0, t_final={t_final}) s")
-    n = int(round(t_final / Ts))
-    if abs(n * Ts - t_final) > 1e-9:
-        raise ConditionError(f"t_final={t_final} s is not a whole number of samples Ts={Ts} s")
-    m = int(round(Ts / h))
-    if m < 1 or abs(m * h - Ts) > 1e-9:
-        raise ConditionError(f"the sample time Ts={Ts} s must be a whole number of plant steps h={h} s")
-    p = plant.parameters(cond, extrapolate=extrapolate)
-    F = plant.step_function(h, h)
+    sc = scenario
+    cond = sc.condition
+    Ts = float(controller.Ts)
+    ratio = round(Ts / sc.dt_sensor)
+    if ratio < 1 or abs(ratio * sc.dt_sensor - Ts) > 1e-9:
+        raise ConditionError(f"the controller's sample time Ts={Ts} s must be a whole number of sensor samples "
+                             f"({sc.dt_sensor} s)")
+    n = int(round(sc.t_final / Ts))
+    if abs(n * Ts - sc.t_final) > 1e-9:
+        raise ConditionError(f"t_final={sc.t_final} s is not a whole number of samples Ts={Ts} s")
+    if sc.mode == "recovery" and abs(round(sc.t_engage / Ts) * Ts - sc.t_engage) > 1e-9:
+        raise ConditionError(f"t_engage={sc.t_engage} s is not a whole number of samples Ts={Ts} s")
+    if sensors is None:
+        sensors = SensorSuite(plant.state_labels, noise=sc.noise, seed=sc.seed)
+    p = plant.parameters(cond, extrapolate=True)
+    F = plant.step_function(sc.dt_sensor, sc.h_plant)
     locked = None
-    if plant.kind == "utank" and t_engage > 0:
+    if plant.kind == "utank" and sc.t_engage > 0:
         locked = ControlledShip(plant.model, "none")
-        Fl = locked.step_function(h, h)
-        pl = locked.parameters(cond, extrapolate=extrapolate)
-    x = plant.initial_state(cond) if x0 is None else np.asarray(x0, float)
+        Fl = locked.step_function(sc.dt_sensor, sc.h_plant)
+        pl = locked.parameters(cond, extrapolate=True)
+    wave = np.array([cond.omega, cond.A_w])
+
+    def measure(t, x):
+        if sc.feedback == "state":  # labelled state feedback: the plant's exact state and wave
+            return Measurement(t, np.concatenate([x, wave]), (*plant.state_labels, "omega", "A_w"))
+        return sensors.measure(t, x)
+
+    x = plant.initial_state(cond)
+    info = sc.run_info()
+    controller.start(measure(0.0, x), info)
     X, Uin, ts, sts = [x.copy()], [], [], []
-    u_prev = plant.idle_input(x, cond)
+    u = np.zeros(plant.nu)
+    if plant.has_U:
+        u[plant.input_labels.index("U_c")] = cond.U
     plant_status, t_event = "ok", None
+    cap = np.radians(sc.capsize_deg)
     for k in range(n):
         t = k * Ts
-        if t >= t_engage:
-            cs = controller.step(x, t, u_prev)
+        if t >= sc.t_engage:
+            cs = controller.control(t, u)
             u, stt, dt = np.asarray(cs.u, float), cs.status, cs.solve_time
         else:
-            u, stt, dt = plant.idle_input(x, cond), "idle", 0.0
+            u, stt, dt = controller.idle(), "idle", 0.0
         Uin.append(u)
         ts.append(dt)
         sts.append(stt)
-        u_prev = u
-        for j in range(m):  # the plant at its own step h, input held over the sample
-            if locked is not None and t < t_engage:
+        for j in range(ratio):  # the plant at its own step, input held over the sample
+            if locked is not None and t < sc.t_engage:
                 xs = np.array(Fl(x[:7], np.zeros(1), pl)).ravel()
                 x = np.concatenate([xs, np.zeros(plant.nx - 7)])
             else:
                 x = np.array(F(x, u, p)).ravel()
             X.append(x.copy())
-            if not np.all(np.isfinite(x)) or abs(x[1]) > np.radians(capsize_deg):
-                plant_status, t_event = "capsized", t + (j + 1) * h
+            tj = t + (j + 1) * sc.dt_sensor
+            if not np.all(np.isfinite(x)) or abs(x[1]) > cap:
+                plant_status, t_event = "capsized", tj
                 break
+            controller.observe(measure(tj, x), u)
         if plant_status != "ok":
             break
+        if progress:
+            progress(k + 1, n)
     X = np.array(X)
     if plant.has_U or plant.has_chi:
-        U = X[:, plant.state_labels.index("U")] if plant.has_U else np.full(len(X), cond.U)
-        chi = X[:, plant.state_labels.index("chi")] if plant.has_chi else np.full(len(X), cond.chi)
+        U = X[:, plant.index("U")] if plant.has_U else np.full(len(X), cond.U)
+        chi = X[:, plant.index("chi")] if plant.has_chi else np.full(len(X), cond.chi)
         extrap = not all(plant.effective_speed_range_ok(a, b) for a, b in zip(U, chi, strict=True))
     else:
         extrap = not plant.model.coefficients.range.contains(cond.omega, cond.U)
+    est = np.array(controller.observer.history) if hasattr(controller, "observer") else np.zeros((0, 4))
     return ClosedLoopResult(
-        time=np.arange(len(X)) * h, states=X, sample_time=np.arange(len(Uin)) * Ts,
+        time=np.arange(len(X)) * sc.dt_sensor, states=X, sample_time=np.arange(len(Uin)) * Ts,
         inputs=np.array(Uin).reshape(-1, plant.nu), solve_time=np.array(ts),
         status=tuple(sts), state_labels=plant.state_labels, input_labels=plant.input_labels,
-        controller=controller.name, kind=plant.kind, mode=mode, t_engage=t_engage, condition=cond,
-        plant_status=plant_status, t_event=t_event, extrapolated=extrap, input_scale=plant.input_scale(),
+        controller=controller.name, kind=plant.kind, scenario=sc, plant_status=plant_status, t_event=t_event,
+        extrapolated=extrap, input_scale=plant.input_scale(), estimates=est,
+        tank_angle_limit=plant.utank.tau_max if plant.kind == "utank" else None,
     )  # fmt: skip
 
 
-def write_closed_loop(res: ClosedLoopResult, out: str | Path, *, baseline: ClosedLoopResult | None = None) -> dict:
+def write_closed_loop(res: ClosedLoopResult, out: str | Path, *, baseline: ClosedLoopResult | None = None,
+                      extra: dict | None = None) -> dict:
     """Write closed_loop.csv, summary.json and closed_loop.png (against ``baseline``, e.g. uncontrolled)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     with (out / "closed_loop.csv").open("w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(["time_s", "phi_deg", *[f"x_{s}" for s in res.state_labels], *[f"u_{s}" for s in res.input_labels],
-                    "solve_time_ms", "solver_status"])
+        units = dict(zip(res.state_labels, ("m", "rad", "rad", "m_s", "rad_s", "rad_s", "rad", "", "", ""),
+                         strict=False))
+        unit_of = {"tau": "rad", "tau_dot": "rad_s", "U": "m_s", "chi": "rad", "r": "rad_s"}
+        w.writerow(["time_s", "phi_deg", *[f"{s}_{unit_of.get(s, units.get(s, ''))}" for s in res.state_labels],
+                    *[f"u_{s}" for s in res.input_labels], "solve_time_ms", "solver_status"])
         Ts = res.sample_time[1] - res.sample_time[0] if len(res.sample_time) > 1 else np.inf
         for k, t in enumerate(res.time):
             x = res.states[k]
@@ -186,6 +333,7 @@ def write_closed_loop(res: ClosedLoopResult, out: str | Path, *, baseline: Close
     s = res.summary()
     if baseline is not None:
         s["uncontrolled_max_roll_deg"] = baseline.summary()["max_roll_deg"]
+    s.update(extra or {})
     (out / "summary.json").write_text(json.dumps(s, indent=2))
     from .plots import plot_closed_loop
 

@@ -1,16 +1,28 @@
-"""Controllers for the closed loop: the NMPC and the baselines it is compared with.
+"""Controllers for the closed loop: the NMPC and the baselines, each behind an observer.
 
-Each controller has ``name`` and ``step(x, t, u_prev) -> ControlStep``.
+A controller is built on the *controller's model* (a :class:`ControlledShip` of the paper's ship) and an
+observer; the closed loop hands it :class:`~prctl.mpc.sensors.Measurement` samples only:
 
-* :class:`NMPCController` — :class:`~prctl.mpc.nmpc.NMPC` with the wave known.
-* :class:`NoControl` — no tank force, ordered speed and heading held.
-* :class:`LQRTank` — linear tank controller: LQR on the calm-water linearisation of the roll (and tank)
-  states, computed with python-control (``control.lqr``), saturated and rate-limited like the NMPC's input.
-* :class:`SpeedRule` — fixed speed-change rule: once |φ| exceeds ``threshold_deg``, order
-  ``U_ord + dU`` (default −2 m/s) at full deceleration.
+* ``start(meas0, info)`` — the first sample and :class:`RunInfo` (the ship's own orders and a sea prior);
+* ``observe(meas, u_applied)`` — every sensor sample (the observer updates its estimate);
+* ``control(t, u_prev) -> ControlStep`` — every control sample Ts.
+
+Observers: :class:`EKFObserver` (output feedback: the EKF of :mod:`prctl.mpc.estimator`) and
+:class:`StateObserver` (``--feedback state``: the loop passes the plant's exact state and wave; results
+are labelled so).
+
+* :class:`NMPCController` — :class:`~prctl.mpc.nmpc.NMPC`; a failed solve uses the stored plan for at most
+  ``max_plan_age`` samples, then the safe input (no tank force; speed/heading: hold the current speed if the
+  Floquet map says it is stable, else go to the nearest stable speed; rudder amidships).
+* :class:`NoControl` — no tank force, ordered speed, rudder amidships.
+* :class:`LQRTank` — LQR on the calm-water linearisation of the roll (and tank) states (python-control),
+  on the observer's estimate, saturated and rate-limited like the NMPC's input.
+* :class:`SpeedRule` — once the estimated |φ| exceeds ``threshold_deg``, order U_ord + dU.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import casadi as ca
 import control
@@ -18,50 +30,184 @@ import numpy as np
 
 from prctl.model import Condition
 
-from .nmpc import NMPC, ControlStep, NMPCConfig
+from .estimator import WaveEKF
+from .guidance import MU_TARGET, StabilityMap
+from .nmpc import NMPC, ControlStep
 from .plant import ControlledShip
+from .sensors import Measurement, SensorSuite
 
-__all__ = ["NMPCController", "NoControl", "LQRTank", "SpeedRule"]
+__all__ = ["RunInfo", "EKFObserver", "StateObserver", "NMPCController", "NoControl", "LQRTank", "SpeedRule"]
 
 
-class NoControl:
+@dataclass(frozen=True)
+class RunInfo:
+    """What a controller may know of a run: the ship's own orders and a prior of the sea (e.g. a forecast).
+
+    Attributes: ``U_ord`` [m/s], ``chi_ord`` [rad], ``omega_e_prior`` [rad/s], ``A_w_prior`` [m].
+    """
+
+    U_ord: float
+    chi_ord: float
+    omega_e_prior: float
+    A_w_prior: float
+
+
+# ---------------------------------------------------------------------- observers
+class EKFObserver:
+    """Output feedback: states and wave from the sensors through :class:`WaveEKF`."""
+
+    feedback = "output"
+
+    def __init__(self, model: ControlledShip, sensors: SensorSuite, *, dt: float = 1.0, compiled: bool = True):
+        self.ekf = WaveEKF(model, sensors, dt=dt, compiled=compiled)
+        self.history: list[tuple[float, float, float, float]] = []  # (t, ω̂, Â_w, ψ̂)
+
+    def start(self, meas: Measurement, info: RunInfo):
+        known = {}
+        if "U" in self.ekf.cm.state_labels:
+            known["U"] = info.U_ord
+        if "chi" in self.ekf.cm.state_labels:
+            known["chi"] = info.chi_ord
+        self.ekf.start(meas, omega_e_prior=info.omega_e_prior, A_w_prior=info.A_w_prior, U=info.U_ord,
+                       chi=info.chi_ord, x_known=known)
+        self._log(meas.t)
+
+    def observe(self, meas: Measurement, u_applied):
+        self.ekf.update(meas, u_applied)
+        self._log(meas.t)
+
+    def _log(self, t):
+        e = self.ekf
+        self.history.append((t, e.omega, e.A_w, float(e.x[6])))
+
+    def estimate(self) -> tuple[np.ndarray, float, float]:
+        """(state of the controller's model, ω [rad/s], A_w [m])."""
+        e = self.ekf
+        return e.state, e.omega, e.A_w
+
+
+class StateObserver:
+    """State feedback (labelled ``feedback = "state"``): the loop hands over the plant's exact state and wave."""
+
+    feedback = "state"
+
+    def __init__(self):
+        self.history = []
+        self._x = self._om = self._A = None
+
+    def start(self, meas: Measurement, info: RunInfo):
+        self.observe(meas, None)
+
+    def observe(self, meas: Measurement, u_applied):
+        self._x = meas.y[:-2].copy()
+        self._om, self._A = float(meas.y[-2]), float(meas.y[-1])
+        self.history.append((meas.t, self._om, self._A, float(self._x[6])))
+
+    def estimate(self):
+        return self._x.copy(), self._om, self._A
+
+
+# ---------------------------------------------------------------------- controllers
+class _Base:
+    name = "base"
+
+    def __init__(self, model: ControlledShip, observer, *, Ts: float):
+        self.model = model
+        self.observer = observer
+        self.Ts = float(Ts)
+        self.info: RunInfo | None = None
+
+    def start(self, meas: Measurement, info: RunInfo):
+        self.info = info
+        self.observer.start(meas, info)
+
+    def observe(self, meas: Measurement, u_applied):
+        self.observer.observe(meas, u_applied)
+
+    def idle(self) -> np.ndarray:
+        u = np.zeros(self.model.nu)
+        if self.model.has_U:
+            u[self.model.input_labels.index("U_c")] = self.info.U_ord
+        return u
+
+    def _limit(self, u, u_prev):
+        b = self.model.input_bounds()
+        r = np.where(np.isfinite(b.rate), b.rate * self.Ts, np.inf)
+        u = np.clip(u, u_prev - r, u_prev + r)
+        return np.clip(u, b.lower, b.upper)
+
+
+class NoControl(_Base):
     name = "none"
 
-    def __init__(self, plant: ControlledShip, cond: Condition):
-        self.plant, self.cond = plant, cond
-
-    def step(self, x, t, u_prev) -> ControlStep:
-        return ControlStep(self.plant.idle_input(x, self.cond), "idle", 0.0)
+    def control(self, t, u_prev) -> ControlStep:
+        return ControlStep(self.idle(), "idle", 0.0)
 
 
-class NMPCController:
+class NMPCController(_Base):
+    """The NMPC on the observer's estimate, with the run's own orders, sea estimate and Floquet line."""
+
     name = "nmpc"
 
-    def __init__(self, plant: ControlledShip, cond: Condition, *, config: NMPCConfig | None = None,
-                 nmpc: NMPC | None = None, extrapolate: bool = True):
-        self.plant, self.cond = plant, cond
-        self.nmpc = nmpc or NMPC(plant, cond, config)
+    def __init__(self, nmpc: NMPC, observer, *, stability_map: StabilityMap | None = None):
+        super().__init__(nmpc.model, observer, Ts=nmpc.cfg.Ts)
+        if nmpc.guided and stability_map is None:
+            raise ValueError("a speed/heading NMPC needs its Floquet stability map")
+        self.nmpc = nmpc
+        self.map = stability_map
+        self._plan = None
+        self._age = 0
+
+    def start(self, meas, info):
+        super().start(meas, info)
         self.nmpc.reset()
-        self.p = plant.parameters(cond, extrapolate=extrapolate)
+        self._plan, self._age = None, 0
 
-    def step(self, x, t, u_prev) -> ControlStep:
-        return self.nmpc.step(x, self.p, u_prev, U_ord=self.cond.U, chi_ord=self.cond.chi)
+    def _sea(self):
+        x, om, A = self.observer.estimate()
+        om = max(om, 1e-3)
+        A = max(A, 0.0)
+        return x, om, A
+
+    def control(self, t, u_prev) -> ControlStep:
+        x, om, A = self._sea()
+        info = self.info
+        m = self.model
+        cond = Condition(om, info.U_ord, A, info.chi_ord)
+        p = m.parameters(cond, extrapolate=True)
+        line = self.map.line(om, A) if self.nmpc.guided else None
+        ok, plan, dt, msg, it = self.nmpc.solve(x, p, u_prev, U_ord=info.U_ord, chi_ord=info.chi_ord, line=line)
+        if ok:
+            self._plan, self._age = plan, 0
+            return ControlStep(plan[:, 0].copy(), "ok", dt, msg, it)
+        b = m.input_bounds()
+        if self._plan is not None and self._age + 1 < min(self.nmpc.cfg.max_plan_age + 1, self.nmpc.N):
+            self._age += 1
+            u = np.clip(self._plan[:, self._age], b.lower, b.upper)
+            return ControlStep(u, "fallback_shifted", dt, msg, it)
+        self._plan = None
+        return ControlStep(self.safe_input(x, om, A), "fallback_safe", dt, msg, it)
+
+    def safe_input(self, x, om, A) -> np.ndarray:
+        """No tank force; rudder amidships; speed: hold the present speed where the Floquet map says it is
+        stable (max|μ| ≤ target), else order the nearest stable speed. Never the ordered speed blindly."""
+        m = self.model
+        u = np.zeros(m.nu)
+        if m.has_U:
+            U_now = float(x[m.index("U")])
+            chi = float(x[m.index("chi")]) if m.has_chi else self.info.chi_ord
+            c = max(abs(np.cos(chi)), 1e-3)
+            Ueff = U_now * c
+            target = U_now
+            if self.map.max_abs_multiplier(Ueff, om, A) > MU_TARGET:
+                near = self.map.nearest_stable(Ueff, om, A)
+                if near is not None:
+                    target = near / c
+            u[m.input_labels.index("U_c")] = float(np.clip(target, m.speed.U_min, m.speed.U_max))
+        return u
 
 
-class _Limited:
-    """Saturation and rate limit of a baseline's input, with the plant's bounds."""
-
-    def __init__(self, plant, cond, Ts):
-        self.b = plant.input_bounds(cond)
-        self.Ts = Ts
-
-    def limit(self, u, u_prev):
-        r = np.where(np.isfinite(self.b.rate), self.b.rate * self.Ts, np.inf)
-        u = np.clip(u, u_prev - r, u_prev + r)
-        return np.clip(u, self.b.lower, self.b.upper)
-
-
-class LQRTank(_Limited):
+class LQRTank(_Base):
     """LQR on the calm-water linear model of the roll (+ tank) states; weights Q = diag(1/φ_s², 1/φ̇_s², ...),
     R = ρ/u_max², with φ_s = 1°, φ̇_s = ω_0 φ_s (the NMPC's scales) and ρ = 10: of ρ ∈ {1e-3 ... 100} on
     exp 1172 the aggressive gains (ρ ≤ 0.1) saturate the input and, for the U-tank, drive the tank far past
@@ -69,53 +215,62 @@ class LQRTank(_Limited):
 
     name = "lqr"
 
-    def __init__(self, plant: ControlledShip, cond: Condition, *, Ts: float = 2.0, rho: float = 10.0):
-        if plant.kind not in ("tank", "utank"):
+    def __init__(self, model: ControlledShip, observer, *, Ts: float = 2.0, rho: float = 10.0):
+        if model.kind not in ("tank", "utank"):
             raise ValueError("LQRTank needs the tank or utank actuator")
-        super().__init__(plant, cond, Ts)
-        self.plant, self.cond = plant, cond
-        p = plant.parameters(Condition(cond.omega, cond.U, 0.0), extrapolate=True)
-        idx = [1, 4] + ([7, 8] if plant.kind == "utank" else [])
-        x0 = np.zeros(plant.nx)
-        A = np.array(ca.Function("A", [plant._x, plant._u, plant._p], [ca.jacobian(plant.xdot_expr, plant._x)])(
-            x0, np.zeros(plant.nu), p))[np.ix_(idx, idx)]
-        B = np.array(ca.Function("B", [plant._x, plant._u, plant._p], [ca.jacobian(plant.xdot_expr, plant._u)])(
-            x0, np.zeros(plant.nu), p))[idx, :]
-        w0 = plant.model.roll_natural_frequency()
+        super().__init__(model, observer, Ts=Ts)
+        self.rho = rho
+        self.K = None
+
+    def start(self, meas, info):
+        super().start(meas, info)
+        m = self.model
+        # calm water (A_w = 0) at the ordered speed; the wave frequency enters only through the added mass
+        # and damping, taken at the table centre (0.464 rad/s)
+        p = m.parameters(Condition(0.4640, info.U_ord, 0.0), extrapolate=True)
+        idx = [1, 4] + ([7, 8] if m.kind == "utank" else [])
+        x0 = np.zeros(m.nx)
+        A = np.array(ca.Function("A", [m._x, m._u, m._p], [ca.jacobian(m.xdot_expr, m._x)])(
+            x0, np.zeros(m.nu), p))[np.ix_(idx, idx)]
+        B = np.array(ca.Function("B", [m._x, m._u, m._p], [ca.jacobian(m.xdot_expr, m._u)])(
+            x0, np.zeros(m.nu), p))[idx, :]
+        w0 = m.model.roll_natural_frequency()
         s = np.radians(1.0)
-        q = [1 / s**2, 1 / (w0 * s) ** 2] + ([1 / 0.1**2, 1 / (0.1 * w0) ** 2] if plant.kind == "utank" else [])
-        umax = plant.input_scale()[0]
-        self.K, _, _ = control.lqr(control.ss(A, B, np.eye(len(idx)), 0), np.diag(q), np.array([[rho / umax**2]]))
+        q = [1 / s**2, 1 / (w0 * s) ** 2] + ([1 / 0.1**2, 1 / (0.1 * w0) ** 2] if m.kind == "utank" else [])
+        umax = m.input_scale()[0]
+        self.K, _, _ = control.lqr(control.ss(A, B, np.eye(len(idx)), 0), np.diag(q),
+                                   np.array([[self.rho / umax**2]]))
         self.idx = idx
 
-    def step(self, x, t, u_prev) -> ControlStep:
+    def control(self, t, u_prev) -> ControlStep:
+        x, _, _ = self.observer.estimate()
         u = -self.K @ x[self.idx]
-        return ControlStep(self.limit(np.atleast_1d(u), u_prev), "ok", 0.0)
+        return ControlStep(self._limit(np.atleast_1d(u), u_prev), "ok", 0.0)
 
 
-class SpeedRule(_Limited):
-    """Once |φ| > threshold: order U_ord + dU (full acceleration or deceleration there, then hold)."""
+class SpeedRule(_Base):
+    """Once the estimated |φ| > threshold: order U_ord + dU (full acceleration or deceleration, then hold)."""
 
     name = "rule"
 
-    def __init__(self, plant: ControlledShip, cond: Condition, *, threshold_deg: float = 2.0, dU: float = -2.0,
+    def __init__(self, model: ControlledShip, observer, *, threshold_deg: float = 2.0, dU: float = -2.0,
                  Ts: float = 5.0):
-        if not plant.has_U:
+        if not model.has_U:
             raise ValueError("SpeedRule needs the speed actuator")
-        super().__init__(plant, cond, Ts)
-        self.plant, self.cond = plant, cond
+        super().__init__(model, observer, Ts=Ts)
         self.thr = np.radians(threshold_deg)
-        s = plant.speed
-        self.target = float(np.clip(cond.U + dU, s.U_min, s.U_max))
+        self.dU = dU
         self.triggered = False
 
-    def step(self, x, t, u_prev) -> ControlStep:
-        u = self.plant.idle_input(x, self.cond)
+    def start(self, meas, info):
+        super().start(meas, info)
+        self.triggered = False
+
+    def control(self, t, u_prev) -> ControlStep:
+        x, _, _ = self.observer.estimate()
+        u = self.idle()
         self.triggered |= abs(x[1]) > self.thr
         if self.triggered:
-            s = self.plant.speed
-            U = x[self.plant.state_labels.index("U")]
-            j = self.plant.input_labels.index("U_c")
-            # full acceleration towards the target, then hold it
-            u[j] = U + np.clip(self.target - U, -s.a_max * s.T_U, s.a_max * s.T_U)
-        return ControlStep(self.limit(u, u_prev), "ok", 0.0)
+            s = self.model.speed
+            u[self.model.input_labels.index("U_c")] = float(np.clip(self.info.U_ord + self.dU, s.U_min, s.U_max))
+        return ControlStep(self._limit(u, u_prev), "ok", 0.0)

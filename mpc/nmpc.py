@@ -1,38 +1,47 @@
 """Nonlinear MPC on the ship model (multiple shooting, RK4 prediction, IPOPT), built once, warm-started.
 
-OCP over N intervals of Ts seconds (decision variables X_0..X_N, U_0..U_{N-1}):
+OCP over N intervals of Ts seconds (decision variables X_0..X_N, U_0..U_{N-1}, slacks S_1..S_N):
 
     min  Σ_k  (φ_k/φ_s)² + (φ̇_k/φ̇_s)² + w_U ((U_k − U_ord)/1 m/s)² + w_χ ((χ_k − χ_ord)/10°)²
-              + w_u (u_k/u_s)² + w_du ((u_k − u_{k−1})/(Ts·rate))²          (+ the same roll terms at N)
-    s.t. X_0 = x̂,  X_{k+1} = F(X_k, U_k, p)   (the plant's own RK4 map),
+              + w_u (u_k/u_s)² + w_du ((u_k − u_{k−1})/(Ts·rate))² + w_s S_k     (+ the roll terms at N)
+    s.t. X_0 = x̂,  X_{k+1} = F(X_k, U_k, p)   (RK4 of the controller's model),
          u_lo ≤ U_k ≤ u_hi,  |U_k − U_{k−1}| ≤ rate·Ts  (U_{−1} = the input applied last),
-         |τ| ≤ τ_max (U-tank),  U_min ≤ U ≤ U_max,  |U_c − U|/T_U ≤ a_max  (speed),
-         |χ − χ_ord| ≤ Δχ_max,  |χ_c − χ|/T_χ ≤ r_max  (heading).
+         U-tank, at every RK4 substep: |τ| ≤ τ_max, |τ'| ≤ τ'_max (duct speed), |u_p τ'| ≤ P_max,
+         speed: U_min ≤ U ≤ U_max, −a_dec ≤ (U_c − U)/T_U ≤ a_acc;  heading: |χ − χ_ord| ≤ Δχ_max,
+         speed/heading: ln max|μ|(U_eff,k) ≤ ln μ_target + S_k, S_k ≥ 0   (the Floquet map, see guidance.py).
 
-The wave (amplitude, frequency and phase, a state) is known. A failed solve is reported and the
-controller applies the shifted previous plan, or, when there is none, the safe input (no tank force /
-hold speed and heading); the loop goes on.
+x̂ and the wave (p: amplitude, frequency; the phase is a state) come from the estimator (output
+feedback) or, labelled as such, from the plant (state feedback). The NLP is built once per actuator and
+configuration; everything that belongs to a run (ordered speed and heading, the wave, the Floquet line) is
+a parameter, so one compiled solver serves every experiment. A failed solve is reported; the caller
+(:class:`~prctl.mpc.controllers.NMPCController`) decides the fallback.
 """
 
 from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from typing import Literal
 
 import casadi as ca
 import numpy as np
 
 from prctl.cache import compile_cache, jit_available
-from prctl.model import Condition
+from prctl.errors import ConditionError
 
+from .guidance import MU_TARGET, smooth_line
 from .plant import ControlledShip
 
-__all__ = ["NMPCConfig", "NMPC", "ControlStep"]
+__all__ = ["NMPCConfig", "NMPC", "ControlStep", "StepStatus"]
 
 
 @dataclass(frozen=True)
 class NMPCConfig:
-    """NMPC settings. Defaults depend on the actuator (:meth:`for_kind`)."""
+    """NMPC settings. Defaults depend on the actuator (:meth:`for_kind`).
+
+    ``max_plan_age``: after a failed solve the previous plan is used for at most this many samples (its
+    later moves), each counted as a fallback; then the safe input.
+    """
 
     Ts: float = 2.0
     N: int = 30
@@ -43,6 +52,10 @@ class NMPCConfig:
     w_du: float = 1e-3
     w_U: float = 0.05
     w_chi: float = 0.05
+    w_slack: float = 2e3
+    terminal_slack_factor: float = 5.0
+    mu_target: float = MU_TARGET
+    max_plan_age: int = 5
     max_iter: int = 100
     tol: float = 1e-4
     print_level: int = 0
@@ -53,11 +66,16 @@ class NMPCConfig:
     @classmethod
     def for_kind(cls, kind: str, **kw) -> NMPCConfig:
         if kind in ("speed", "heading", "speed+heading"):
-            base = dict(Ts=5.0, N=24)  # 120 s: the speed change needs ~ 1-2 min to act on the growth
+            # 60 s: the Floquet constraint guides the speed out of the tongue, the horizon need not see the exit;
+            # N = 12 and at most 40 IPOPT iterations keep the median solve below 50 ms on 2 cores
+            base = dict(Ts=5.0, N=12, max_iter=40)
         else:
             base = dict(Ts=2.0, N=30)  # 60 s: three roll periods
         base.update(kw)
         return cls(**base)
+
+
+StepStatus = Literal["ok", "fallback_shifted", "fallback_safe", "idle"]
 
 
 @dataclass(frozen=True)
@@ -65,37 +83,54 @@ class ControlStep:
     """What a controller did at one sample."""
 
     u: np.ndarray
-    status: str  # "ok", "fallback_shifted", "fallback_safe", "idle"
+    status: StepStatus
     solve_time: float  # [s]
     message: str = ""
     iterations: int = 0
 
 
 class NMPC:
-    """Build once, then :meth:`step` each sample."""
+    """Build once per (model, config); :meth:`solve` each sample with the run's own parameters.
 
-    def __init__(self, plant: ControlledShip, cond: Condition, config: NMPCConfig | None = None):
-        self.plant = plant
-        self.cond = cond
-        self.cfg = cfg = config or NMPCConfig.for_kind(plant.kind)
-        nx, nu, npar, N = plant.nx, plant.nu, plant.np, cfg.N
-        F = plant.step_function(cfg.Ts, cfg.h, compiled=False)  # SX, so derivatives are generated once
+    Parameters
+    ----------
+    model : ControlledShip
+        The controller's model (the paper's ship with the actuator), never the plant.
+    config : NMPCConfig
+    stability_grid : array, optional
+        The U_eff grid [m/s] of the Floquet line (speed/heading kinds); the line's values are a parameter.
+    """
+
+    def __init__(self, model: ControlledShip, config: NMPCConfig | None = None, *,
+                 stability_grid: np.ndarray | None = None):
+        self.model = model
+        self.cfg = cfg = config or NMPCConfig.for_kind(model.kind)
+        nx, nu, npar, N = model.nx, model.nu, model.np, cfg.N
+        guided = model.has_U or model.has_chi
+        if guided and stability_grid is None:
+            raise ConditionError("a speed/heading NMPC needs the U_eff grid of its Floquet map (stability_grid)")
+        self.grid = np.asarray(stability_grid, float) if guided else np.zeros(0)
+        ng = self.grid.size
+        F = model.step_function(cfg.Ts, cfg.h, compiled=False, substeps=True)  # SX: derivatives generated once
+        n_sub = int(round(cfg.Ts / cfg.h))
         X = ca.MX.sym("X", nx, N + 1)
         U = ca.MX.sym("U", nu, N)
-        P = ca.MX.sym("P", nx + npar + nu + 2)  # x0, p, u_prev, U_ord, chi_ord
+        S = ca.MX.sym("S", N) if guided else ca.MX.zeros(0)
+        P = ca.MX.sym("P", nx + npar + nu + 2 + ng)  # x0, p, u_prev, U_ord, chi_ord, Floquet line
         x0, p = P[:nx], P[nx : nx + npar]
         u_prev = P[nx + npar : nx + npar + nu]
         U_ord, chi_ord = P[nx + npar + nu], P[nx + npar + nu + 1]
-        bounds = plant.input_bounds(cond)
-        us = plant.input_scale()
-        w0 = plant.model.roll_natural_frequency()
+        line = P[nx + npar + nu + 2 :]
+        bounds = model.input_bounds()
+        us = model.input_scale()
+        w0 = model.model.roll_natural_frequency()
         Fm = F.map(N, "serial")
-        Xn = Fm(X[:, :N], U, ca.repmat(p, 1, N))
+        Xn, Xsub = Fm(X[:, :N], U, ca.repmat(p, 1, N))
         g = [X[:, 0] - x0, ca.vec(X[:, 1:] - Xn)]
         lbg = [np.zeros(nx), np.zeros(nx * N)]
         ubg = [np.zeros(nx), np.zeros(nx * N)]
         J = 0
-        lab = plant.state_labels
+        lab = model.state_labels
         iU = lab.index("U") if "U" in lab else None
         ichi = lab.index("chi") if "chi" in lab else None
         for k in range(N + 1):
@@ -106,11 +141,6 @@ class NMPC:
             if ichi is not None:
                 J += cfg.w_chi * ((X[ichi, k] - chi_ord) / np.radians(10.0)) ** 2
         rate = np.where(np.isfinite(bounds.rate), bounds.rate * cfg.Ts, np.inf)
-        lags = []  # (state index, input index, time constant, rate bound) of the speed / heading lags
-        if iU is not None:
-            lags.append((iU, plant.input_labels.index("U_c"), plant.speed.T_U, plant.speed.a_max))
-        if ichi is not None:
-            lags.append((ichi, plant.input_labels.index("chi_c"), plant.heading.T_chi, plant.heading.r_max))
         fin = np.flatnonzero(np.isfinite(rate))  # inputs with a rate bound
         du_scale = np.where(np.isfinite(rate), rate, us)
         for k in range(N):
@@ -121,22 +151,44 @@ class NMPC:
                 g.append(du[fin.tolist()])
                 lbg.append(-rate[fin])
                 ubg.append(rate[fin])
-            for i_state, j_in, T_lag, bound in lags:  # keep the first-order lag out of its saturation
-                g.append((U[j_in, k] - X[i_state, k]) / T_lag)
-                lbg.append([-bound])
-                ubg.append([bound])
-        w = ca.vertcat(ca.vec(X), ca.vec(U))
+            if iU is not None:  # keep the surge lag out of its saturation (the model's own limits)
+                j = model.input_labels.index("U_c")
+                sp = model.speed
+                g.append((U[j, k] - X[iU, k]) / sp.T_U)
+                lbg.append([-sp.a_dec])
+                ubg.append([sp.a_acc])
+            if ichi is not None:
+                g.append(X[ichi, k + 1] - chi_ord)
+                lbg.append([-model.heading.dchi_max])
+                ubg.append([model.heading.dchi_max])
+        if model.kind == "utank":  # the tank angle, duct speed and pump power along every interval
+            t = model.utank
+            sub = Xsub  # nx x (N * n_sub), the states after each RK4 substep
+            tau, taud = sub[7, :], sub[8, :]
+            u_rep = ca.repmat(U[0, :], n_sub, 1)  # the input held over the substeps of its interval
+            u_rep = ca.reshape(u_rep, 1, N * n_sub)
+            for expr, b in ((tau, t.tau_max), (taud, t.tau_dot_max), (u_rep * taud, t.pump_power_max)):
+                g.append(ca.vec(expr))
+                lbg.append(-b * np.ones(N * n_sub))
+                ubg.append(b * np.ones(N * n_sub))
+        if guided:
+            self.log_mu_target = float(np.log(cfg.mu_target))
+            for k in range(1, N + 1):
+                Uk = X[iU, k] if iU is not None else U_ord
+                chik = X[ichi, k] if ichi is not None else chi_ord
+                Ueff = -Uk * ca.cos(chik)
+                g.append(smooth_line(Ueff, self.grid, line) - S[k - 1])
+                lbg.append([-np.inf])
+                ubg.append([self.log_mu_target])
+                J += cfg.w_slack * (1 + (cfg.terminal_slack_factor - 1) * (k == N)) * S[k - 1]
+        w = ca.vertcat(ca.vec(X), ca.vec(U), S)
         lbx_X = -np.inf * np.ones((nx, N + 1))
         ubx_X = np.inf * np.ones((nx, N + 1))
-        if plant.kind == "utank":
-            lbx_X[7, 1:], ubx_X[7, 1:] = -plant.utank.tau_max, plant.utank.tau_max
         if iU is not None:
-            lbx_X[iU, 1:], ubx_X[iU, 1:] = plant.speed.U_min, plant.speed.U_max
-        if ichi is not None:
-            lbx_X[ichi, 1:] = cond.chi - plant.heading.dchi_max
-            ubx_X[ichi, 1:] = cond.chi + plant.heading.dchi_max
-        self.lbx = np.concatenate([lbx_X.ravel(order="F"), np.tile(bounds.lower, N)])
-        self.ubx = np.concatenate([ubx_X.ravel(order="F"), np.tile(bounds.upper, N)])
+            lbx_X[iU, 1:], ubx_X[iU, 1:] = model.speed.U_min, model.speed.U_max
+        self.lbx = np.concatenate([lbx_X.ravel(order="F"), np.tile(bounds.lower, N), np.zeros(N if guided else 0)])
+        self.ubx = np.concatenate([ubx_X.ravel(order="F"), np.tile(bounds.upper, N),
+                                   np.full(N if guided else 0, np.inf)])
         self.lbg = np.concatenate([np.ravel(v) for v in lbg])
         self.ubg = np.concatenate([np.ravel(v) for v in ubg])
         opts = {"ipopt.print_level": cfg.print_level, "print_time": False, "ipopt.sb": "yes",
@@ -147,9 +199,9 @@ class NMPC:
         opts.update(cfg.extra_opts)
         nlp = {"x": w, "f": J, "g": ca.vertcat(*g), "p": P}
         if cfg.hessian == "gauss-newton":
-            # The cost is a sum of squares of *linear* functions of w, so its Hessian is constant; the
-            # Gauss-Newton Lagrangian Hessian keeps it and drops the curvature of the dynamics constraints
-            # (as in acados' GN-SQP). Far cheaper than the exact Hessian through the RK4 chains.
+            # The cost is a sum of squares of *linear* functions of w (plus linear slack terms), so its Hessian
+            # is constant; the Gauss-Newton Lagrangian Hessian keeps it and drops the curvature of the
+            # constraints (as in acados' GN-SQP). Far cheaper than the exact Hessian through the RK4 chains.
             lam_f = ca.MX.sym("lam_f")
             lam_g = ca.MX.sym("lam_g", nlp["g"].numel())
             Hc = ca.hessian(J, w)[0]
@@ -160,39 +212,43 @@ class NMPC:
             self.solver = compile_cache().nlpsol("nmpc", "ipopt", nlp, opts, flags=("-O1",))
         else:
             self.solver = ca.nlpsol("nmpc", "ipopt", nlp, opts)
-        self.nx, self.nu, self.N = nx, nu, N
+        self.nx, self.nu, self.N, self.guided = nx, nu, N, guided
         self.bounds = bounds
+        self._F = model.step_function(cfg.Ts, cfg.h, compiled=False)
         self.reset()
 
     def reset(self):
-        """Forget the warm start and the stored plan (before a new closed-loop run)."""
+        """Forget the warm start (before a new closed-loop run)."""
         self._w = self._lam_x = self._lam_g = None
-        self._plan: np.ndarray | None = None  # (nu, N) last successful plan
-        self._plan_age = 0
 
     def _unpack(self, w):
         nx, nu, N = self.nx, self.nu, self.N
         Xs = w[: nx * (N + 1)].reshape((nx, N + 1), order="F")
-        Us = w[nx * (N + 1) :].reshape((nu, N), order="F")
+        Us = w[nx * (N + 1) : nx * (N + 1) + nu * N].reshape((nu, N), order="F")
         return Xs, Us
 
     def _initial_guess(self, x0, p, u_prev):
         """Shift the previous solution one interval; on the first call roll out u_prev through the model."""
+        ns = self.N if self.guided else 0
         if self._w is not None:
             Xs, Us = self._unpack(self._w)
             Xs = np.concatenate([Xs[:, 1:], Xs[:, -1:]], axis=1)
             Us = np.concatenate([Us[:, 1:], Us[:, -1:]], axis=1)
             Xs[:, 0] = x0
-            return np.concatenate([Xs.ravel(order="F"), Us.ravel(order="F")])
-        F = self.plant.step_function(self.cfg.Ts, self.cfg.h, compiled=False)
+            Ss = self._w[len(self._w) - ns :] if ns else np.zeros(0)
+            return np.concatenate([Xs.ravel(order="F"), Us.ravel(order="F"), Ss])
         Xs = [x0]
         for _ in range(self.N):
-            Xs.append(np.array(F(Xs[-1], u_prev, p)).ravel())
-        return np.concatenate([np.array(Xs).T.ravel(order="F"), np.tile(u_prev, self.N)])
+            Xs.append(np.array(self._F(Xs[-1], u_prev, p)).ravel())
+        return np.concatenate([np.array(Xs).T.ravel(order="F"), np.tile(u_prev, self.N), np.ones(ns)])
 
-    def step(self, x: np.ndarray, p: np.ndarray, u_prev: np.ndarray, *, U_ord: float, chi_ord: float) -> ControlStep:
-        """Solve the OCP from state ``x`` and return the first input (or a fallback)."""
-        P = np.concatenate([x, p, u_prev, [U_ord, chi_ord]])
+    def solve(self, x: np.ndarray, p: np.ndarray, u_prev: np.ndarray, *, U_ord: float, chi_ord: float,
+              line: np.ndarray | None = None) -> tuple[bool, np.ndarray | None, float, str, int]:
+        """Solve the OCP from state ``x``: (success, plan (nu × N) or None, solve time [s], message, iterations)."""
+        line = np.zeros(0) if line is None else np.asarray(line, float)
+        if line.size != self.grid.size:
+            raise ConditionError(f"the Floquet line has {line.size} values, the NLP expects {self.grid.size}")
+        P = np.concatenate([x, p, u_prev, [U_ord, chi_ord], line])
         w0 = self._initial_guess(x, p, u_prev)
         args = dict(x0=w0, p=P, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
         if self._lam_x is not None:
@@ -207,18 +263,10 @@ class NMPC:
         except Exception as exc:  # noqa: BLE001 - any solver failure is reported and handled
             sol, ok, msg, iters = None, False, f"exception: {str(exc).splitlines()[0][:200]}", 0
         dt = time.perf_counter() - t0
-        if ok:
-            w = np.array(sol["x"]).ravel()
-            self._w, self._lam_x, self._lam_g = w, np.array(sol["lam_x"]).ravel(), np.array(sol["lam_g"]).ravel()
-            _, Us = self._unpack(w)
-            self._plan, self._plan_age = Us, 0
-            return ControlStep(Us[:, 0].copy(), "ok", dt, msg, iters)
-        # failure: shifted previous plan if one is left, else the safe input
-        self._w = self._lam_x = self._lam_g = None
-        if self._plan is not None and self._plan_age + 1 < self.N:
-            self._plan_age += 1
-            u = np.clip(self._plan[:, self._plan_age], self.bounds.lower, self.bounds.upper)
-            return ControlStep(u, "fallback_shifted", dt, msg, iters)
-        self._plan = None
-        return ControlStep(self.plant.idle_input(x, self.cond), "fallback_safe", dt, msg, iters)
-
+        if not ok:
+            self.reset()
+            return False, None, dt, msg, iters
+        w = np.array(sol["x"]).ravel()
+        self._w, self._lam_x, self._lam_g = w, np.array(sol["lam_x"]).ravel(), np.array(sol["lam_g"]).ravel()
+        _, Us = self._unpack(w)
+        return True, Us, dt, msg, iters

@@ -1,15 +1,16 @@
 """The controlled ship: the prctl model with an actuator, as one CasADi expression ẋ = f(x, u, p).
 
-The same Function is the plant (simulated with fixed-step RK4 between control samples) and the NMPC's
-prediction model.
+The same class gives the plant of a closed loop (built on the 'true' ship, possibly a perturbed
+:class:`~prctl.model.ShipModel`, with the U-tank's end stop) and the controller's prediction model (built
+on the paper's ship): two separate objects with their own parameters.
 
 | kind | extra states | inputs | parameters p |
 |---|---|---|---|
 | none, tank | — | K_u [N m] roll moment | [coefficients(29), A_w, ω_e] |
 | utank | τ, τ' [rad, rad/s] | u_p [N m] pump | same |
 | speed | U [m/s] | U_c [m/s] | [c_ω(29), ω, A_w, U_ord, χ] |
-| heading | χ [rad] | χ_c [rad] | [c_ω(29), ω, A_w, U, χ_ord] |
-| speed+heading | U, χ | U_c, χ_c | [c_ω(29), ω, A_w, U_ord, χ_ord] |
+| heading | χ, r [rad, rad/s] | δ [rad] rudder | [c_ω(29), ω, A_w, U, χ_ord] |
+| speed+heading | U, χ, r | U_c, δ | [c_ω(29), ω, A_w, U_ord, χ_ord] |
 
 c_ω is the ω-dependent part of the coefficients at the (fixed) wave frequency
 (:meth:`CoefficientModel.omega_part`); the speed-dependent part is added symbolically.
@@ -34,18 +35,18 @@ from prctl.waves import G
 
 from .actuators import HeadingActuator, IdealTank, SpeedActuator, UTank, default_utank
 
-__all__ = ["ControlledShip", "KINDS"]
+__all__ = ["ControlledShip", "KINDS", "InputBounds"]
 
 KINDS = ("none", "tank", "utank", "speed", "heading", "speed+heading")
-_U, _CHI = ("U", "m/s"), ("chi", "rad")
+_U, _CHI, _R = ("U", "m/s"), ("chi", "rad"), ("r", "rad/s")
 #: kind -> (extra states, inputs), each as (name, unit)
 _LAYOUT = {
     "none": ((), (("K_u", "N m"),)),
     "tank": ((), (("K_u", "N m"),)),
     "utank": ((("tau", "rad"), ("tau_dot", "rad/s")), (("u_pump", "N m"),)),
     "speed": ((_U,), (("U_c", "m/s"),)),
-    "heading": ((_CHI,), (("chi_c", "rad"),)),
-    "speed+heading": ((_U, _CHI), (("U_c", "m/s"), ("chi_c", "rad"))),
+    "heading": ((_CHI, _R), (("delta", "rad"),)),
+    "speed+heading": ((_U, _CHI, _R), (("U_c", "m/s"), ("delta", "rad"))),
 }
 
 
@@ -62,23 +63,29 @@ class ControlledShip:
     Parameters
     ----------
     model : ShipModel
+        The ship (the paper's, or a perturbed 'true' ship for a plant).
     kind : str
         One of :data:`KINDS`.
-    utank, tank, speed, heading : actuator parameters (defaults sized for this ship, see
-        :mod:`prctl.mpc.actuators`).
+    utank, tank, speed, heading : actuator parameters (defaults sized for the paper's ship, see
+        :mod:`prctl.mpc.actuators`). A plant and its controller share the same actuator objects.
+    end_stop : bool
+        U-tank only: the fluid meets a stiff end stop at |τ| = τ_stop (a reservoir runs empty), as in the
+        real tank. For the plant; the controller's model leaves it out and keeps |τ| ≤ τ_max instead.
     """
 
     def __init__(self, model: ShipModel, kind: str, *, utank: UTank | None = None, tank: IdealTank | None = None,
-                 speed: SpeedActuator | None = None, heading: HeadingActuator | None = None):
+                 speed: SpeedActuator | None = None, heading: HeadingActuator | None = None,
+                 end_stop: bool = False):
         if kind not in KINDS:
             raise ConditionError(f"unknown actuator {kind!r}; choose one of {', '.join(KINDS)}")
         self.model = model
         self.kind = kind
         w0 = model.roll_natural_frequency()
         self.utank = utank or default_utank(w0)
-        self.tank = tank or IdealTank(self.utank.max_moment, self.utank.rise_time)
+        self.tank = tank or IdealTank(self.utank.max_moment, np.pi / self.utank.omega_t)
         self.speed = speed or SpeedActuator()
         self.heading = heading or HeadingActuator()
+        self.end_stop = bool(end_stop)
         self.has_U = "speed" in kind
         self.has_chi = "heading" in kind
         self.fixed_coefficients = not (self.has_U or self.has_chi)
@@ -98,6 +105,13 @@ class ControlledShip:
         self._x, self._u, self._p = x, u, p
         self._steps: dict = {}
 
+    def actuators(self) -> dict:
+        """The actuator objects, to build a twin (plant or controller model) with the same hardware."""
+        return {"utank": self.utank, "tank": self.tank, "speed": self.speed, "heading": self.heading}
+
+    def index(self, name: str) -> int:
+        return self.state_labels.index(name)
+
     # ------------------------------------------------------------------ dynamics
     def _rhs(self, x, u, p):
         m = self.model
@@ -106,20 +120,26 @@ class ControlledShip:
             c, A_w, w_e = p[:nc], p[nc], p[nc + 1]
         else:  # p = [ω-part of the coefficients (29), ω, A_w, U, χ]
             omega, A_w = p[nc], p[nc + 1]
-            U = x[self.state_labels.index("U")] if self.has_U else p[nc + 2]
-            chi = x[self.state_labels.index("chi")] if self.has_chi else p[nc + 3]
+            U = x[self.index("U")] if self.has_U else p[nc + 2]
+            chi = x[self.index("chi")] if self.has_chi else p[nc + 3]
             w_e = ca.fabs(omega - omega**2 * U * ca.cos(chi) / G)
             c = p[:nc] + m.coefficients.casadi_U_part(ca.fabs(U * ca.cos(chi)), clamp=True)
         xs = x[:7]
         if self.kind == "utank":
             t = self.utank
             tau, taud = x[7], x[8]
-            F = m.force_expr(xs, c, A_w)
-            M = m.mass_matrix(c)
+            cs = m.scale_coefficients(c)
+            F = m.force_expr(xs, cs, A_w)
+            M = m.mass_matrix(cs)
             # roll + tank 2x2 block: [I44 a_4t; a_t4 a_tt] [phi''; tau''] = rhs
             I44 = M[1, 1]
             r1 = F[1] - t.c_t4 * tau
             r2 = -t.b_tt * taud - t.c_tt * tau - t.c_t4 * xs[1] + u[0]
+            if self.end_stop:  # the fluid meets the reservoir end: stiff spring + damper beyond tau_stop
+                k_s = 100.0 * t.c_tt
+                d_s = 2.0 * np.sqrt(k_s * t.a_tt)
+                pen = ca.fmax(tau - t.tau_stop, 0) + ca.fmin(tau + t.tau_stop, 0)
+                r2 = r2 - k_s * pen - d_s * taud * ca.if_else(pen != 0, 1, 0)
             det = I44 * t.a_tt - t.a_t4 * t.a_t4
             phdd = (t.a_tt * r1 - t.a_t4 * r2) / det
             taudd = (-t.a_t4 * r1 + I44 * r2) / det
@@ -130,14 +150,14 @@ class ControlledShip:
         extra = []
         if self.has_U:
             s = self.speed
-            U = x[self.state_labels.index("U")]
+            U = x[self.index("U")]
             Uc = u[self.input_labels.index("U_c")]
-            extra.append(ca.fmin(ca.fmax((Uc - U) / s.T_U, -s.a_max), s.a_max))
+            extra.append(ca.fmin(ca.fmax((Uc - U) / s.T_U, -s.a_dec), s.a_acc))
         if self.has_chi:
             h = self.heading
-            chi = x[self.state_labels.index("chi")]
-            chic = u[self.input_labels.index("chi_c")]
-            extra.append(ca.fmin(ca.fmax((chic - chi) / h.T_chi, -h.r_max), h.r_max))
+            r = x[self.index("r")]
+            delta = u[self.input_labels.index("delta")]
+            extra += [r, (h.K_N * delta - r) / h.T_N]
         return ca.vertcat(base, *extra)
 
     # ------------------------------------------------------------------ helpers
@@ -154,21 +174,19 @@ class ControlledShip:
         x0 = np.zeros(self.nx)
         x0[:7] = cond.initial_state()
         if self.has_U:
-            x0[self.state_labels.index("U")] = cond.U
+            x0[self.index("U")] = cond.U
         if self.has_chi:
-            x0[self.state_labels.index("chi")] = cond.chi
+            x0[self.index("chi")] = cond.chi
         return x0
 
-    def idle_input(self, x: np.ndarray, cond: Condition) -> np.ndarray:
-        """The input of an inactive controller: no tank force, hold the ordered speed and heading."""
+    def idle_input(self, cond: Condition) -> np.ndarray:
+        """The input of an inactive controller: no tank force, hold the ordered speed, rudder amidships."""
         u = np.zeros(self.nu)
         if self.has_U:
             u[self.input_labels.index("U_c")] = cond.U
-        if self.has_chi:
-            u[self.input_labels.index("chi_c")] = cond.chi
         return u
 
-    def input_bounds(self, cond: Condition) -> InputBounds:
+    def input_bounds(self) -> InputBounds:
         lo, hi, rate = [], [], []
         for name in self.input_labels:
             if name == "K_u":
@@ -181,14 +199,14 @@ class ControlledShip:
                 rate.append(self.utank.u_rate_max)
             elif name == "U_c":
                 s = self.speed
-                lo.append(s.U_min - s.a_max * s.T_U)
-                hi.append(s.U_max + s.a_max * s.T_U)
+                lo.append(s.U_min - s.a_dec * s.T_U)
+                hi.append(s.U_max + s.a_acc * s.T_U)
                 rate.append(np.inf)
-            elif name == "chi_c":
+            elif name == "delta":
                 h = self.heading
-                lo.append(cond.chi - h.dchi_max - h.r_max * h.T_chi)
-                hi.append(cond.chi + h.dchi_max + h.r_max * h.T_chi)
-                rate.append(np.inf)
+                lo.append(-h.delta_max)
+                hi.append(h.delta_max)
+                rate.append(np.radians(2.3))  # steering gear: 35° to 35° in 30 s (SOLAS: 28 s)
         return InputBounds(np.array(lo), np.array(hi), np.array(rate))
 
     def input_scale(self) -> np.ndarray:
@@ -196,22 +214,26 @@ class ControlledShip:
         s = []
         for name in self.input_labels:
             s.append({"K_u": self.tank.max_moment, "u_pump": self.utank.u_max, "U_c": 1.0,
-                      "chi_c": np.radians(10.0)}[name])
+                      "delta": self.heading.delta_max}[name])
         return np.array(s)
 
-    def step_function(self, Ts: float, h: float = 1.0, *, compiled: bool = True) -> ca.Function:
-        """F(x, u, p) = x(t + Ts) by RK4 with ``Ts/h`` substeps (ZOH input)."""
-        key = (float(Ts), float(h), compiled)
+    def step_function(self, Ts: float, h: float = 1.0, *, compiled: bool = True, substeps: bool = False
+                      ) -> ca.Function:
+        """F(x, u, p) = x(t + Ts) by RK4 with ``Ts/h`` substeps (ZOH input); with ``substeps=True`` a
+        second output holds the states after each substep (nx × Ts/h), for path constraints."""
+        key = (float(Ts), float(h), compiled, substeps)
         if key not in self._steps:
             n = int(round(Ts / h))
             if n < 1 or abs(n * h - Ts) > 1e-9:
                 raise ConditionError(f"the sample time Ts={Ts} s must be a whole number of RK4 steps h={h} s")
             step = rk4_step(self.f, h)
             x, u, p = ca.SX.sym("x", self.nx), ca.SX.sym("u", self.nu), ca.SX.sym("p", self.np)
-            xk = x
+            xk, xs = x, []
             for _ in range(n):
                 xk = step(xk, u, p)
-            self._steps[key] = jit_function("plant_step", [x, u, p], [xk], compiled=compiled)
+                xs.append(xk)
+            outs = [xk, ca.horzcat(*xs)] if substeps else [xk]
+            self._steps[key] = jit_function("plant_step", [x, u, p], outs, compiled=compiled)
         return self._steps[key]
 
     def effective_speed_range_ok(self, U: float, chi: float) -> bool:

@@ -120,11 +120,21 @@ class ShipModel:
     input_labels = ("K_u",)
     input_units = ("N m",)
 
-    def __init__(self, data: ShipData | None = None):
+    def __init__(self, data: ShipData | None = None, *, coefficient_factors: dict | None = None,
+                 restoring_factors: dict | None = None):
         self.data = data if data is not None else load_ship_data()
         self.coefficients = CoefficientModel(self.data)
         self.rigid = dict(self.data.rigid)
         self.restoring = dict(self.data.restoring)
+        bad = set(coefficient_factors or {}) - set(COEFFICIENT_NAMES) | set(restoring_factors or {}) - set(
+            self.restoring)
+        if bad:
+            raise ConditionError(f"unknown coefficients to scale: {', '.join(sorted(bad))}")
+        #: multiplicative factors on the condition coefficients (a perturbed 'true' ship; 1 = the paper's)
+        self.coefficient_factors = np.array([(coefficient_factors or {}).get(n, 1.0) for n in COEFFICIENT_NAMES])
+        self.restoring_factors = dict(restoring_factors or {})
+        for k, v in self.restoring_factors.items():
+            self.restoring[k] = self.restoring[k] * float(v)
         x = ca.SX.sym("x", N_STATES)
         u = ca.SX.sym("u", N_INPUTS)
         p = ca.SX.sym("p", len(PARAMETER_LABELS))
@@ -206,6 +216,7 @@ class ShipModel:
         ``tau`` (optional 3-vector) adds generalized forces [N, N m, N m]; ``u[0]`` is the roll moment.
         The heave-pitch block of M + A is inverted in closed form (2×2), roll is decoupled.
         """
+        c = self.scale_coefficients(c)
         F = self.force_expr(x, c, A_w)
         Fz, Fk, Fm = F[0], F[1] + u[0], F[2]
         if tau is not None:
@@ -217,6 +228,22 @@ class ShipModel:
         thdd = (-cc * Fz + a * Fm) / det
         phdd = Fk / Mm[1, 1]
         return ca.vertcat(x[3], x[4], x[5], zdd, phdd, thdd, omega_e)
+
+    def scale_coefficients(self, c):
+        """``c`` times :attr:`coefficient_factors` (identity for the paper's ship)."""
+        if np.all(self.coefficient_factors == 1.0):
+            return c
+        return c * ca.DM(self.coefficient_factors)
+
+    def perturbed(self, *, coefficient_factors: dict | None = None, restoring_factors: dict | None = None
+                  ) -> ShipModel:
+        """A ship whose coefficients differ from this one's by the given factors (e.g. the 'true' plant of a
+        robustness study: ``{"B44": 1.2}``, ``{"K_ph": 0.95}``); the tables are shared."""
+        return ShipModel(self.data, coefficient_factors=coefficient_factors, restoring_factors=restoring_factors)
+
+    @property
+    def is_nominal(self) -> bool:
+        return bool(np.all(self.coefficient_factors == 1.0) and not self.restoring_factors)
 
     # ------------------------------------------------------------------ numeric helpers
     def parameters(self, cond: Condition, *, extrapolate: bool = False) -> tuple[np.ndarray, bool]:
@@ -238,6 +265,7 @@ class ShipModel:
         """ω_0 = sqrt(K_φ / (I_x + A44)) [rad/s], calm-water roll stiffness over roll inertia."""
         om, u = self.coefficients.centre if omega is None else (omega, U)
         A44 = self.coefficients.as_dict(om, u, extrapolate=True)["A44"]
+        A44 *= self.coefficient_factors[COEFFICIENT_NAMES.index("A44")]
         return float(np.sqrt(self.restoring["K_ph"] / (self.rigid["I_x"] + A44)))
 
     def condition(self, exp: int | str) -> Condition:

@@ -1,17 +1,24 @@
-"""Actuators, the controlled plant, the NMPC's bounds and fallback path, and the closed loops."""
+"""Actuators, plant and controller as separate objects, sensors and the EKF, the NMPC's bounds and fallbacks,
+the closed loops."""
 
+import gc
 import json
 
 import numpy as np
 import pytest
+import scipy.stats as st
 
 from prctl.app.cli import main
-from prctl.errors import ConditionError
+from prctl.app.closed_loops import Loops, judge_run
+from prctl.errors import ConditionError, PrctlError
 from prctl.mpc.actuators import default_utank
-from prctl.mpc.closed_loop import run_closed_loop
-from prctl.mpc.controllers import LQRTank, NMPCController, NoControl, SpeedRule
-from prctl.mpc.nmpc import NMPC, NMPCConfig
+from prctl.mpc.closed_loop import Scenario, run_closed_loop
+from prctl.mpc.controllers import EKFObserver, NoControl
+from prctl.mpc.estimator import EKFTuning, WaveEKF
+from prctl.mpc.mismatch import draw_mismatch
+from prctl.mpc.nmpc import NMPCConfig
 from prctl.mpc.plant import ControlledShip
+from prctl.mpc.sensors import Measurement, SensorSuite
 from prctl.simulate import simulate
 from prctl.waves import encounter_frequency
 
@@ -19,6 +26,11 @@ from prctl.waves import encounter_frequency
 @pytest.fixture(scope="module")
 def cond(model):
     return model.condition(1172)
+
+
+@pytest.fixture(scope="module")
+def tank_loops(model):
+    return Loops(model, "tank", compiled=False)
 
 
 def test_utank_sizing(model):
@@ -32,6 +44,10 @@ def test_utank_sizing(model):
     # static equilibrium of the tank fluid: level in the earth frame, tau = -phi (c_tt tau = -c_t4 phi)
     assert t.c_tt == t.c_t4
     assert t.max_moment == pytest.approx(t.c_t4 * t.tau_max) and t.max_moment > 0
+    # a reservoir runs empty at h_r / (W/2); the controller's limit keeps well clear of it
+    assert t.tau_stop == pytest.approx(t.h_r / (t.W / 2)) and t.tau_max < 0.5 * t.tau_stop
+    # duct continuity: A_d v_d = A_r (W/2) tau'
+    assert t.A_d * t.duct_speed_max == pytest.approx(t.A_r * t.W / 2 * t.tau_dot_max)
 
 
 def test_plant_is_the_model(model, cond):
@@ -47,60 +63,213 @@ def test_plant_is_the_model(model, cond):
     np.testing.assert_allclose(np.array(xs), r.states[::2], rtol=1e-12, atol=1e-15)
 
 
-def test_speed_plant_kinematics(model, cond):
-    """ψ' = ω_e(U) follows the speed state; U' = (U_c − U)/T_U saturates at ±a_max."""
+def test_ideal_tank_rate_matches_a_21_s_tank(model):
+    """The ideal tank reverses its full moment in half the fluid period (≈ 10.6 s for T_t ≈ 21 s)."""
+    pl = ControlledShip(model, "tank")
+    T_t = 2 * np.pi / pl.utank.omega_t
+    assert 20 < T_t < 22
+    assert pl.tank.rate_max == pytest.approx(2 * pl.tank.max_moment / (T_t / 2), rel=1e-12)
+
+
+def test_speed_and_heading_kinematics(model, cond):
+    """ψ' = ω_e(U) follows the speed state; U' saturates asymmetrically at +a_acc / −a_dec; heading by
+    Nomoto: χ' = r, r' = (K δ − r)/T."""
     pl = ControlledShip(model, "speed")
     p = pl.parameters(cond)
     x = pl.initial_state(cond)
     x[7] = 6.3
     xd = np.array(pl.f(x, [100.0], p)).ravel()
     assert xd[6] == pytest.approx(encounter_frequency(cond.omega, 6.3), rel=1e-14)
-    assert xd[7] == pytest.approx(pl.speed.a_max, rel=1e-14)
-    xd = np.array(pl.f(x, [6.0], p)).ravel()
-    assert xd[7] == pytest.approx((6.0 - 6.3) / pl.speed.T_U, rel=1e-12)
+    assert xd[7] == pytest.approx(pl.speed.a_acc, rel=1e-14)
+    assert np.array(pl.f(x, [0.0], p)).ravel()[7] == pytest.approx(-pl.speed.a_dec, rel=1e-14)
+    xd = np.array(pl.f(x, [6.2], p)).ravel()
+    assert xd[7] == pytest.approx((6.2 - 6.3) / pl.speed.T_U, rel=1e-12)
+    assert pl.speed.a_dec < pl.speed.a_acc and 400 <= pl.speed.T_U <= 450
     ph = ControlledShip(model, "heading")
     xh = ph.initial_state(cond)
-    xh[7] = np.pi - np.radians(20)
-    xdh = np.array(ph.f(xh, [np.pi], ph.parameters(cond))).ravel()
+    xh[7], xh[8] = np.pi - np.radians(20), 0.002
+    xdh = np.array(ph.f(xh, [np.radians(10)], ph.parameters(cond))).ravel()
     assert xdh[6] == pytest.approx(encounter_frequency(cond.omega, cond.U, np.pi - np.radians(20)), rel=1e-14)
+    h = ph.heading
+    assert xdh[7] == pytest.approx(0.002) and xdh[8] == pytest.approx((h.K_N * np.radians(10) - 0.002) / h.T_N)
+    assert h.K_N * h.delta_max == pytest.approx(h.r_max)
 
 
-def test_passive_utank_and_lqr_reduce_roll(model, cond):
-    """Physics check of the U-tank coupling: the passive tank (pump off), tuned to ω_0, damps the roll."""
+def test_mismatch_draws(model):
+    """tank-test draws stay in their documented ranges, are reproducible by seed, and give a plant that
+    differs from the controller's model (ω_0 moves with K_ph and A44)."""
+    ranges = {"B44": (0.7, 1.3), "K_ph": (0.93, 1.07), "K_zeta_phi": (0.8, 1.2), "A44": (0.9, 1.1)}
+    draws = [draw_mismatch("tank-test", s) for s in range(50)]
+    for d in draws:
+        for g, (lo, hi) in ranges.items():
+            assert lo <= d.factors[g] <= hi
+    assert draw_mismatch("tank-test", 3) == draw_mismatch("tank-test", 3)
+    d = draws[0]
+    true = d.plant_model(model)
+    assert true is not model and model.is_nominal and not true.is_nominal
+    w_ratio = true.roll_natural_frequency() / model.roll_natural_frequency()
+    I = model.rigid["I_x"] + model.coefficients.as_dict(*model.coefficients.centre)["A44"]
+    A44 = model.coefficients.as_dict(*model.coefficients.centre)["A44"]
+    expect = np.sqrt(d.factors["K_ph"] / ((model.rigid["I_x"] + d.factors["A44"] * A44) / I))
+    assert w_ratio == pytest.approx(expect, rel=1e-12)
+    assert draw_mismatch("none").plant_model(model) is model
+    with pytest.raises(PrctlError):
+        draw_mismatch("bogus")
+
+
+def test_sensor_noise_statistics(model, cond):
+    """The sensors see only their channels; the noise's sample variance matches σ² (χ² interval, 99.9 %)."""
     pl = ControlledShip(model, "utank")
-    none = run_closed_loop(ControlledShip(model, "tank"), NoControl(pl, cond), cond, t_final=600, Ts=2.0)
-    passive = run_closed_loop(pl, NoControl(pl, cond), cond, t_final=600, Ts=2.0)
-    assert passive.summary()["max_roll_deg"] < 0.5 < none.summary()["max_roll_deg"]
+    s = SensorSuite(pl.state_labels, noise="imu", seed=5)
+    assert set(s.labels) == {"z", "phi", "theta", "phi_dot", "theta_dot", "tau"}
+    assert "psi" not in s.labels and "z_dot" not in s.labels
+    x = pl.initial_state(cond)
+    n = 4000
+    Y = np.array([s.measure(0.0, x).y for _ in range(n)]) - x[[0, 1, 2, 4, 5, 7]]
+    for j, sig in enumerate(s.sigma):
+        lo, hi = st.chi2.ppf([0.0005, 0.9995], n - 1) / (n - 1)
+        assert lo <= np.var(Y[:, j], ddof=1) / sig**2 <= hi
+    assert np.all(SensorSuite(pl.state_labels, noise="none").measure(0.0, x).y == x[[0, 1, 2, 4, 5, 7]])
 
 
-def _small_cfg(kind, **kw):
-    return NMPCConfig.for_kind(kind, compiled=False, **kw)
+def test_ekf_converges_on_the_22_experiments(model):
+    """From ω_e +10 % and A_w −50 % (and the phase unknown), 400 s of noisy sensors without control: the
+    EKF's ω_e within 1 %, A_w within 5 %, phase rms over the last 100 s below 5°, on every experiment."""
+    cm = ControlledShip(model, "tank")
+    for e in model.data.experiments:
+        cond = model.condition(e.exp)
+        pl = ControlledShip(model, "tank")
+        F = pl.step_function(1.0, 0.25)
+        p = pl.parameters(cond, extrapolate=True)
+        x = pl.initial_state(cond)
+        sens = SensorSuite(pl.state_labels, noise="imu", seed=e.exp)
+        ekf = WaveEKF(cm, sens, compiled=False)
+        ekf.start(sens.measure(0, x), omega_e_prior=1.1 * cond.omega_e, A_w_prior=0.5 * cond.A_w, U=cond.U)
+        dpsi = []
+        for k in range(1, 401):
+            x = np.array(F(x, np.zeros(1), p)).ravel()
+            if abs(x[1]) > np.radians(40):
+                break
+            ekf.update(sens.measure(k, x), np.zeros(1))
+            dpsi.append((ekf.x[6] - x[6] + np.pi) % (2 * np.pi) - np.pi)
+        assert abs(ekf.omega_e() / cond.omega_e - 1) < 0.01, e.exp
+        assert abs(ekf.A_w / cond.A_w - 1) < 0.05, e.exp
+        assert np.degrees(np.sqrt(np.mean(np.square(dpsi[-100:])))) < 5.0, e.exp
 
 
-def test_tank_nmpc_prevents_roll_within_bounds(model, cond):
-    """Prevention, ideal tank, 300 s: roll stays below its initial 0.2° while the uncontrolled roll grows
-    past 1°; every input is within the magnitude and rate bounds."""
-    pl = ControlledShip(model, "tank")
-    cfg = _small_cfg("tank", N=20)
-    ctl = NMPCController(pl, cond, config=cfg)
-    r = run_closed_loop(pl, ctl, cond, t_final=300, Ts=cfg.Ts)
-    u0 = run_closed_loop(pl, NoControl(pl, cond), cond, t_final=300, Ts=cfg.Ts)
+def test_ekf_is_consistent_nees(model):
+    """NEES on a stochastic truth drawn from the filter's own model (process noise Q, sensor noise R): the
+    Monte-Carlo average over M = 24 runs lies in its two-sided 95 % χ²(M n)/M interval at ≥ 85 % of the
+    300 steps (95 % expected; the steps are correlated), and its mean is n within 10 %."""
+    cm = ControlledShip(model, "tank")
+    cond = model.condition(1172)
+    M, K = 24, 300
+    nees = np.zeros((M, K))
+    tu = EKFTuning(p0_psi=0.05, p0_omega_frac=0.01, p0_A_frac=0.05)
+    for r in range(M):
+        rng = np.random.default_rng(100 + r)
+        sens = SensorSuite(cm.state_labels, noise="imu", seed=1000 + r)
+        ekf = WaveEKF(cm, sens, tuning=tu, compiled=False)
+        x = cm.initial_state(cond)
+        ekf.start(sens.measure(0, x), omega_e_prior=cond.omega_e, A_w_prior=cond.A_w, U=cond.U)
+        xt = ekf.x + np.linalg.cholesky(ekf.P) @ rng.standard_normal(ekf.n)  # truth from the prior
+        Lq = np.sqrt(np.diag(ekf.Q))
+        for k in range(K):
+            xn, _ = ekf._pred(xt, np.zeros(1), ekf.q)
+            xt = np.array(xn).ravel() + Lq * rng.standard_normal(ekf.n)
+            ekf.update(sens.measure(k + 1, xt[:7]), np.zeros(1))
+            e = ekf.x - xt
+            nees[r, k] = e @ np.linalg.solve(ekf.P, e)
+    n = ekf.n
+    avg = nees.mean(axis=0)
+    lo, hi = st.chi2.ppf([0.025, 0.975], M * n) / M
+    assert np.mean((avg >= lo) & (avg <= hi)) >= 0.85
+    assert abs(avg.mean() / n - 1) < 0.10
+
+
+class _Spy:
+    """Wraps a controller and records every argument the closed loop hands it."""
+
+    def __init__(self, inner):
+        self.inner, self.seen = inner, []
+        self.name, self.Ts, self.observer = inner.name, inner.Ts, inner.observer
+
+    def start(self, meas, info):
+        self.seen.append(meas)
+        self.inner.start(meas, info)
+
+    def observe(self, meas, u):
+        self.seen.append(meas)
+        self.inner.observe(meas, u)
+
+    def control(self, t, u_prev):
+        self.seen.append(("control", t))
+        return self.inner.control(t, u_prev)
+
+    def idle(self):
+        return self.inner.idle()
+
+
+def _refers_to(root, target, depth=6) -> bool:
+    """Whether ``target`` is reachable from ``root`` through object references (breadth-first)."""
+    seen, frontier = {id(root)}, [root]
+    for _ in range(depth):
+        nxt = []
+        for o in frontier:
+            for r in gc.get_referents(o):
+                if r is target:
+                    return True
+                if id(r) not in seen and not isinstance(r, type | int | float | str | bytes):
+                    seen.add(id(r))
+                    nxt.append(r)
+        frontier = nxt
+    return False
+
+
+def test_output_feedback_loop_cannot_read_the_plant(model, cond, tank_loops):
+    """Output feedback: the controller receives Measurement samples of the sensor channels only (no ψ, no
+    wave, no heave rate), holds no reference to the plant or the plant's ship, and the plant differs."""
+    sc = Scenario(cond, t_final=60, mismatch=draw_mismatch("tank-test", 2), seed=2)
+    plant = tank_loops.plant(sc)
+    ctl = tank_loops.controller("lqr", sc, plant)
+    spy = _Spy(ctl)
+    r = run_closed_loop(plant, spy, sc, sensors=ctl.observer.ekf.sensors)
+    meas = [m for m in spy.seen if isinstance(m, Measurement)]
+    assert len(meas) == 61 and all(m.labels == ("z", "phi", "theta", "phi_dot", "theta_dot") for m in meas)
+    assert all(isinstance(m, Measurement) or m[0] == "control" for m in spy.seen)
+    assert not _refers_to(ctl, plant) and not _refers_to(ctl, plant.model)
+    assert plant.model is not ctl.model.model and not plant.model.is_nominal and ctl.model.model.is_nominal
+    assert r.summary()["feedback"] == "output" and r.summary()["mismatch"]["factors"]["B44"] > 0
+
+
+def test_tank_nmpc_output_feedback_prevents_roll_within_bounds(model, cond, tank_loops):
+    """Prevention, ideal tank, output feedback, 300 s: roll stays below 0.5° while the uncontrolled plant's
+    grows past 1°; inputs within magnitude and rate bounds; the loop's sample time is the controller's."""
+    sc = Scenario(cond, t_final=300, seed=1)
+    r = tank_loops.run("nmpc", sc)
+    u0 = tank_loops.run("none", sc)
     s = r.summary()
-    assert s["max_roll_deg"] <= np.degrees(cond.phi0) + 1e-9 and u0.summary()["max_roll_deg"] > 1.0
-    assert s["failures"] == 0
-    b = pl.input_bounds(cond)
+    assert s["max_roll_deg"] < 0.5 and u0.summary()["max_roll_deg"] > 1.0
+    assert s["failures"] == 0 and s["estimator"]["omega_e_error_pct_final"] < 1.0
+    b = tank_loops.ctl_model.input_bounds()
     assert np.all(r.inputs <= b.upper * (1 + 1e-6)) and np.all(r.inputs >= b.lower * (1 + 1e-6))
     du = np.abs(np.diff(np.vstack([np.zeros((1, 1)), r.inputs]), axis=0))
-    assert np.all(du <= b.rate * cfg.Ts * (1 + 1e-6))
+    assert np.all(du <= b.rate * tank_loops.Ts * (1 + 1e-6))
+    assert tank_loops.nmpc().cfg.Ts == tank_loops.Ts and np.all(np.diff(r.sample_time) == tank_loops.Ts)
+
+
+def test_tank_nmpc_with_mismatch(model, cond, tank_loops):
+    """The done-when case: exp 1172, tank, tank-test mismatch, seed 1, output feedback: below 5°."""
+    sc = Scenario(cond, t_final=400, mismatch=draw_mismatch("tank-test", 1), seed=1)
+    assert tank_loops.run("nmpc", sc).summary()["max_roll_deg"] < 5.0
 
 
 def test_fallback_path(model, cond, monkeypatch):
-    """A failing solver is reported; the shifted previous plan is applied, then the safe input; the loop
-    runs to the end."""
-    pl = ControlledShip(model, "tank")
-    cfg = _small_cfg("tank", N=5)
-    nm = NMPC(pl, cond, cfg)
-    ctl = NMPCController(pl, cond, nmpc=nm)
+    """A failing solver is reported; the stored plan is used for at most max_plan_age samples, then the safe
+    input; the loop runs to the end and every fallback is counted."""
+    loops = Loops(model, "tank", compiled=False)
+    loops.cfg = NMPCConfig.for_kind("tank", compiled=False, N=10, max_plan_age=4)
+    nm = loops.nmpc()
     real = nm.solver
     calls = {"n": 0}
 
@@ -110,82 +279,144 @@ def test_fallback_path(model, cond, monkeypatch):
             raise RuntimeError("injected solver failure")
         return real(**kw)
 
+    flaky.stats = real.stats
     monkeypatch.setattr(nm, "solver", flaky)
-    monkeypatch.setattr(nm.solver, "stats", real.stats, raising=False)
-    r = run_closed_loop(pl, ctl, cond, t_final=40, Ts=cfg.Ts)
-    st = list(r.status)
-    assert len(st) == 20 and st[:3] == ["ok"] * 3
-    assert st[3:7] == ["fallback_shifted"] * 4  # the remaining N-1 = 4 moves of the last plan
-    assert set(st[7:]) == {"fallback_safe"}
+    r = loops.run("nmpc", Scenario(cond, t_final=40, seed=0))
+    st_ = list(r.status)
+    assert len(st_) == 20 and st_[:3] == ["ok"] * 3
+    assert st_[3:7] == ["fallback_shifted"] * 4  # max_plan_age = 4 moves of the last plan
+    assert set(st_[7:]) == {"fallback_safe"}
     assert np.all(r.inputs[7:] == 0)  # safe input: no tank moment
     assert r.summary()["failures"] == 17
 
 
 def test_max_iter_failure_is_reported(model, cond):
-    """IPOPT stopped after one iteration does not 'succeed': the step says so and falls back."""
-    pl = ControlledShip(model, "tank")
-    nm = NMPC(pl, cond, _small_cfg("tank", N=5, max_iter=1))
-    st = nm.step(pl.initial_state(cond), pl.parameters(cond), np.zeros(1), U_ord=cond.U, chi_ord=cond.chi)
-    assert st.status == "fallback_safe" and "Maximum" in st.message
+    """IPOPT stopped after one iteration does not 'succeed': the solve says so."""
+    loops = Loops(model, "tank", compiled=False)
+    loops.cfg = NMPCConfig.for_kind("tank", compiled=False, N=5, max_iter=1)
+    cm = loops.ctl_model
+    ok, plan, _, msg, _ = loops.nmpc().solve(cm.initial_state(cond), cm.parameters(cond), np.zeros(1),
+                                             U_ord=cond.U, chi_ord=cond.chi)
+    assert not ok and plan is None and "Maximum" in msg
 
 
-def test_speed_nmpc_respects_acceleration(model, cond):
-    """Ten speed-NMPC samples: the speed leaves the ordered value at no more than a_max."""
-    pl = ControlledShip(model, "speed")
-    cfg = _small_cfg("speed", N=12)
-    r = run_closed_loop(pl, NMPCController(pl, cond, config=cfg), cond, t_final=50, Ts=cfg.Ts)
+def test_speed_fallback_orders_each_runs_own_stable_speed(model, monkeypatch):
+    """One compiled speed NMPC shared by two experiments, every solve failing: each run's safe order comes
+    from its own condition (hold its own speed where stable, else the nearest stable speed of its own
+    Floquet line) — never the other experiment's speed, never back into the tongue."""
+    loops = Loops(model, "speed", compiled=False)
+    nm = loops.nmpc()
+    monkeypatch.setattr(nm, "solver", lambda **kw: (_ for _ in ()).throw(RuntimeError("injected")))
+    orders = {}
+    for exp in (1172, 1188):
+        c = model.condition(exp)
+        r = loops.run("nmpc", Scenario(c, t_final=20, feedback="state"))
+        assert set(r.status) == {"fallback_safe"}
+        U_c = r.inputs[0, 0]
+        if loops.map.max_abs_multiplier(c.U, c.omega, c.A_w) <= 0.97:
+            assert U_c == pytest.approx(c.U, abs=1e-9)
+        else:
+            assert U_c == pytest.approx(loops.map.nearest_stable(c.U, c.omega, c.A_w))
+        assert loops.map.max_abs_multiplier(U_c, c.omega, c.A_w) <= 0.97
+        orders[exp] = U_c
+    assert model.condition(1172).U != model.condition(1188).U and orders[1172] != orders[1188]
+
+
+def test_speed_nmpc_leaves_the_tongue_without_crossing(model):
+    """Exp 1172 (inside the tongue), output feedback, prevention: the speed NMPC respects the asymmetric
+    acceleration limits, ends at max|μ| < 0.99 (Floquet of the model) and never crosses the tongue."""
+    loops = Loops(model, "speed", compiled=False)
+    c = model.condition(1172)
+    r = loops.run("nmpc", Scenario(c, t_final=400, seed=1))
     U = r.state("U")
-    assert abs(U[-1] - cond.U) > 0.1
-    assert np.all(np.abs(np.diff(U)) <= pl.speed.a_max * cfg.Ts * (1 + 1e-9))
-    assert r.extrapolated is False or U.min() < model.coefficients.range.U_min
+    sp = loops.ctl_model.speed
+    assert np.all(np.diff(U) <= sp.a_acc * 1.0 * (1 + 1e-6)) and np.all(np.diff(U) >= -sp.a_dec * (1 + 1e-6))
+    j = judge_run(r, model, loops.map)
+    assert j["final_max_abs_multiplier"] < 0.99 and j["crossed_unstable_region"] is False
+    assert r.summary()["max_roll_deg"] < 2.0
+    assert r.extrapolated == bool(U.min() < model.coefficients.range.U_min or U.max() > model.coefficients.range.U_max)
 
 
-def test_baselines_and_capsize(model, cond):
-    pl = ControlledShip(model, "speed")
-    rule = run_closed_loop(pl, SpeedRule(pl, cond), cond, t_final=600, Ts=5.0)
+def test_utank_end_stop_and_nmpc_angle_limit(model):
+    """Recovery of 1182 (A_w = 3.5 m): the passive tank's fluid meets the end stop (τ ≤ τ_stop + 2°); the
+    U-tank NMPC keeps |τ| ≤ τ_max + 0.5° everywhere along the plant's trajectory."""
+    loops = Loops(model, "utank", compiled=False)
+    c = model.condition(1182)
+    sc = Scenario(c, mode="recovery", t_final=500, t_engage=300, seed=0)
+    passive = loops.run("none", sc)
+    t = loops.ctl_model.utank
+    tau = np.abs(passive.state("tau"))
+    assert tau.max() <= t.tau_stop + np.radians(2.0)
+    r = loops.run("nmpc", sc)
+    assert np.degrees(np.abs(r.state("tau")).max()) <= np.degrees(t.tau_max) + 0.5
+    s = r.summary()
+    assert s["tank_angle_limit_deg"] == pytest.approx(np.degrees(t.tau_max))
+
+
+def test_baselines_and_capsize(model, cond, tank_loops):
+    spl = Loops(model, "speed", compiled=False)
+    rule = spl.run("rule", Scenario(cond, t_final=600, seed=0))
     assert rule.state("U").min() < cond.U - 1.0  # the rule fired and slowed the ship
-    pt = ControlledShip(model, "tank")
-    lqr = run_closed_loop(pt, LQRTank(pt, cond), cond, t_final=600, Ts=2.0)
+    lqr = tank_loops.run("lqr", Scenario(cond, t_final=600, seed=0))
     assert lqr.summary()["max_roll_deg"] < 1.0
-    cap = run_closed_loop(pt, NoControl(pt, cond), cond, t_final=800, Ts=2.0, capsize_deg=5.0)
+    cap = tank_loops.run("none", Scenario(cond, t_final=800, capsize_deg=5.0))
     assert cap.plant_status == "capsized" and cap.t_event is not None
     assert cap.time[-1] == cap.t_event and abs(np.degrees(cap.state("phi")[-1])) > 5.0
     assert len(cap.inputs) == len(cap.sample_time) == int(np.ceil(cap.t_event / 2.0))
     with pytest.raises(ConditionError):
-        run_closed_loop(pt, NoControl(pt, cond), cond, mode="sometimes")
+        Scenario(cond, mode="sometimes")
+    with pytest.raises(ConditionError):
+        Scenario(cond, mode="prevention", t_engage=100)
     with pytest.raises(ConditionError):
         ControlledShip(model, "sails")
 
 
 def test_recovery_mode_locks_utank_before_engagement(model, cond):
-    pl = ControlledShip(model, "utank")
-    r = run_closed_loop(pl, NoControl(pl, cond), cond, t_final=500, Ts=2.0, mode="recovery", t_engage=400)
+    loops = Loops(model, "utank", compiled=False)
+    r = loops.run("none", Scenario(cond, mode="recovery", t_final=500, t_engage=400))
     tau = r.state("tau")
     assert np.all(tau[r.time <= 400] == 0) and np.abs(tau[r.time > 420]).max() > 0
     assert np.degrees(np.abs(r.state("phi")[r.time <= 400]).max()) > 5  # roll built up meanwhile
+
+
+def test_state_feedback_is_labelled(model, cond, tank_loops):
+    r = tank_loops.run("lqr", Scenario(cond, t_final=40, feedback="state"))
+    s = r.summary()
+    assert s["feedback"] == "state" and s["estimator"] is None and "state" in s["noise"]
+    assert isinstance(tank_loops.controller("lqr", Scenario(cond, feedback="output"), tank_loops.plant(
+        Scenario(cond))).observer, EKFObserver)
+    assert NoControl(tank_loops.ctl_model, None, Ts=2.0).name == "none"
 
 
 @pytest.mark.parametrize("argv,needle", [
     (["mpc", "--exp", "42", "--actuator", "tank"], "unknown experiment"),
     (["mpc", "--exp", "1172", "--actuator", "speed", "--controller", "lqr"], "LQR baseline"),
     (["mpc", "--exp", "1172", "--actuator", "tank", "--controller", "rule"], "speed actuator"),
-    (["mpc", "--exp", "1172", "--actuator", "tank", "--t-engage", "900", "--mode", "recovery"], "t_engage"),
+    (["mpc", "--exp", "1172", "--actuator", "tank", "--t-engage", "900", "--mode", "recovery"], "inside"),
     (["mpc", "--exp", "1172", "--actuator", "jets"], "invalid choice"),
+    (["mpc", "--exp", "1172", "--actuator", "tank", "--mismatch", "huge"], "invalid choice"),
+    (["mpc", "--exp", "1172", "--actuator", "tank", "--seed", "-1"], "non-negative"),
+    (["mpc-robust", "--actuators", "heading"], "unknown actuator"),
+    (["mpc-robust", "--draws", "0"], "positive integer"),
 ])
 def test_mpc_cli_errors(tmp_path, capsys, argv, needle):
     try:
-        rc = main(argv + ["--out", str(tmp_path)])
+        rc = main(argv + ["--out", str(tmp_path / "o")])
     except SystemExit as e:
         rc = e.code
     err = capsys.readouterr().err
     assert rc == 2 and needle in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "o").exists()
 
 
 def test_mpc_cli_runs(tmp_path, capsys):
     rc = main(["mpc", "--exp", "1172", "--actuator", "tank", "--controller", "lqr", "--t-final", "200",
-               "--out", str(tmp_path)])
+               "--mismatch", "tank-test", "--seed", "3", "--no-compile", "--quiet", "--out", str(tmp_path)])
     assert rc == 0
     s = json.loads((tmp_path / "summary.json").read_text())
-    for k in ("max_roll_deg", "rms_roll_deg", "speed_loss_m_s", "failures", "uncontrolled_max_roll_deg"):
+    for k in ("max_roll_deg", "rms_roll_deg", "speed_loss_m_s", "failures", "uncontrolled_max_roll_deg", "feedback",
+              "noise", "mismatch", "estimator", "final_U_m_s", "final_tuning", "final_max_abs_multiplier"):
         assert k in s
+    assert s["feedback"] == "output" and s["mismatch"]["profile"] == "tank-test" and s["mismatch"]["seed"] == 3
+    assert set(s["estimator"]) == {"omega_e_error_pct_final", "A_w_error_pct_final", "phase_error_deg_rms_last_200s"}
     assert (tmp_path / "closed_loop.csv").exists() and (tmp_path / "closed_loop.png").exists()

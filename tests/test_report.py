@@ -57,15 +57,29 @@ def test_same_study_same_numbers(report, tmp_path):
     assert a == b
 
 
-def test_failed_section_is_reported_in_place(tmp_path):
+def test_failed_section_is_reported_in_place(tmp_path, monkeypatch, capsys):
+    """A section that fails at run time is shown in place with its error; the others build; exit 3 (partial).
+    A bad value in the study file is bad input: exit 2 before any section runs."""
+    import prctl.app.report as rp
+
     study = tmp_path / "s.toml"
-    study.write_text('[model]\n[chart]\nA_min = -1.0\nn_tuning = 3\nn_amp = 2\namplitude = false\n')
+    study.write_text('[model]\n[chart]\nn_tuning = 3\nn_amp = 2\namplitude = false\n')
+
+    def broken(cfg, out):
+        raise RuntimeError("injected chart failure")
+
+    monkeypatch.setitem(rp._BUILDERS, "chart", broken)
     res = build_report(study, tmp_path / "out")
     assert res["sections"]["model"]["error"] is None
-    assert "non-negative" in res["sections"]["chart"]["error"]
+    assert "injected chart failure" in res["sections"]["chart"]["error"]
     assert "This section failed" in (tmp_path / "out" / "report.md").read_text()
-    rc = main(["report", str(study), "--out", str(tmp_path / "o2")])
-    assert rc == 1
+    rc = main(["report", str(study), "--out", str(tmp_path / "o2"), "--quiet"])
+    assert rc == 3 and capsys.readouterr().out.strip().splitlines()[-1] == "sections: 1 ok, 1 failed"
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[model]\n[chart]\nA_min = -1.0\n')
+    rc = main(["report", str(bad), "--out", str(tmp_path / "o3")])
+    err = capsys.readouterr().err
+    assert rc == 2 and "non-negative" in err and not (tmp_path / "o3").exists()
 
 
 def test_bad_study_files(tmp_path, capsys):

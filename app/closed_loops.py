@@ -1,0 +1,378 @@
+"""Closed-loop studies behind ``prctl mpc``, ``prctl mpc-compare`` and ``prctl mpc-robust``.
+
+The application layer joins the two libraries: :mod:`prctl.analysis` computes the Floquet map of the
+controller's model (for the speed/heading guidance and for judging where a run ends), :mod:`prctl.mpc`
+builds the plant (the true ship), the sensors and the controller (the paper's ship) and runs them.
+
+One :class:`~prctl.mpc.closed_loop.Scenario` value carries a run's condition, mode, feedback, noise,
+mismatch and seed. Compiled NMPC solvers are shared across runs of the same actuator; everything that
+belongs to a run (orders, bounds relative to the order, fallback target, sea estimate) comes from the
+run's own scenario.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+from prctl.analysis.growth import floquet_grid
+from prctl.analysis.ship_floquet import ship_floquet
+from prctl.errors import ConditionError
+from prctl.model import Condition, ShipModel
+from prctl.mpc.closed_loop import ClosedLoopResult, Scenario, run_closed_loop, write_closed_loop
+from prctl.mpc.controllers import EKFObserver, LQRTank, NMPCController, NoControl, SpeedRule, StateObserver
+from prctl.mpc.guidance import StabilityMap
+from prctl.mpc.mismatch import draw_mismatch
+from prctl.mpc.nmpc import NMPC, NMPCConfig
+from prctl.mpc.plant import KINDS, ControlledShip
+from prctl.mpc.sensors import SensorSuite
+
+__all__ = ["run_scenario", "compare_controllers", "robust_study", "CONTROLLERS", "ACTUATORS", "Loops",
+           "judge_run"]
+
+CONTROLLERS = ("nmpc", "lqr", "rule", "none")
+ACTUATORS = tuple(k for k in KINDS if k != "none")
+
+
+@lru_cache(maxsize=4)
+def _stability_map(model: ShipModel) -> StabilityMap:
+    g = floquet_grid(model)
+    return StabilityMap(g.U_eff, g.omega, g.A_w, g.log_mu, g.U_table)
+
+
+@dataclass
+class Loops:
+    """Builds plants and controllers for one actuator; the compiled NMPC is built once and shared."""
+
+    model: ShipModel
+    actuator: str
+    compiled: bool = True
+
+    def __post_init__(self):
+        if self.actuator not in ACTUATORS:
+            raise ConditionError(f"unknown actuator {self.actuator!r}; choose one of {', '.join(ACTUATORS)}")
+        self.ctl_model = ControlledShip(self.model, self.actuator)  # the controller's model: the paper's ship
+        self.cfg = NMPCConfig.for_kind(self.actuator, compiled=self.compiled)
+        self.guided = self.ctl_model.has_U or self.ctl_model.has_chi
+        self.map = _stability_map(self.model) if self.guided else None
+        self._nmpc = None
+
+    @property
+    def Ts(self) -> float:
+        return self.cfg.Ts
+
+    def nmpc(self) -> NMPC:
+        if self._nmpc is None:
+            self._nmpc = NMPC(self.ctl_model, self.cfg, stability_grid=None if self.map is None else self.map.U_eff)
+        return self._nmpc
+
+    def plant(self, sc: Scenario) -> ControlledShip:
+        """The true ship of the scenario, with the same actuator hardware as the controller's model."""
+        return ControlledShip(sc.mismatch.plant_model(self.model), self.actuator, end_stop=True,
+                              **self.ctl_model.actuators())
+
+    def controller(self, name: str, sc: Scenario, plant: ControlledShip):
+        if sc.feedback == "state":
+            obs = StateObserver()
+        else:
+            obs = EKFObserver(self.ctl_model, SensorSuite(plant.state_labels, noise=sc.noise, seed=sc.seed),
+                              dt=sc.dt_sensor, compiled=self.compiled)
+        if name == "nmpc":
+            return NMPCController(self.nmpc(), obs, stability_map=self.map)
+        if name == "lqr":
+            if self.actuator not in ("tank", "utank"):
+                raise ConditionError(f"the LQR baseline is for the tank actuators, not {self.actuator!r}")
+            return LQRTank(self.ctl_model, obs, Ts=self.Ts)
+        if name == "rule":
+            if not self.ctl_model.has_U:
+                raise ConditionError(f"the speed-change rule needs a speed actuator, not {self.actuator!r}")
+            return SpeedRule(self.ctl_model, obs, Ts=self.Ts)
+        if name == "none":
+            return NoControl(self.ctl_model, obs, Ts=self.Ts)
+        raise ConditionError(f"unknown controller {name!r}; choose one of {', '.join(CONTROLLERS)}")
+
+    def run(self, name: str, sc: Scenario, *, progress=None) -> ClosedLoopResult:
+        plant = self.plant(sc)
+        ctl = self.controller(name, sc, plant)
+        # the same sensors object the observer was given, so the loop's samples are the ones it reads
+        sensors = ctl.observer.ekf.sensors if sc.feedback == "output" else None
+        return run_closed_loop(plant, ctl, sc, sensors=sensors, progress=progress)
+
+
+def judge_run(res: ClosedLoopResult, model: ShipModel, smap: StabilityMap | None) -> dict:
+    """Floquet verdict of the controller's model at the run's final speed/heading, and (speed/heading runs)
+    whether the speed trajectory crossed the unstable band from one side to the other."""
+    c = res.condition
+    s = res.summary()
+    U, chi = s["final_U_m_s"], np.radians(s["final_chi_deg"])
+    Ueff = abs(U * np.cos(chi))
+    cond = Condition(c.omega, Ueff, c.A_w)
+    f = ship_floquet(model, cond, extrapolate=True)
+    w0 = model.roll_natural_frequency()
+    out = {"final_tuning": float(cond.omega_e / w0), "final_max_abs_multiplier": float(f.verdict.max_abs),
+           "final_U_eff_extrapolated": bool(not model.coefficients.range.contains(c.omega, Ueff))}
+    if smap is not None and ("U" in res.state_labels or "chi" in res.state_labels):
+        Us = res.state("U") if "U" in res.state_labels else np.full(len(res.time), c.U)
+        chis = res.state("chi") if "chi" in res.state_labels else np.full(len(res.time), c.chi)
+        sides = [smap.side(abs(u * np.cos(x)), c.omega, c.A_w) for u, x in zip(Us, chis, strict=True)]
+        seen = [v for v in sides if v != 0]
+        out["crossed_unstable_region"] = bool(len(set(seen)) > 1)
+    return out
+
+
+def _scenario(model, exp, *, mode, t_final, t_engage, feedback="output", noise="imu", mismatch="none", seed=0):
+    cond = model.condition(exp)
+    return Scenario(cond, mode=mode, t_final=t_final, t_engage=t_engage if mode == "recovery" else 0.0,
+                    feedback=feedback, noise=noise, mismatch=draw_mismatch(mismatch, seed), seed=seed)
+
+
+def run_scenario(exp, actuator: str, *, mode: str = "prevention", controller: str = "nmpc", t_final: float = 800.0,
+                 t_engage: float = 400.0, feedback: str = "output", noise: str = "imu", mismatch: str = "none",
+                 seed: int = 0, out: str | Path | None = None, compiled: bool = True,
+                 model: ShipModel | None = None, progress=None) -> dict:
+    """One closed loop for experiment ``exp`` (and its uncontrolled twin on the same plant); writes into ``out``."""
+    model = model or ShipModel()
+    loops = Loops(model, actuator, compiled=compiled)
+    sc = _scenario(model, exp, mode=mode, t_final=t_final, t_engage=t_engage, feedback=feedback, noise=noise,
+                   mismatch=mismatch, seed=seed)
+    base = loops.run("none", sc)
+    res = loops.run(controller, sc, progress=progress)
+    extra = judge_run(res, model, loops.map)
+    if out is not None:
+        return write_closed_loop(res, out, baseline=base, extra=extra)
+    s = res.summary()
+    s["uncontrolled_max_roll_deg"] = base.summary()["max_roll_deg"]
+    s.update(extra)
+    return s
+
+
+_COMPARE = {"tank": ("nmpc", "lqr", "none"), "utank": ("nmpc", "lqr", "none"), "speed": ("nmpc", "rule", "none"),
+            "heading": ("nmpc", "none"), "speed+heading": ("nmpc", "none")}
+COMPARE_COLUMNS = ("exp", "actuator", "controller", "feedback", "mode", "max_roll_deg", "max_roll_after_engage_deg",
+                   "rms_roll_deg", "final_roll_amplitude_deg", "speed_loss_m_s", "final_U_m_s",
+                   "final_max_abs_multiplier", "crossed_unstable_region", "actuator_rms_fraction",
+                   "max_tank_angle_deg", "solve_median_ms", "solve_p95_ms", "failures", "extrapolated",
+                   "plant_status")
+
+
+def _row(e, a, cname, s):
+    st = s.get("solve_time_ms", {})
+    return {"exp": e, "actuator": a, "controller": cname, **{k: s.get(k) for k in COMPARE_COLUMNS if k in s},
+            "solve_median_ms": st.get("median") if cname == "nmpc" else None,
+            "solve_p95_ms": st.get("p95") if cname == "nmpc" else None}
+
+
+def _cell(v):
+    if v is None:
+        return ""
+    if isinstance(v, bool | np.bool_):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    return v
+
+
+def _write_rows(path: Path, rows, cols):
+    with path.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(cols))
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: _cell(r.get(k)) for k in cols})
+
+
+def compare_controllers(out: str | Path, *, actuators=("tank", "speed"), exps=None, mode: str = "prevention",
+                        t_final: float = 600.0, t_engage: float = 300.0, feedback: str = "output",
+                        noise: str = "imu", compiled: bool = True, model: ShipModel | None = None,
+                        progress=None) -> list[dict]:
+    """NMPC against the baselines on the experiments that resonated in the tank (Table 8 ≥ 5°).
+
+    Writes ``compare.csv``, ``compare.md`` and ``compare.json`` into ``out``.
+    """
+    model = model or ShipModel()
+    if exps is None:
+        exps = [e.exp for e in model.data.experiments if e.max_roll_exp_deg >= 5.0]
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    rows = []
+    total = sum(len(_COMPARE[a]) for a in actuators) * len(exps)
+    for a in actuators:
+        loops = Loops(model, a, compiled=compiled)
+        for e in exps:
+            sc = _scenario(model, e, mode=mode, t_final=t_final, t_engage=t_engage, feedback=feedback, noise=noise)
+            for cname in _COMPARE[a]:
+                r = loops.run(cname, sc)
+                s = {**r.summary(), **judge_run(r, model, loops.map)}
+                rows.append(_row(e, a, cname, s))
+                if progress:
+                    progress(len(rows), total)
+    _write_rows(out / "compare.csv", rows, COMPARE_COLUMNS)
+    (out / "compare.json").write_text(json.dumps(rows, indent=1))
+    (out / "compare.md").write_text(compare_markdown(rows))
+    return rows
+
+
+def compare_markdown(rows) -> str:
+    def f(v, fmt="{:.2f}"):
+        return "" if v is None else fmt.format(v)
+
+    lines = ["| exp | actuator | controller | max roll [°] | roll after engage: max / rms [°] | final amplitude [°] | "
+             "speed loss [m/s] | final max abs(mu) | crossed tongue | max tank angle [°] | solve median / p95 [ms] "
+             "| failures | extrapolated |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        cr = r.get("crossed_unstable_region")
+        lines.append(
+            f"| {r['exp']} | {r['actuator']} | {r['controller']} | {f(r.get('max_roll_deg'))} | "
+            f"{f(r.get('max_roll_after_engage_deg'))} / {f(r.get('rms_roll_deg'))} | "
+            f"{f(r.get('final_roll_amplitude_deg'))} | {f(r.get('speed_loss_m_s'))} | "
+            f"{f(r.get('final_max_abs_multiplier'), '{:.3f}')} | {'' if cr is None else ('yes' if cr else 'no')} | "
+            f"{f(r.get('max_tank_angle_deg'), '{:.1f}')} | "
+            f"{f(r.get('solve_median_ms'), '{:.1f}')} / {f(r.get('solve_p95_ms'), '{:.1f}')} | "
+            f"{r.get('failures', '')} | {'yes' if r.get('extrapolated') else 'no'} |")
+    return "\n".join(lines) + "\n"
+
+
+# ---------------------------------------------------------------------- robustness study
+#: (controller, feedback) pairs compared per actuator
+ROBUST_VARIANTS = {
+    "tank": (("nmpc", "output"), ("nmpc", "state"), ("lqr", "output"), ("none", "output")),
+    "utank": (("nmpc", "output"), ("nmpc", "state"), ("lqr", "output"), ("none", "output")),
+    "speed": (("nmpc", "output"), ("nmpc", "state"), ("rule", "output"), ("none", "output")),
+}
+ROBUST_COLUMNS = ("exp", "actuator", "controller", "feedback", "draw", "seed", "success", "max_roll_after_engage_deg",
+                  "final_roll_amplitude_deg", "speed_loss_m_s", "max_tank_angle_deg", "solve_median_ms",
+                  "solve_p95_ms", "failures", "final_max_abs_multiplier", "crossed_unstable_region",
+                  "f_B44", "f_K_ph", "f_K_zeta_phi", "f_A44", "extrapolated", "plant_status")
+SUCCESS_DEG = 5.0
+
+
+def robust_point(params: dict) -> dict:
+    """One run of the robustness study (a sweep point): plant drawn from ``tank-test`` with the point's seed."""
+    model = _worker_model()
+    a, cname, fb = params["actuator"], params["controller"], params["feedback"]
+    loops = _worker_loops(a, params.get("compiled", True))
+    sc = _scenario(model, params["exp"], mode=params.get("mode", "prevention"), t_final=params["t_final"],
+                   t_engage=params.get("t_engage", 0.0), feedback=fb, noise=params.get("noise", "imu"),
+                   mismatch=params.get("mismatch", "tank-test"), seed=int(params["seed"]))
+    r = loops.run(cname, sc)
+    s = {**r.summary(), **judge_run(r, model, loops.map)}
+    st = s.get("solve_time_ms", {})
+    f = s["mismatch"]["factors"]
+    after = s.get("max_roll_after_engage_deg")
+    return {**{k: params.get(k) for k in ("exp", "actuator", "controller", "feedback", "draw", "seed")},
+            "success": bool(s["plant_status"] == "ok" and after is not None and after < SUCCESS_DEG),
+            **{k: s.get(k) for k in ("max_roll_after_engage_deg", "final_roll_amplitude_deg", "speed_loss_m_s",
+                                     "max_tank_angle_deg", "failures", "final_max_abs_multiplier",
+                                     "crossed_unstable_region", "extrapolated", "plant_status")},
+            "solve_median_ms": st.get("median"), "solve_p95_ms": st.get("p95"),
+            **{f"f_{g}": f.get(g) for g in ("B44", "K_ph", "K_zeta_phi", "A44")}}
+
+
+_W: dict = {}
+
+
+def _worker_model() -> ShipModel:
+    if "model" not in _W:
+        _W["model"] = ShipModel()
+    return _W["model"]
+
+
+def _worker_loops(a: str, compiled: bool) -> Loops:
+    key = ("loops", a, compiled)
+    if key not in _W:
+        _W[key] = Loops(_worker_model(), a, compiled=compiled)
+    return _W[key]
+
+
+def robust_points(*, actuators, exps, draws: int, seed: int, t_final: float, mode: str = "prevention",
+                  t_engage: float = 0.0) -> list[dict]:
+    pts = []
+    for a in actuators:
+        for e in exps:
+            for d in range(draws):
+                for cname, fb in ROBUST_VARIANTS[a]:
+                    pts.append({"exp": int(e), "actuator": a, "controller": cname, "feedback": fb, "draw": d,
+                                "seed": int(seed * 1000 + d), "t_final": t_final, "mode": mode,
+                                "t_engage": t_engage})
+    return pts
+
+
+def summarise_robust(rows: list[dict]) -> list[dict]:
+    """Per (actuator, controller, feedback): success rate, median/p95 max roll, speed loss, tank angle,
+    solve time, fallbacks."""
+    groups: dict = {}
+    for r in rows:
+        if r.get("status", "ok") != "ok":
+            continue
+        groups.setdefault((r["actuator"], r["controller"], r["feedback"]), []).append(r)
+    out = []
+    for (a, c, fb), rs in groups.items():
+        def col(k, rs=rs):
+            v = [float(r[k]) for r in rs if r.get(k) not in (None, "")]
+            return np.array(v)
+
+        roll = col("max_roll_after_engage_deg")
+        succ = np.array([str(r["success"]).lower() == "true" for r in rs])
+        sm, sp = col("solve_median_ms"), col("solve_p95_ms")
+        tank = col("max_tank_angle_deg")
+        out.append({"actuator": a, "controller": c, "feedback": fb, "runs": len(rs),
+                    "success_pct": float(100 * succ.mean()),
+                    "max_roll_median_deg": float(np.median(roll)) if roll.size else None,
+                    "max_roll_p95_deg": float(np.percentile(roll, 95)) if roll.size else None,
+                    "speed_loss_mean_m_s": float(np.mean(col("speed_loss_m_s"))) if a == "speed" else None,
+                    "max_tank_angle_deg": float(tank.max()) if tank.size else None,
+                    "solve_median_ms": float(np.median(sm)) if sm.size else None,
+                    "solve_p95_ms": float(np.median(sp)) if sp.size else None,
+                    "fallbacks": int(col("failures").sum())})
+    return out
+
+
+def robust_markdown(summary: list[dict]) -> str:
+    def f(v, fmt="{:.2f}"):
+        return "" if v is None else fmt.format(v)
+
+    lines = ["| actuator | controller | feedback | runs | success [%] | max roll median / p95 [°] | speed loss [m/s] "
+             "| max tank angle [°] | solve median / p95 [ms] | fallbacks |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in summary:
+        lines.append(f"| {r['actuator']} | {r['controller']} | {r['feedback']} | {r['runs']} | "
+                     f"{f(r['success_pct'], '{:.1f}')} | {f(r['max_roll_median_deg'])} / {f(r['max_roll_p95_deg'])} | "
+                     f"{f(r['speed_loss_mean_m_s'])} | {f(r['max_tank_angle_deg'], '{:.1f}')} | "
+                     f"{f(r['solve_median_ms'], '{:.1f}')} / {f(r['solve_p95_ms'], '{:.1f}')} | {r['fallbacks']} |")
+    return "\n".join(lines) + "\n"
+
+
+def robust_study(out: str | Path, *, actuators=("tank", "utank", "speed"), exps=None, draws: int = 5, seed: int = 1,
+                 t_final: float = 600.0, workers: int | None = None, scheduler: str | None = None,
+                 compiled: bool = True, model: ShipModel | None = None, progress=None) -> dict:
+    """The robustness study on the sweep engine: every (experiment, draw, controller, feedback) a point.
+
+    Writes ``runs.csv`` (one row a run, resumable), ``robust.csv``/``robust.md``/``robust.json`` (the summary).
+    """
+    from .sweep import run_tasks
+
+    model = model or ShipModel()
+    if exps is None:
+        exps = [e.exp for e in model.data.experiments if e.max_roll_exp_deg >= 5.0]
+    for a in actuators:
+        if a not in ROBUST_VARIANTS:
+            raise ConditionError(f"the robustness study covers {', '.join(ROBUST_VARIANTS)}, not {a!r}")
+    pts = robust_points(actuators=actuators, exps=exps, draws=draws, seed=seed, t_final=t_final)
+    for p in pts:
+        p["compiled"] = compiled
+    rows = run_tasks(robust_point, pts, Path(out), "runs.csv", list(ROBUST_COLUMNS),
+                     meta={"kind": "mpc-robust", "points": pts}, workers=workers, scheduler=scheduler,
+                     progress=progress)
+    summ = summarise_robust(rows)
+    out = Path(out)
+    cols = list(summ[0]) if summ else ["actuator"]
+    _write_rows(out / "robust.csv", summ, cols)
+    (out / "robust.json").write_text(json.dumps(summ, indent=1))
+    (out / "robust.md").write_text(robust_markdown(summ))
+    n_err = sum(r.get("status") == "error" for r in rows)
+    return {"summary": summ, "rows": rows, "errors": n_err}
