@@ -227,11 +227,14 @@ def _cmd_chart(args) -> int:
     spec.resolved(ShipModel())  # all checks before any work
     _whole_steps("--t-final", args.t_final, 1.0)
     out = _out_dir(args.out)
-    prog = _progress(args, "chart")
+    stages: dict = {}
+
+    def prog(stage, k, n):
+        stages.setdefault(stage, Progress(f"chart {stage}"))(k, n)
+
     try:
         s = write_chart(spec, out, amplitude=not args.no_amplitude, resume=not args.restart, t_final=args.t_final,
-                        n_steps=args.n_steps, progress=None if prog is None else (lambda st, k, n: prog.stage_of(
-                            st)(k, n)))
+                        n_steps=args.n_steps, progress=None if args.quiet else prog)
     except KeyboardInterrupt:
         print(f"prctl: interrupted; finished rows are kept in {out / 'partial'}; rerun the same command to resume",
               file=sys.stderr)

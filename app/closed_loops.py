@@ -363,8 +363,8 @@ def robust_study(out: str | Path, *, actuators=("tank", "utank", "speed"), exps=
         if a not in ROBUST_VARIANTS:
             raise ConditionError(f"the robustness study covers {', '.join(ROBUST_VARIANTS)}, not {a!r}")
     pts = robust_points(actuators=actuators, exps=exps, draws=draws, seed=seed, t_final=t_final)
-    for p in pts:
-        p["compiled"] = compiled
+    for i, p in enumerate(pts):
+        p["point"], p["compiled"] = i, compiled
     rows = run_tasks(robust_point, pts, Path(out), "runs.csv", list(ROBUST_COLUMNS),
                      meta={"kind": "mpc-robust", "points": pts}, workers=workers, scheduler=scheduler,
                      progress=progress)

@@ -34,7 +34,3 @@ class Progress:
         if tenth != self._last_tenth or k >= n:
             self._last_tenth = tenth
             print(f"[{self.stage}] {k}/{n}{unit} ({el:.0f} s)", file=self.stream, flush=True)
-
-    def stage_of(self, stage: str) -> Progress:
-        """A progress reporter for another stage on the same stream."""
-        return Progress(stage, stream=self.stream, unit=self.unit)

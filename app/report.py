@@ -294,6 +294,22 @@ _CSS = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto;line-heigh
         "img{max-width:100%}")
 
 
+def compress_png(data: bytes, colors: int = 64) -> bytes:
+    """A line-plot PNG quantised to a ``colors``-entry palette (median cut) and re-encoded optimised: ~4x
+    smaller for matplotlib figures (few distinct colours), visually the same; keeps the default report's
+    self-contained HTML below 4 MB."""
+    import io
+
+    from PIL import Image
+
+    with Image.open(io.BytesIO(data)) as im:
+        q = im.convert("RGB").quantize(colors=colors, method=Image.Quantize.MEDIANCUT)
+        buf = io.BytesIO()
+        q.save(buf, format="PNG", optimize=True)
+    out = buf.getvalue()
+    return out if len(out) < len(data) else data
+
+
 def build_report(study: str | Path | None, out: str | Path, *, progress=None) -> dict:
     """Build ``out/report.html`` (self-contained), ``out/report.md`` (+ ``out/figures/``), ``out/report.json``."""
     cfg = load_study(study)
@@ -341,7 +357,7 @@ def build_report(study: str | Path | None, out: str | Path, *, progress=None) ->
             if not Path(p).exists():
                 continue
             name = f"{sec.key}_{i}_{Path(p).name}"
-            data = Path(p).read_bytes()
+            data = compress_png(Path(p).read_bytes())
             (figdir / name).write_bytes(data)
             md += [f"![{cap}](figures/{name})", "", f"*{cap}*", ""]
             b64 = base64.b64encode(data).decode()

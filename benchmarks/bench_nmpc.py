@@ -8,7 +8,8 @@ OCP (both): ideal roll-moment tank on experiment 1172, horizon N = 30 × Ts = 2 
 do-mpc has no input-rate constraint, so the tank's rate bound is lifted for both (rise_time = 0).
 Differences that remain: do-mpc uses IPOPT's exact Hessian, prctl its Gauss-Newton Hessian (the
 point of the comparison); both are compiled with the system C compiler unless --no-compile.
-Each closed loop runs the same plant from the same state; step times are the solver calls only.
+Each closed loop runs the same plant from the same state (state feedback: this compares solvers, not
+estimators); step times are the solver calls only; every solve of both must succeed (asserted).
 """
 
 from __future__ import annotations
@@ -29,16 +30,17 @@ from prctl.mpc.plant import ControlledShip
 
 
 def run_prctl(plant, cond, cfg, steps):
-    ctl = NMPC(plant, cond, cfg)
+    ctl = NMPC(plant, cfg)
     F = plant.step_function(cfg.Ts)
     p = plant.parameters(cond)
     x = plant.initial_state(cond)
     u = np.zeros(1)
     ts, phis = [], []
     for _ in range(steps):
-        s = ctl.step(x, p, u, U_ord=cond.U, chi_ord=cond.chi)
-        u = s.u
-        ts.append(s.solve_time)
+        ok, plan, dt, msg, _ = ctl.solve(x, p, u, U_ord=cond.U, chi_ord=cond.chi)
+        assert ok, msg  # an honest comparison: both solvers succeed at every step
+        u = plan[:, 0]
+        ts.append(dt)
         x = np.array(F(x, u, p)).ravel()
         phis.append(x[1])
     return np.array(ts), np.array(phis)
@@ -93,6 +95,7 @@ def run_dompc(plant, cond, cfg, steps, compile_nlp):
         t = time.perf_counter()
         u = np.array(mpc.make_step(x.reshape(-1, 1))).ravel()
         ts.append(time.perf_counter() - t)
+        assert mpc.solver_stats["success"], mpc.solver_stats["return_status"]
         x = np.array(F(x, u, p)).ravel()
         phis.append(x[1])
     del ca

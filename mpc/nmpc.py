@@ -1,13 +1,13 @@
 """Nonlinear MPC on the ship model (multiple shooting, RK4 prediction, IPOPT), built once, warm-started.
 
-OCP over N intervals of Ts seconds (decision variables X_0..X_N, U_0..U_{N-1}, slacks S_1..S_N):
+OCP over N intervals of Ts seconds (decision variables X_0..X_N, U_0..U_{N-1}, slacks S ≥ 0):
 
     min  Σ_k  (φ_k/φ_s)² + (φ̇_k/φ̇_s)² + w_U ((U_k − U_ord)/1 m/s)² + w_χ ((χ_k − χ_ord)/10°)²
               + w_u (u_k/u_s)² + w_du ((u_k − u_{k−1})/(Ts·rate))² + w_s S_k     (+ the roll terms at N)
     s.t. X_0 = x̂,  X_{k+1} = F(X_k, U_k, p)   (RK4 of the controller's model),
          u_lo ≤ U_k ≤ u_hi,  |U_k − U_{k−1}| ≤ rate·Ts  (U_{−1} = the input applied last),
          U-tank, at every RK4 substep: |τ| ≤ τ_max, |τ'| ≤ τ'_max (duct speed), |u_p τ'| ≤ P_max,
-         speed: U_min ≤ U ≤ U_max, −a_dec ≤ (U_c − U)/T_U ≤ a_acc;  heading: |χ − χ_ord| ≤ Δχ_max,
+         speed: U_min ≤ U ≤ U_max, −a_dec ≤ (U_c − U)/T_U ≤ a_acc;  heading: |χ − χ_ord| ≤ Δχ_max + S_h,k,
          speed/heading: ln max|μ|(U_eff,k) ≤ ln μ_target + S_k, S_k ≥ 0   (the Floquet map, see guidance.py).
 
 x̂ and the wave (p: amplitude, frequency; the phase is a state) come from the estimator (output
@@ -115,7 +115,8 @@ class NMPC:
         n_sub = int(round(cfg.Ts / cfg.h))
         X = ca.MX.sym("X", nx, N + 1)
         U = ca.MX.sym("U", nu, N)
-        S = ca.MX.sym("S", N) if guided else ca.MX.zeros(0)
+        n_slack = (N if guided else 0) + (N if model.has_chi else 0)
+        S = ca.MX.sym("S", n_slack) if n_slack else ca.MX.zeros(0)
         P = ca.MX.sym("P", nx + npar + nu + 2 + ng)  # x0, p, u_prev, U_ord, chi_ord, Floquet line
         x0, p = P[:nx], P[nx : nx + npar]
         u_prev = P[nx + npar : nx + npar + nu]
@@ -157,10 +158,12 @@ class NMPC:
                 g.append((U[j, k] - X[iU, k]) / sp.T_U)
                 lbg.append([-sp.a_dec])
                 ubg.append([sp.a_acc])
-            if ichi is not None:
-                g.append(X[ichi, k + 1] - chi_ord)
-                lbg.append([-model.heading.dchi_max])
-                ubg.append([model.heading.dchi_max])
+            if ichi is not None:  # |χ − χ_ord| ≤ Δχ_max, soft: the yaw lag may carry the heading a little past it
+                Sh = S[N + k]
+                g.append(ca.vertcat(X[ichi, k + 1] - chi_ord - Sh, X[ichi, k + 1] - chi_ord + Sh))
+                lbg.append([-np.inf, -model.heading.dchi_max])
+                ubg.append([model.heading.dchi_max, np.inf])
+                J += 0.1 * cfg.w_slack * Sh / np.radians(1.0)  # per degree past the bound
         if model.kind == "utank":  # the tank angle, duct speed and pump power along every interval
             t = model.utank
             sub = Xsub  # nx x (N * n_sub), the states after each RK4 substep
@@ -186,16 +189,16 @@ class NMPC:
         ubx_X = np.inf * np.ones((nx, N + 1))
         if iU is not None:
             lbx_X[iU, 1:], ubx_X[iU, 1:] = model.speed.U_min, model.speed.U_max
-        self.lbx = np.concatenate([lbx_X.ravel(order="F"), np.tile(bounds.lower, N), np.zeros(N if guided else 0)])
-        self.ubx = np.concatenate([ubx_X.ravel(order="F"), np.tile(bounds.upper, N),
-                                   np.full(N if guided else 0, np.inf)])
+        self.lbx = np.concatenate([lbx_X.ravel(order="F"), np.tile(bounds.lower, N), np.zeros(n_slack)])
+        self.ubx = np.concatenate([ubx_X.ravel(order="F"), np.tile(bounds.upper, N), np.full(n_slack, np.inf)])
         self.lbg = np.concatenate([np.ravel(v) for v in lbg])
         self.ubg = np.concatenate([np.ravel(v) for v in ubg])
         opts = {"ipopt.print_level": cfg.print_level, "print_time": False, "ipopt.sb": "yes",
                 "ipopt.max_iter": cfg.max_iter, "ipopt.tol": cfg.tol, "ipopt.acceptable_tol": 1e-2,
                 "ipopt.acceptable_iter": 3, "ipopt.warm_start_init_point": "yes",
                 "ipopt.mu_init": 1e-3, "ipopt.warm_start_bound_push": 1e-6, "ipopt.warm_start_mult_bound_push": 1e-6,
-                "ipopt.nlp_scaling_method": "gradient-based", "error_on_fail": False}
+                "ipopt.nlp_scaling_method": "gradient-based", "error_on_fail": False,
+                "show_eval_warnings": False}  # IPOPT backtracks from trial points where the model overflows
         opts.update(cfg.extra_opts)
         nlp = {"x": w, "f": J, "g": ca.vertcat(*g), "p": P}
         if cfg.hessian == "gauss-newton":
@@ -212,7 +215,7 @@ class NMPC:
             self.solver = compile_cache().nlpsol("nmpc", "ipopt", nlp, opts, flags=("-O1",))
         else:
             self.solver = ca.nlpsol("nmpc", "ipopt", nlp, opts)
-        self.nx, self.nu, self.N, self.guided = nx, nu, N, guided
+        self.nx, self.nu, self.N, self.guided, self.n_slack = nx, nu, N, guided, n_slack
         self.bounds = bounds
         self._F = model.step_function(cfg.Ts, cfg.h, compiled=False)
         self.reset()
@@ -229,7 +232,7 @@ class NMPC:
 
     def _initial_guess(self, x0, p, u_prev):
         """Shift the previous solution one interval; on the first call roll out u_prev through the model."""
-        ns = self.N if self.guided else 0
+        ns = self.n_slack
         if self._w is not None:
             Xs, Us = self._unpack(self._w)
             Xs = np.concatenate([Xs[:, 1:], Xs[:, -1:]], axis=1)
