@@ -50,7 +50,8 @@ def test_report_renders_offline_in_chromium(tmp_path):
     m = re.search(r'<pre id="probe">(.*?)</pre>', r.stdout, re.S)
     assert m, r.stdout[-2000:]
     seen = json.loads(m.group(1).replace("&quot;", '"'))
-    assert len(seen["imgs"]) == page.count("<img") >= 1 and all(i["w"] > 0 and i["h"] > 0 and i["done"] for i in seen["imgs"])
+    assert len(seen["imgs"]) == page.count("<img") >= 1
+    assert all(i["w"] > 0 and i["h"] > 0 and i["done"] for i in seen["imgs"])
     assert seen["resources"] == []
     console = [ln for ln in r.stderr.splitlines() if "CONSOLE" in ln and ("error" in ln.lower())]
     assert console == [], console
