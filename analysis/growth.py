@@ -34,7 +34,7 @@ class FloquetGrid:
 def floquet_grid(model: ShipModel, *, U_eff=None, omega=None, A_w=None, n_steps: int = 48) -> FloquetGrid:
     """Floquet analysis of the upright roll over the grid (one batched compiled call).
 
-    Defaults: U_eff 2.5-9.5 m/s every 0.125 m/s, the five tabulated ω, A_w 0-4.5 m every 0.5 m;
+    Defaults: U_eff 2.5-9.5 m/s every 0.125 m/s, five ω evenly spanning the table range, A_w 0-4.5 m every 0.5 m;
     ``n_steps`` RK4 steps per period (48: max|μ| within 1e-4 of 96 steps on the tongue, and the map is
     interpolated anyway).
     """

@@ -43,6 +43,10 @@ def floquet_cases(model: ShipModel | None = None, *, resonance_deg: float = 5.0,
     return rows
 
 
+#: column names in the CSV files: units in the name
+_HEADER = {"A_w": "A_w_m", "floquet_exponent": "floquet_exponent_1_s", "exponent": "exponent_1_s"}
+
+
 def _fmt(v):
     if isinstance(v, bool | np.bool_):
         return "true" if v else "false"
@@ -57,7 +61,7 @@ def write_floquet_cases(rows: list[dict], out: str | Path) -> Path:
     p = out / "floquet_cases.csv"
     with p.open("w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(CASE_COLUMNS)
+        w.writerow([_HEADER.get(c, c) for c in CASE_COLUMNS])
         for r in rows:
             w.writerow([_fmt(r[c]) for c in CASE_COLUMNS])
     return p
@@ -66,7 +70,7 @@ def write_floquet_cases(rows: list[dict], out: str | Path) -> Path:
 def _write_grid(chart, path: Path, names):
     with path.open("w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(["tuning", "omega", "U", "A_w", *names])
+        w.writerow(["tuning", "omega_rad_s", "U_m_s", "A_w_m", *[_HEADER.get(n, n) for n in names]])
         for i, A in enumerate(chart.A_w):
             for j, t in enumerate(chart.tuning):
                 w.writerow([_fmt(float(t)), _fmt(float(chart.omega[j])), _fmt(float(chart.U[j])), _fmt(float(A)),
@@ -94,9 +98,9 @@ def write_chart(spec: ChartSpec, out: str | Path, *, model: ShipModel | None = N
     fl.to_netcdf(out / "chart.nc")
     b = boundary(fl)
     with (out / "boundary.csv").open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=["tuning", "A_w", "edge"])
-        w.writeheader()
-        w.writerows({k: _fmt(v) for k, v in r.items()} for r in b)
+        w = csv.writer(fh)
+        w.writerow(["tuning", "A_w_m", "edge"])
+        w.writerows([_fmt(r["tuning"]), _fmt(r["A_w"]), r["edge"]] for r in b)
     cases = floquet_cases(model, n_steps=n_steps)
     write_floquet_cases(cases, out)
     plot_stability_chart(fl, out / "chart.png", cases=cases)

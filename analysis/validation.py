@@ -21,6 +21,11 @@ VALIDATION_COLUMNS = (
 )  # fmt: skip
 
 
+#: column names in the CSV files: units in the name
+CSV_HEADER = {"U": "U_m_s", "omega": "omega_rad_s", "A_w": "A_w_m", "omega_e": "omega_e_rad_s",
+              "omega_e_table": "omega_e_table_rad_s"}
+
+
 def is_resonant(res: SimulationResult, *, threshold_deg: float, window: float) -> bool:
     """Sustained parametric roll: max |φ| over the last ``window`` seconds ≥ ``threshold_deg``.
 
@@ -162,7 +167,7 @@ def write_validation(result: ValidationResult, out: str | Path, *, figures: bool
     p = out / "validation.csv"
     with p.open("w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(cols)
+        w.writerow([CSV_HEADER.get(c, c) for c in cols])
         for r in result.rows:
             d = asdict(r)
             w.writerow([_fmt(d[c]) for c in cols])

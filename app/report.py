@@ -225,9 +225,9 @@ def _chart_section(cfg, out: Path) -> Section:
     import csv
 
     rows = list(csv.DictReader((out / "chart" / "floquet_cases.csv").open()))
-    cols = ["exp", "tuning", "A_w", "max_abs_multiplier", "floquet_exponent", "kind", "unstable",
+    cols = ["exp", "tuning", "A_w_m", "max_abs_multiplier", "floquet_exponent_1_s", "kind", "unstable",
             "simulated_resonance", "experimental_resonance"]
-    s.tables.append(Table(cols, [[_fmt(float(r[c])) if c in ("tuning", "max_abs_multiplier", "floquet_exponent")
+    s.tables.append(Table(cols, [[_fmt(float(r[c])) if c in ("tuning", "max_abs_multiplier", "floquet_exponent_1_s")
                                   else r[c] for c in cols] for r in rows], "Floquet verdicts of the 22 experiments"))
     s.figures.append((out / "chart" / "chart.png", "max |μ| with the |μ| = 1 boundary"))
     if amp:

@@ -210,19 +210,32 @@ class NMPC:
             Hc = ca.hessian(J, w)[0]
             opts["hess_lag"] = ca.Function("hess_gn", [w, P, lam_f, lam_g], [ca.triu(lam_f * Hc)],
                                            ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
-        self.compiled = bool(cfg.compiled and jit_available())
-        if self.compiled:  # the NLP's functions and derivatives from the persistent compile cache
-            self.solver = compile_cache().nlpsol("nmpc", "ipopt", nlp, opts, flags=("-O1",))
+        self._so = None
+        if cfg.compiled and jit_available():
+            # the NLP's functions and derivatives from the persistent compile cache; on a cold cache the
+            # interpreted solver runs while a background compiler fills the cache, and reset() switches to
+            # the compiled one between runs (never within a run, so a run is solved by one solver throughout)
+            self.solver, self.compiled, so = compile_cache().nlpsol_or_build("nmpc", "ipopt", nlp, opts,
+                                                                             flags=("-O1",))
+            self._so, self._opts = (None if self.compiled else so), opts
         else:
-            self.solver = ca.nlpsol("nmpc", "ipopt", nlp, opts)
+            self.solver, self.compiled = ca.nlpsol("nmpc", "ipopt", nlp, opts), False
         self.nx, self.nu, self.N, self.guided, self.n_slack = nx, nu, N, guided, n_slack
         self.bounds = bounds
         self._F = model.step_function(cfg.Ts, cfg.h, compiled=False)
         self.reset()
 
     def reset(self):
-        """Forget the warm start (before a new closed-loop run)."""
+        """Forget the warm start (before a new closed-loop run); switch to the compiled solver if its
+        background build has finished since."""
         self._w = self._lam_x = self._lam_g = None
+        if getattr(self, "_so", None) is not None and self._so.exists():
+            try:
+                self.solver = compile_cache().load_nlpsol("nmpc", "ipopt", self._so, self._opts)
+                self.compiled = True
+            except RuntimeError:
+                pass  # still being written or unloadable: stay interpreted
+            self._so = None
 
     def _unpack(self, w):
         nx, nu, N = self.nx, self.nu, self.N

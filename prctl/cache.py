@@ -157,13 +157,63 @@ class CompileCache:
         A user-supplied ``hess_lag`` option stays as given (it is interpreted).
         """
         plain = ca.nlpsol(name, plugin, nlp, opts)
+        return self._load(f"nlp_{name}", self._nlp_source(plain), flags, lambda so: ca.nlpsol(name, plugin, so, opts))
+
+    def nlpsol_or_build(self, name: str, plugin: str, nlp: dict, opts: dict, flags: tuple[str, ...] = ("-O1",)):
+        """``(solver, compiled, so_path)``: the compiled solver when the cache holds it; otherwise the
+        interpreted solver at once, while the C compiler builds the cache entry in a detached background
+        process (it outlives this one), so compiling never makes a run slower than not compiling and the
+        next run starts compiled. :meth:`load_nlpsol` loads ``so_path`` once it exists.
+        """
+        plain = ca.nlpsol(name, plugin, nlp, opts)
+        source = self._nlp_source(plain)
+        so = self.directory / f"nlp_{name}-{self.key(source, flags)}.so"
+        if so.exists():
+            try:
+                return self.load_nlpsol(name, plugin, so, opts), True, so
+            except RuntimeError:
+                so.unlink(missing_ok=True)  # corrupt entry: rebuilt below
+        self._spawn_build(so, source, flags)
+        return plain, False, so
+
+    @staticmethod
+    def load_nlpsol(name: str, plugin: str, so: Path, opts: dict):
+        return ca.nlpsol(name, plugin, str(so), opts)
+
+    @staticmethod
+    def _nlp_source(plain) -> str:
         cg = ca.CodeGenerator("nlp.c", {"with_header": False})
         cg.add(plain.oracle())
         for fname in plain.get_function():
             g = plain.get_function(fname)
             if g.name() == fname:  # derived functions; a user's own (e.g. hess_lag) keeps its name
                 cg.add(g)
-        return self._load(f"nlp_{name}", cg.dump(), flags, lambda so: ca.nlpsol(name, plugin, so, opts))
+        return cg.dump()
+
+    def _spawn_build(self, so: Path, source: str, flags: tuple[str, ...]) -> None:
+        import shlex
+
+        cc = self.compiler()
+        if cc is None:
+            return
+        import time as _time
+
+        mark = so.with_suffix(".building")
+        try:  # one build per entry at a time: a fresh marker means another process is building it
+            if _time.time() - mark.stat().st_mtime < 1800:
+                return
+        except FileNotFoundError:
+            pass
+        mark.write_text(str(os.getpid()))
+        tmp = so.parent / f".{so.stem}-{uuid.uuid4().hex}"
+        src, obj = tmp.with_suffix(".c"), tmp.with_suffix(".so")
+        src.write_text(source)
+        q = shlex.quote
+        # niced, so that it takes the spare core and not the run's
+        cmd = (f"nice -n 19 {q(cc[0])} -shared -fPIC {' '.join(q(f) for f in flags)} {q(str(src))} -o {q(str(obj))}"
+               f" -lm && mv -f {q(str(obj))} {q(str(so))}; rm -f {q(str(src))} {q(str(obj))} {q(str(mark))}")
+        subprocess.Popen(["sh", "-c", cmd], stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                         stderr=subprocess.DEVNULL, start_new_session=True)
 
     # ------------------------------------------------------------------ housekeeping
     def info(self) -> CacheInfo:
@@ -177,7 +227,7 @@ class CompileCache:
         d = self._dir if self._dir is not None else _default_dir()
         n = 0
         if d.exists():
-            for p in list(d.glob("*.so")) + list(d.glob(".*")):
+            for p in list(d.glob("*.so")) + list(d.glob("*.building")) + list(d.glob(".*")):
                 if p.is_file():
                     p.unlink(missing_ok=True)
                     n += p.suffix == ".so"

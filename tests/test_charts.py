@@ -104,7 +104,7 @@ def test_cli_chart_and_stability(tmp_path, capsys):
         assert ds["U"].attrs["units"] == "m/s" and ds["A_w"].attrs["units"] == "m"
         grid = list(csv.DictReader((tmp_path / "chart.csv").open()))
         for r in grid:
-            i = int(np.argmin(np.abs(ds["A_w"].values - float(r["A_w"]))))
+            i = int(np.argmin(np.abs(ds["A_w"].values - float(r["A_w_m"]))))
             j = int(np.argmin(np.abs(ds["tuning"].values - float(r["tuning"]))))
             assert float(ds["max_abs_multiplier"][i, j]) == pytest.approx(float(r["max_abs_multiplier"]), rel=1e-7)
             assert str(ds["kind"].values[i, j]) == r["kind"]
@@ -112,7 +112,7 @@ def test_cli_chart_and_stability(tmp_path, capsys):
     assert rc == 0
     rows = list(csv.DictReader((tmp_path / "s" / "floquet_cases.csv").open()))
     assert len(rows) == 22
-    assert set(rows[0]) >= {"exp", "tuning", "A_w", "max_abs_multiplier", "floquet_exponent", "unstable",
+    assert set(rows[0]) >= {"exp", "tuning", "A_w_m", "max_abs_multiplier", "floquet_exponent_1_s", "unstable",
                             "simulated_resonance", "experimental_resonance"}
     rc = main(["chart", "--out", str(tmp_path / "x"), "--A-min", "-1"])
     err = capsys.readouterr().err

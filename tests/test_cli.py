@@ -155,6 +155,6 @@ def test_validate_short(capsys, tmp_path):
     assert rc == 0
     rows = list(csv.DictReader((tmp_path / "validation.csv").open()))
     assert len(rows) == 22
-    for col in ("exp", "U", "omega", "A_w", "omega_e", "tuning", "max_roll_deg", "max_roll_exp_deg",
+    for col in ("exp", "U_m_s", "omega_rad_s", "A_w_m", "omega_e_rad_s", "tuning", "max_roll_deg", "max_roll_exp_deg",
                 "error_pct", "max_heave_m", "max_pitch_deg", "resonance"):
         assert col in rows[0]

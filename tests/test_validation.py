@@ -61,6 +61,7 @@ def test_committed_validation_table_is_current(validation):
     assert len(rows) == 22
     for r in validation.rows:
         c = rows[r.exp]
-        for col in ("omega_e", "tuning", "max_roll_deg", "max_heave_m", "max_pitch_deg"):
-            assert float(c[col]) == pytest.approx(getattr(r, col), rel=1e-5), (r.exp, col)
+        for col, attr in (("omega_e_rad_s", "omega_e"), ("tuning", "tuning"), ("max_roll_deg", "max_roll_deg"),
+                          ("max_heave_m", "max_heave_m"), ("max_pitch_deg", "max_pitch_deg")):
+            assert float(c[col]) == pytest.approx(getattr(r, attr), rel=1e-5), (r.exp, col)
         assert (c["resonance"] == "true") == r.resonance
