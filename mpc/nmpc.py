@@ -6,7 +6,7 @@ OCP over N intervals of Ts seconds (decision variables X_0..X_N, U_0..U_{N-1}, s
               + w_u (u_k/u_s)² + w_du ((u_k − u_{k−1})/(Ts·rate))² + w_s S_k     (+ the roll terms at N)
     s.t. X_0 = x̂,  X_{k+1} = F(X_k, U_k, p)   (RK4 of the controller's model),
          u_lo ≤ U_k ≤ u_hi,  |U_k − U_{k−1}| ≤ rate·Ts  (U_{−1} = the input applied last),
-         U-tank, at every RK4 substep: |τ| ≤ τ_max, |τ'| ≤ τ'_max (duct speed), |u_p τ'| ≤ P_max,
+         U-tank, at every RK4 substep: |τ| ≤ τ_max, |τ'| ≤ τ'_max (duct speed), |u_p τ'| ≤ P_max (soft),
          speed: U_min ≤ U ≤ U_max, −a_dec ≤ (U_c − U)/T_U ≤ a_acc;  heading: |χ − χ_ord| ≤ Δχ_max + S_h,k,
          speed/heading: ln max|μ|(U_eff,k) ≤ ln μ_target + S_k, S_k ≥ 0   (the Floquet map, see guidance.py).
 
@@ -53,6 +53,7 @@ class NMPCConfig:
     w_U: float = 0.05
     w_chi: float = 0.05
     w_slack: float = 2e3
+    w_tank_slack: float = 2e4
     terminal_slack_factor: float = 5.0
     mu_target: float = MU_TARGET
     max_plan_age: int = 5
@@ -115,7 +116,10 @@ class NMPC:
         n_sub = int(round(cfg.Ts / cfg.h))
         X = ca.MX.sym("X", nx, N + 1)
         U = ca.MX.sym("U", nu, N)
-        n_slack = (N if guided else 0) + (N if model.has_chi else 0)
+        # slacks S >= 0: [tongue (speed/heading) | heading bound (heading) | tank limits (U-tank)], N each
+        i_tongue, i_head = 0, (N if guided else 0)
+        i_tank = i_head + (N if model.has_chi else 0)
+        n_slack = i_tank + (N if model.kind == "utank" else 0)
         S = ca.MX.sym("S", n_slack) if n_slack else ca.MX.zeros(0)
         P = ca.MX.sym("P", nx + npar + nu + 2 + ng)  # x0, p, u_prev, U_ord, chi_ord, Floquet line
         x0, p = P[:nx], P[nx : nx + npar]
@@ -159,7 +163,7 @@ class NMPC:
                 lbg.append([-sp.a_dec])
                 ubg.append([sp.a_acc])
             if ichi is not None:  # |χ − χ_ord| ≤ Δχ_max, soft: the yaw lag may carry the heading a little past it
-                Sh = S[N + k]
+                Sh = S[i_head + k]
                 g.append(ca.vertcat(X[ichi, k + 1] - chi_ord - Sh, X[ichi, k + 1] - chi_ord + Sh))
                 lbg.append([-np.inf, -model.heading.dchi_max])
                 ubg.append([model.heading.dchi_max, np.inf])
@@ -170,20 +174,28 @@ class NMPC:
             tau, taud = sub[7, :], sub[8, :]
             u_rep = ca.repmat(U[0, :], n_sub, 1)  # the input held over the substeps of its interval
             u_rep = ca.reshape(u_rep, 1, N * n_sub)
+            # soft, in units of each limit: |τ|/τ_max, |τ'|/τ'_max, |u_p τ'|/P_max ≤ 1 + S_k over interval k; where
+            # the roll drives the fluid beyond what the pump can hold (|φ| ≳ τ_max at A_w = 3.5 m) the OCP
+            # stays feasible and the least excess is chosen, instead of a failed solve and a passive tank
+            s_rep = ca.reshape(ca.repmat(S[i_tank : i_tank + N].T, n_sub, 1), 1, N * n_sub)
             for expr, b in ((tau, t.tau_max), (taud, t.tau_dot_max), (u_rep * taud, t.pump_power_max)):
-                g.append(ca.vec(expr))
-                lbg.append(-b * np.ones(N * n_sub))
-                ubg.append(b * np.ones(N * n_sub))
+                g.append(ca.vec(expr / b - s_rep))
+                lbg.append(-np.inf * np.ones(N * n_sub))
+                ubg.append(np.ones(N * n_sub))
+                g.append(ca.vec(expr / b + s_rep))
+                lbg.append(-np.ones(N * n_sub))
+                ubg.append(np.inf * np.ones(N * n_sub))
+            J += cfg.w_tank_slack * ca.sum1(S[i_tank : i_tank + N])
         if guided:
             self.log_mu_target = float(np.log(cfg.mu_target))
             for k in range(1, N + 1):
                 Uk = X[iU, k] if iU is not None else U_ord
                 chik = X[ichi, k] if ichi is not None else chi_ord
                 Ueff = -Uk * ca.cos(chik)
-                g.append(smooth_line(Ueff, self.grid, line) - S[k - 1])
+                g.append(smooth_line(Ueff, self.grid, line) - S[i_tongue + k - 1])
                 lbg.append([-np.inf])
                 ubg.append([self.log_mu_target])
-                J += cfg.w_slack * (1 + (cfg.terminal_slack_factor - 1) * (k == N)) * S[k - 1]
+                J += cfg.w_slack * (1 + (cfg.terminal_slack_factor - 1) * (k == N)) * S[i_tongue + k - 1]
         w = ca.vertcat(ca.vec(X), ca.vec(U), S)
         lbx_X = -np.inf * np.ones((nx, N + 1))
         ubx_X = np.inf * np.ones((nx, N + 1))
