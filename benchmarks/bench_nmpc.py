@@ -9,7 +9,9 @@ do-mpc has no input-rate constraint, so the tank's rate bound is lifted for both
 Differences that remain: do-mpc uses IPOPT's exact Hessian, prctl its Gauss-Newton Hessian (the
 point of the comparison); both are compiled with the system C compiler unless --no-compile.
 Each closed loop runs the same plant from the same state (state feedback: this compares solvers, not
-estimators); step times are the solver calls only; every solve of both must succeed (asserted).
+estimators); step times are the solver calls only. prctl's solves must all succeed (asserted); do-mpc's
+failed solves (IPOPT's iteration limit, 1000 for both) are counted and printed, with IPOPT's exact Hessian
+(do-mpc's default) and with its limited-memory (L-BFGS) approximation.
 """
 
 from __future__ import annotations
@@ -46,7 +48,7 @@ def run_prctl(plant, cond, cfg, steps):
     return np.array(ts), np.array(phis)
 
 
-def run_dompc(plant, cond, cfg, steps, compile_nlp):
+def run_dompc(plant, cond, cfg, steps, compile_nlp, hessian="exact"):
     warnings.filterwarnings("ignore")
     import casadi as ca
     import do_mpc
@@ -69,7 +71,8 @@ def run_dompc(plant, cond, cfg, steps, compile_nlp):
     mpc.settings.t_step = cfg.Ts
     mpc.settings.store_full_solution = False
     mpc.settings.nlpsol_opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
-                                "ipopt.tol": cfg.tol, "ipopt.max_iter": cfg.max_iter}
+                                "ipopt.tol": cfg.tol, "ipopt.max_iter": cfg.max_iter,
+                                "ipopt.hessian_approximation": hessian}
     mpc.set_objective(lterm=model.aux["lterm"], mterm=model.aux["mterm"])
     mpc.set_rterm(K=cfg.w_du / umax**2)
     mpc.bounds["lower", "_u", "K"] = -umax
@@ -90,16 +93,16 @@ def run_dompc(plant, cond, cfg, steps, compile_nlp):
     x = plant.initial_state(cond)
     mpc.x0 = x
     mpc.set_initial_guess()
-    ts, phis = [], []
+    ts, phis, fails = [], [], []
     for _ in range(steps):
         t = time.perf_counter()
         u = np.array(mpc.make_step(x.reshape(-1, 1))).ravel()
         ts.append(time.perf_counter() - t)
-        assert mpc.solver_stats["success"], mpc.solver_stats["return_status"]
+        fails.append(not mpc.solver_stats["success"])
         x = np.array(F(x, u, p)).ravel()
         phis.append(x[1])
     del ca
-    return np.array(ts), np.array(phis)
+    return np.array(ts), np.array(phis), int(np.sum(fails))
 
 
 def main(argv=None):
@@ -110,21 +113,25 @@ def main(argv=None):
     model = ShipModel()
     cond = model.condition(1172)
     plant = ControlledShip(model, "tank", tank=IdealTank(ControlledShip(model, "tank").tank.max_moment, rise_time=0))
-    cfg = NMPCConfig.for_kind("tank", compiled=not a.no_compile)
+    # both solvers get 1000 IPOPT iterations: with the exact Hessian do-mpc needs more than the 100 prctl uses
+    # in its closed loops on some samples, and the comparison counts only solves that succeed
+    cfg = NMPCConfig.for_kind("tank", compiled=not a.no_compile, max_iter=1000)
     tp, php = run_prctl(plant, cond, cfg, a.steps)
-    try:
-        td, phd = run_dompc(plant, cond, cfg, a.steps, compile_nlp=not a.no_compile)
-    except ImportError:
-        print("do-mpc is not installed: pip install do-mpc (an optional benchmark dependency)")
-        td = None
     med = lambda v: 1e3 * np.median(v)  # noqa: E731
     p95 = lambda v: 1e3 * np.percentile(v, 95)  # noqa: E731
     print(f"NMPC step time, tank actuator, exp 1172, {a.steps} closed-loop steps "
-          f"({'compiled' if not a.no_compile else 'interpreted'})")
-    print(f"  prctl  : median {med(tp):7.2f} ms   p95 {p95(tp):7.2f} ms   max roll {np.degrees(np.abs(php).max()):.3f} deg")
-    if td is not None:
-        print(f"  do-mpc : median {med(td):7.2f} ms   p95 {p95(td):7.2f} ms   max roll {np.degrees(np.abs(phd).max()):.3f} deg")
-        print(f"  ratio (do-mpc / prctl): median {np.median(td) / np.median(tp):.1f}x, p95 {np.percentile(td, 95) / np.percentile(tp, 95):.1f}x")
+          f"({'compiled' if not a.no_compile else 'interpreted'}; state feedback: a solver comparison)")
+    print(f"  prctl (Gauss-Newton)   : median {med(tp):7.2f} ms   p95 {p95(tp):7.2f} ms   failed solves 0   "
+          f"max roll {np.degrees(np.abs(php).max()):.3f} deg")
+    for hess in ("exact", "limited-memory"):
+        try:
+            td, phd, nf = run_dompc(plant, cond, cfg, a.steps, compile_nlp=not a.no_compile, hessian=hess)
+        except ImportError:
+            print("do-mpc is not installed: pip install do-mpc (an optional benchmark dependency)")
+            break
+        print(f"  do-mpc ({hess:14s}): median {med(td):7.2f} ms   p95 {p95(td):7.2f} ms   failed solves {nf:3d} "
+              f"max roll {np.degrees(np.abs(phd).max()):.3f} deg   ratio median {np.median(td) / np.median(tp):.1f}x,"
+              f" p95 {np.percentile(td, 95) / np.percentile(tp, 95):.1f}x")
     sys.stdout.flush()
 
 
