@@ -19,7 +19,8 @@ def f(v, fmt="{:.2f}"):
 
 def single():
     print("| actuator | mode | max roll [°] | uncontrolled [°] | final amplitude [°] | final U [m/s] "
-          "| final max abs(mu) | crossed tongue | max tank angle [°] | fallbacks | solve median / p95 [ms] | estimator ω_e / A_w error [%] "
+          "| final max abs(mu) | crossed tongue | max tank angle [°] | fallbacks | solve median / p95 [ms] "
+          "| estimator ω_e / A_w error [%] "
           "| extrapolated |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for a in ("tank", "utank", "speed", "heading", "speed+heading"):
