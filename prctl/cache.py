@@ -149,16 +149,6 @@ class CompileCache:
         cg.add(f)
         return self._load(f.name(), cg.dump(), flags, lambda so: ca.external(f.name(), so))
 
-    def nlpsol(self, name: str, plugin: str, nlp: dict, opts: dict, flags: tuple[str, ...] = ("-O1",)):
-        """``ca.nlpsol`` whose NLP functions and derivatives come from a cached shared object.
-
-        The solver is first built interpreted (cheap); the functions it derived (objective, constraints,
-        their gradient, Jacobian and Hessian of the Lagrangian) are generated as C, compiled once and loaded.
-        A user-supplied ``hess_lag`` option stays as given (it is interpreted).
-        """
-        plain = ca.nlpsol(name, plugin, nlp, opts)
-        return self._load(f"nlp_{name}", self._nlp_source(plain), flags, lambda so: ca.nlpsol(name, plugin, so, opts))
-
     def nlpsol_or_build(self, name: str, plugin: str, nlp: dict, opts: dict, flags: tuple[str, ...] = ("-O1",)):
         """``(solver, compiled, so_path)``: the compiled solver when the cache holds it; otherwise the
         interpreted solver at once, while the C compiler builds the cache entry in a detached background

@@ -1,0 +1,76 @@
+"""The persistent compile cache: same results as the interpreter, keyed by the generated source, corrupt entries
+rebuilt, info/clear, and the NLP's cold-cache path (interpreted now, compiled after the background build)."""
+
+import time
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from prctl.cache import CompileCache, FunctionCache
+
+pytestmark = pytest.mark.skipif(CompileCache().compiler() is None, reason="no C compiler")
+
+
+def _f(scale=2.0):
+    x = ca.SX.sym("x", 3)
+    return ca.Function("cache_probe", [x], [scale * ca.sin(x) + x**2])
+
+
+def test_compiled_equals_interpreted_and_is_reused(tmp_path):
+    c = CompileCache(tmp_path)
+    f = _f()
+    g = c.function(f)
+    x = np.array([0.1, -2.0, 3.5])
+    np.testing.assert_allclose(np.array(g(x)).ravel(), np.array(f(x)).ravel(), rtol=1e-15, atol=0)
+    objs = sorted(tmp_path.glob("*.so"))
+    assert len(objs) == 1
+    mtime = objs[0].stat().st_mtime_ns
+    c.function(_f())  # same source: loaded, not rebuilt
+    assert sorted(tmp_path.glob("*.so")) == objs and objs[0].stat().st_mtime_ns == mtime
+    c.function(_f(3.0))  # another source: another entry
+    assert len(list(tmp_path.glob("*.so"))) == 2
+    i = c.info()
+    assert i.entries == 2 and i.size_bytes > 0 and i.directory == tmp_path
+    assert c.clear() == 2 and c.info().entries == 0
+
+
+def test_corrupt_entry_is_rebuilt(tmp_path):
+    c = CompileCache(tmp_path)
+    c.function(_f())
+    (so,) = tmp_path.glob("*.so")
+    so.write_bytes(b"not a shared object")
+    g = c.function(_f())
+    assert float(np.array(g([1.0, 1.0, 1.0])).ravel()[0]) == pytest.approx(2 * np.sin(1.0) + 1.0, rel=1e-15)
+    assert so.stat().st_size > 1000
+
+
+def test_key_depends_on_flags_and_source(tmp_path):
+    c = CompileCache(tmp_path)
+    assert c.key("a", ("-O1",)) != c.key("a", ("-O2",)) != c.key("b", ("-O2",))
+    assert c.key("a", ("-O1",)) == c.key("a", ("-O1",))
+
+
+def test_nlp_cold_cache_builds_in_the_background(tmp_path):
+    x = ca.MX.sym("x", 2)
+    nlp = {"x": x, "f": (x[0] - 1) ** 2 + 10 * (x[1] - x[0] ** 2) ** 2, "g": x[0] + x[1]}
+    opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes"}
+    c = CompileCache(tmp_path)
+    s1, compiled, so = c.nlpsol_or_build("probe", "ipopt", nlp, opts)
+    assert not compiled
+    r1 = s1(x0=[0, 0], lbg=-2, ubg=2)
+    t0 = time.monotonic()
+    while not so.exists() and time.monotonic() - t0 < 120:  # the detached build finishes by itself
+        time.sleep(0.2)
+    s2, compiled, _ = c.nlpsol_or_build("probe", "ipopt", nlp, opts)
+    assert compiled
+    r2 = s2(x0=[0, 0], lbg=-2, ubg=2)
+    np.testing.assert_allclose(np.array(r2["x"]), np.array(r1["x"]), rtol=1e-8)
+
+
+def test_function_cache_builds_once():
+    fc = FunctionCache()
+    calls = []
+    assert fc.get("k", lambda: calls.append(1) or 42) == 42
+    assert fc.get("k", lambda: calls.append(1) or 43) == 42
+    assert calls == [1] and "k" in fc and len(fc) == 1
