@@ -32,6 +32,8 @@ from prctl.mpc.nmpc import NMPC, NMPCConfig
 from prctl.mpc.plant import KINDS, ControlledShip
 from prctl.mpc.sensors import SensorSuite
 
+from .sweep import csv_cell, run_tasks, worker_model
+
 __all__ = ["run_scenario", "compare_controllers", "robust_study", "CONTROLLERS", "ACTUATORS", "Loops",
            "judge_run"]
 
@@ -167,22 +169,12 @@ def _row(e, a, cname, s):
             "solve_p95_ms": st.get("p95") if cname == "nmpc" else None}
 
 
-def _cell(v):
-    if v is None:
-        return ""
-    if isinstance(v, bool | np.bool_):
-        return "true" if v else "false"
-    if isinstance(v, float):
-        return f"{v:.4g}"
-    return v
-
-
 def _write_rows(path: Path, rows, cols):
     with path.open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(cols))
         w.writeheader()
         for r in rows:
-            w.writerow({k: _cell(r.get(k)) for k in cols})
+            w.writerow({k: csv_cell(r.get(k), ".4g") for k in cols})
 
 
 def compare_controllers(out: str | Path, *, actuators=("tank", "speed"), exps=None, mode: str = "prevention",
@@ -253,7 +245,7 @@ SUCCESS_DEG = 5.0
 
 def robust_point(params: dict) -> dict:
     """One run of the robustness study (a sweep point): plant drawn from ``tank-test`` with the point's seed."""
-    model = _worker_model()
+    model = worker_model()
     a, cname, fb = params["actuator"], params["controller"], params["feedback"]
     loops = _worker_loops(a, params.get("compiled", True))
     sc = _scenario(model, params["exp"], mode=params.get("mode", "prevention"), t_final=params["t_final"],
@@ -276,16 +268,10 @@ def robust_point(params: dict) -> dict:
 _W: dict = {}
 
 
-def _worker_model() -> ShipModel:
-    if "model" not in _W:
-        _W["model"] = ShipModel()
-    return _W["model"]
-
-
 def _worker_loops(a: str, compiled: bool) -> Loops:
     key = ("loops", a, compiled)
     if key not in _W:
-        _W[key] = Loops(_worker_model(), a, compiled=compiled)
+        _W[key] = Loops(worker_model(), a, compiled=compiled)
     return _W[key]
 
 
@@ -354,8 +340,6 @@ def robust_study(out: str | Path, *, actuators=("tank", "utank", "speed"), exps=
 
     Writes ``runs.csv`` (one row a run, resumable), ``robust.csv``/``robust.md``/``robust.json`` (the summary).
     """
-    from .sweep import run_tasks
-
     model = model or ShipModel()
     if exps is None:
         exps = [e.exp for e in model.data.experiments if e.max_roll_exp_deg >= 5.0]

@@ -83,7 +83,7 @@ class SweepSpec:
     def validate(self) -> list[dict]:
         """Expand and check every point (condition, ranges, durations) before any work; returns the points."""
         pts = self.expand()
-        m = _model()
+        m = worker_model()
         for p in pts:
             try:
                 _resolve(m, self.evaluation, p, self.extrapolate)
@@ -109,7 +109,8 @@ def grid_points(grid: dict):
 _MODEL = None
 
 
-def _model():
+def worker_model() -> ShipModel:
+    """The paper's ship, built once per (worker) process and shared by every point it evaluates."""
     global _MODEL
     if _MODEL is None:
         _MODEL = ShipModel()
@@ -168,7 +169,7 @@ def evaluate_point(evaluation: str, params: dict, extrapolate: bool = False) -> 
     t0 = time.perf_counter()
     res = {k: None for k in _RESULT_COLS[evaluation]}
     try:
-        m = _model()
+        m = worker_model()
         cond, settings = _resolve(m, evaluation, params, extrapolate)
         res.update(omega_rad_s=cond.omega, U_m_s=cond.U, A_w_m=cond.A_w)
         if evaluation == "closed_loop":
@@ -203,11 +204,14 @@ def _columns(evaluation):
     return ["point", *_PARAMS.values(), *_RESULT_COLS[evaluation], "extrapolated", "status", "error", "seconds"]
 
 
-def _cell(v):
+def csv_cell(v, float_fmt: str | None = None):
+    """One CSV cell in the project's convention: "" for None, true/false, floats as given or ``float_fmt``."""
     if v is None:
         return ""
     if isinstance(v, bool | np.bool_):
         return "true" if v else "false"
+    if float_fmt is not None and isinstance(v, float):
+        return format(v, float_fmt)
     return v
 
 
@@ -272,7 +276,7 @@ def run_tasks(fn, points: list[dict], out: Path, filename: str, columns: list[st
 
     def record(p, row):
         nonlocal n_done
-        w.writerow({k: _cell(row.get(k)) for k in cols})
+        w.writerow({k: csv_cell(row.get(k)) for k in cols})
         fh.flush()
         os.fsync(fh.fileno())
         rows[p["point"]] = row

@@ -22,6 +22,7 @@ import numpy as np
 
 from prctl.errors import ConditionError
 from prctl.model import Condition
+from prctl.waves import encounter_frequency
 
 from .controllers import RunInfo
 from .mismatch import Mismatch
@@ -161,8 +162,8 @@ class ClosedLoopResult:
         t, om, A, psi = E[:, 0], E[:, 1], E[:, 2], E[:, 3]
         U = self.state("U")[: len(t)] if "U" in self.state_labels else np.full(len(t), c.U)
         chi = self.state("chi")[: len(t)] if "chi" in self.state_labels else np.full(len(t), c.chi)
-        we_hat = np.abs(om - om**2 * U * np.cos(chi) / 9.81)
-        we = np.abs(c.omega - c.omega**2 * U * np.cos(chi) / 9.81)
+        we_hat = encounter_frequency(om, U, chi)
+        we = encounter_frequency(c.omega, U, chi)
         dpsi = (psi - self.state("psi")[: len(t)] + np.pi) % (2 * np.pi) - np.pi
         last = t >= t[-1] - 200
         return {"omega_e_error_pct_final": float(100 * (we_hat[-1] / we[-1] - 1)),

@@ -21,9 +21,11 @@ from __future__ import annotations
 
 import hashlib
 import os
+import shlex
 import shutil
 import subprocess
 import threading
+import time
 import uuid
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -64,14 +66,21 @@ class CompileCache:
 
     def __init__(self, directory: str | Path | None = None):
         self._dir = Path(directory) if directory is not None else None
-        self._lock = threading.Lock()
         self._compiler: tuple[str, str] | None | bool = False  # False = not probed yet
+
+    def _path(self) -> Path:
+        return self._dir if self._dir is not None else _default_dir()
 
     @property
     def directory(self) -> Path:
-        d = self._dir if self._dir is not None else _default_dir()
+        """The cache folder (created if missing)."""
+        d = self._path()
         d.mkdir(parents=True, exist_ok=True)
         return d
+
+    @staticmethod
+    def _compile_cmd(cc: str, src: Path, obj: Path, flags: tuple[str, ...]) -> list[str]:
+        return [cc, "-shared", "-fPIC", *flags, str(src), "-o", str(obj), "-lm"]
 
     # ------------------------------------------------------------------ compiler
     def compiler(self) -> tuple[str, str] | None:
@@ -124,8 +133,7 @@ class CompileCache:
         obj = tmp.with_suffix(".so")
         try:
             src.write_text(source)
-            subprocess.run([cc[0], "-shared", "-fPIC", *flags, str(src), "-o", str(obj), "-lm"], check=True,
-                           capture_output=True, timeout=1800)
+            subprocess.run(self._compile_cmd(cc[0], src, obj, flags), check=True, capture_output=True, timeout=1800)
             os.replace(obj, so)
         finally:
             src.unlink(missing_ok=True)
@@ -181,16 +189,12 @@ class CompileCache:
         return cg.dump()
 
     def _spawn_build(self, so: Path, source: str, flags: tuple[str, ...]) -> None:
-        import shlex
-
         cc = self.compiler()
         if cc is None:
             return
-        import time as _time
-
         mark = so.with_suffix(".building")
         try:  # one build per entry at a time: a fresh marker means another process is building it
-            if _time.time() - mark.stat().st_mtime < 1800:
+            if time.time() - mark.stat().st_mtime < 1800:
                 return
         except FileNotFoundError:
             pass
@@ -199,22 +203,23 @@ class CompileCache:
         src, obj = tmp.with_suffix(".c"), tmp.with_suffix(".so")
         src.write_text(source)
         q = shlex.quote
+        build = " ".join(q(a) for a in self._compile_cmd(cc[0], src, obj, flags))
         # niced, so that it takes the spare core and not the run's
-        cmd = (f"nice -n 19 {q(cc[0])} -shared -fPIC {' '.join(q(f) for f in flags)} {q(str(src))} -o {q(str(obj))}"
-               f" -lm && mv -f {q(str(obj))} {q(str(so))}; rm -f {q(str(src))} {q(str(obj))} {q(str(mark))}")
+        cmd = (f"nice -n 19 {build} && mv -f {q(str(obj))} {q(str(so))}; "
+               f"rm -f {q(str(src))} {q(str(obj))} {q(str(mark))}")
         subprocess.Popen(["sh", "-c", cmd], stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                          stderr=subprocess.DEVNULL, start_new_session=True)
 
     # ------------------------------------------------------------------ housekeeping
     def info(self) -> CacheInfo:
-        d = self._dir if self._dir is not None else _default_dir()
+        d = self._path()
         objs = sorted(d.glob("*.so")) if d.exists() else []
         cc = self.compiler()
         return CacheInfo(d, len(objs), sum(p.stat().st_size for p in objs), None if cc is None else cc[1])
 
     def clear(self) -> int:
         """Remove every cached object; returns how many were removed."""
-        d = self._dir if self._dir is not None else _default_dir()
+        d = self._path()
         n = 0
         if d.exists():
             for p in list(d.glob("*.so")) + list(d.glob("*.building")) + list(d.glob(".*")):
