@@ -23,7 +23,7 @@ from .interp import COEFFICIENT_NAMES, CoefficientModel
 from .tables import Experiment, ShipData, load_ship_data
 from .waves import HEAD_SEAS, encounter_frequency
 
-__all__ = ["ShipModel", "Condition", "STATE_LABELS", "STATE_UNITS", "N_STATES", "N_INPUTS"]
+__all__ = ["ShipModel", "Condition", "STATE_LABELS", "STATE_UNITS", "N_STATES", "N_INPUTS", "WAVE_SIGNALS"]
 
 STATE_LABELS = ("z", "phi", "theta", "z_dot", "phi_dot", "theta_dot", "psi")
 STATE_UNITS = ("m", "rad", "rad", "m/s", "rad/s", "rad/s", "rad")
@@ -31,6 +31,9 @@ N_STATES = 7
 N_INPUTS = 1
 #: Parameter vector p = [coefficients (COEFFICIENT_NAMES), A_w, omega_e]
 PARAMETER_LABELS = (*COEFFICIENT_NAMES, "A_w", "omega_e")
+#: The wave-linear terms as time signals: coefficients of z, θ, φ² and the excitation in heave; of φ in roll;
+#: of z, θ, φ² and the excitation in pitch (:meth:`ShipModel.wave_signals_expr`).
+WAVE_SIGNALS = ("Z_z", "Z_th", "Z_phph", "Z_ext", "K_ph", "M_z", "M_th", "M_phph", "M_ext")
 
 
 def _finite(name: str, v) -> float:
@@ -157,43 +160,60 @@ class ShipModel:
             ca.horzcat(k["A53"], 0, r["I_y"] + k["A55"]),
         )
 
-    def restoring_expr(self, s, psi, c, A_w):
-        """c_res(s, ζ) of eq. (10): the sum of eqs. (31)-(35) [N, N m, N m]."""
+    def wave_signals_expr(self, cs, sn, c, A_w):
+        """The wave-linear terms of eqs. (20)-(21) and (33), (35), (27) as nine signals [:data:`WAVE_SIGNALS`].
+
+        For a regular wave of amplitude ``A_w`` and encounter phase ψ (``cs`` = cos ψ, ``sn`` = sin ψ)::
+
+            w = A_w (a cos ψ + b sin ψ)
+
+        with (a, b) the hull-wave coefficient pair of Tables 13-15 (restoring terms, entering with a minus
+        sign) or (F_re, −F_im) of Table 16 (the excitation F_i A_w cos(ψ + α_i)). Every term is linear in the
+        wave, so a sea of components is the sum of these signals over its components, each with its own
+        coefficients (:mod:`prctl.seas`).
+        """
         k = {n: c[i] for i, n in enumerate(COEFFICIENT_NAMES)}
+
+        def pair(a, b):
+            return A_w * (k[a] * cs + k[b] * sn)
+
+        return ca.vertcat(
+            pair("Z_wz_c", "Z_wz_s"), pair("Z_wth_c", "Z_wth_s"), pair("Z_wphph_c", "Z_wphph_s"),
+            A_w * (k["F3_re"] * cs - k["F3_im"] * sn),
+            pair("K_wph_c", "K_wph_s"),
+            pair("M_wz_c", "M_wz_s"), pair("M_wth_c", "M_wth_s"), pair("M_wphph_c", "M_wphph_s"),
+            A_w * (k["F5_re"] * cs - k["F5_im"] * sn),
+        )
+
+    def restoring_expr(self, s, w):
+        """c_res(s, ζ) of eq. (10): the sum of eqs. (31)-(35) [N, N m, N m]; ``w`` the wave signals."""
         r = self.restoring
         z, ph, th = s[0], s[1], s[2]
-        cs, sn = ca.cos(psi), ca.sin(psi)
         Z = (
             r["Z_z"] * z + r["Z_th"] * th  # (31)
             + 0.5 * (r["Z_zz"] * z**2 + 2 * r["Z_zth"] * z * th + r["Z_phph"] * ph**2 + r["Z_thth"] * th**2)  # (32)
-            + A_w * (k["Z_wz_c"] * z + k["Z_wth_c"] * th) * cs  # (33)
-            + A_w * (k["Z_wz_s"] * z + k["Z_wth_s"] * th) * sn
+            + w[0] * z + w[1] * th  # (33)
             + (r["Z_ththth"] * th**3 + 3 * r["Z_phphz"] * ph**2 * z + 3 * r["Z_phphth"] * ph**2 * th) / 6  # (34)
-            + A_w * (k["Z_wphph_c"] * cs + k["Z_wphph_s"] * sn) * ph**2  # (35)
+            + w[2] * ph**2  # (35)
         )
         K = (
             r["K_ph"] * ph  # (31)
             + r["K_zph"] * z * ph + r["K_phth"] * ph * th  # (32)
-            + A_w * (k["K_wph_c"] * cs + k["K_wph_s"] * sn) * ph  # (33), (27)
+            + w[4] * ph  # (33), (27)
             + (r["K_phphph"] * ph**3 + 3 * r["K_zzph"] * z**2 * ph + 3 * r["K_ththph"] * th**2 * ph) / 6  # (34)
         )
         M = (
             r["M_z"] * z + r["M_th"] * th
             + 0.5 * (r["M_zz"] * z**2 + 2 * r["M_zth"] * z * th + r["M_phph"] * ph**2 + r["M_thth"] * th**2)
-            + A_w * (k["M_wz_c"] * z + k["M_wth_c"] * th) * cs
-            + A_w * (k["M_wz_s"] * z + k["M_wth_s"] * th) * sn
+            + w[5] * z + w[6] * th
             + (r["M_ththth"] * th**3 + 3 * r["M_phphz"] * ph**2 * z + 3 * r["M_phphth"] * ph**2 * th) / 6
-            + A_w * (k["M_wphph_c"] * cs + k["M_wphph_s"] * sn) * ph**2
+            + w[7] * ph**2
         )  # fmt: skip
         return ca.vertcat(Z, K, M)
 
-    def excitation_expr(self, psi, c, A_w):
-        """c_ext of eqs. (20)-(21): F_i A_w cos(ψ + α_i) = A_w (F_re cos ψ − F_im sin ψ)."""
-        k = {n: c[i] for i, n in enumerate(COEFFICIENT_NAMES)}
-        cs, sn = ca.cos(psi), ca.sin(psi)
-        return ca.vertcat(
-            A_w * (k["F3_re"] * cs - k["F3_im"] * sn), 0, A_w * (k["F5_re"] * cs - k["F5_im"] * sn)
-        )
+    def excitation_expr(self, w):
+        """c_ext of eqs. (20)-(21) from the wave signals: [F3 A_w cos(ψ + α3), 0, F5 A_w cos(ψ + α5)]."""
+        return ca.vertcat(w[3], 0, w[8])
 
     def damping_expr(self, sdot, c):
         """B(φ̇) ṡ of eqs. (5)-(6)."""
@@ -206,28 +226,51 @@ class ShipModel:
         )
 
     def force_expr(self, x, c, A_w):
-        """Right-hand side of eq. (2) without the mass: c_ext − B ṡ − c_res."""
-        s, sdot, psi = x[0:3], x[3:6], x[6]
-        return self.excitation_expr(psi, c, A_w) - self.damping_expr(sdot, c) - self.restoring_expr(s, psi, c, A_w)
+        """Right-hand side of eq. (2) without the mass: c_ext − B ṡ − c_res (regular wave, phase x[6])."""
+        w = self.wave_signals_expr(ca.cos(x[6]), ca.sin(x[6]), c, A_w)
+        return self.force_from_signals(x[0:6], c, w)
 
-    def rhs_expr(self, x, u, c, A_w, omega_e, tau=None):
-        """ẋ = f(x, u) for symbolic (or numeric CasADi) arguments.
+    def force_from_signals(self, x6, c, w):
+        """c_ext − B ṡ − c_res for the wave signals ``w`` (any sea) and radiation coefficients ``c``."""
+        return self.excitation_expr(w) - self.damping_expr(x6[3:6], c) - self.restoring_expr(x6[0:3], w)
 
-        ``tau`` (optional 3-vector) adds generalized forces [N, N m, N m]; ``u[0]`` is the roll moment.
-        The heave-pitch block of M + A is inverted in closed form (2×2), roll is decoupled.
-        """
-        c = self.scale_coefficients(c)
-        F = self.force_expr(x, c, A_w)
-        Fz, Fk, Fm = F[0], F[1] + u[0], F[2]
-        if tau is not None:
-            Fz, Fk, Fm = Fz + tau[0], Fk + tau[1], Fm + tau[2]
+    def accelerations(self, F, c):
+        """s̈ = (M + A)⁻¹ F; the heave-pitch block inverted in closed form (2×2), roll decoupled."""
         Mm = self.mass_matrix(c)
         a, b, cc, d = Mm[0, 0], Mm[0, 2], Mm[2, 0], Mm[2, 2]
         det = a * d - b * cc
-        zdd = (d * Fz - b * Fm) / det
-        thdd = (-cc * Fz + a * Fm) / det
-        phdd = Fk / Mm[1, 1]
-        return ca.vertcat(x[3], x[4], x[5], zdd, phdd, thdd, omega_e)
+        return ca.vertcat((d * F[0] - b * F[2]) / det, F[1] / Mm[1, 1], (-cc * F[0] + a * F[2]) / det)
+
+    def rhs_expr(self, x, u, c, A_w, omega_e, tau=None):
+        """ẋ = f(x, u) for symbolic (or numeric CasADi) arguments (regular wave).
+
+        ``tau`` (optional 3-vector) adds generalized forces [N, N m, N m]; ``u[0]`` is the roll moment.
+        """
+        c = self.scale_coefficients(c)
+        F = self.force_expr(x, c, A_w) + ca.vertcat(0, u[0], 0)
+        if tau is not None:
+            F = F + tau
+        acc = self.accelerations(F, c)
+        return ca.vertcat(x[3], x[4], x[5], acc, omega_e)
+
+    def sea_rhs_expr(self, x6, u, c, w, tau=None):
+        """ṡ, s̈ of eq. (2) in a sea given by its wave signals ``w`` (:meth:`wave_signals_expr` summed over the
+        components); ``c`` gives the radiation coefficients (added mass, damping), ``x6`` = [z, φ, θ, ż, φ̇, θ̇]."""
+        c = self.scale_coefficients(c)
+        F = self.force_from_signals(x6, c, w) + ca.vertcat(0, u[0], 0)
+        if tau is not None:
+            F = F + tau
+        return ca.vertcat(x6[3], x6[4], x6[5], self.accelerations(F, c))
+
+    def signal_basis(self) -> ca.Function:
+        """``B(c) -> (9, 2)``: the wave signals of a unit wave are ``B(c) @ [cos ψ, sin ψ]`` (coefficients scaled
+        as this ship's)."""
+        def build():
+            c = ca.SX.sym("c", len(COEFFICIENT_NAMES))
+            q = ca.SX.sym("q", 2)
+            w = self.wave_signals_expr(q[0], q[1], self.scale_coefficients(c), 1.0)
+            return ca.Function("signal_basis", [c], [ca.jacobian(w, q)])
+        return self.functions.get(("signal_basis",), build)
 
     def scale_coefficients(self, c):
         """``c`` times :attr:`coefficient_factors` (identity for the paper's ship)."""
