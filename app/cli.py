@@ -61,6 +61,17 @@ _nonneg = _number(float, lambda v: v >= 0, "non-negative")
 _pos_int = _number(int, lambda v: v >= 1, "a positive integer")
 
 
+def _float_list(text):
+    items = [t.strip() for t in str(text).split(",")]
+    try:
+        vals = [float(t) for t in items]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
+    if not vals or not all(np.isfinite(v) for v in vals):
+        raise argparse.ArgumentTypeError(f"must be finite numbers, got {text!r}")
+    return vals
+
+
 def _int_at_least(n):
     return _number(int, lambda v: v >= n, f"an integer >= {n}")
 
@@ -141,8 +152,10 @@ def _condition(args, model):
         missing = [n for n, v in (("--omega", args.omega), ("--U", args.U), ("--A-w", args.A_w)) if v is None]
         if missing:
             raise PrctlError(f"give --exp ID, or all of --omega, --U, --A-w (missing {', '.join(missing)})")
+        if len(args.omega) != 1 or len(args.A_w) != 1:
+            raise PrctlError("a regular wave has one --omega and one --A-w; several components need --sea components")
         phi0_deg = DEFAULT_PHI0_DEG if args.phi0_deg is None else args.phi0_deg
-        cond = Condition(args.omega, args.U, args.A_w, np.radians(args.chi_deg), args.z0 or 0.0,
+        cond = Condition(args.omega[0], args.U, args.A_w[0], np.radians(args.chi_deg), args.z0 or 0.0,
                          np.radians(phi0_deg), label="custom")
     off = heading_offset(cond.chi)
     if off > HEAD_SEA_RANGE + 1e-12 and not args.extrapolate:
@@ -156,15 +169,91 @@ def _condition(args, model):
     return cond
 
 
+_SEA_ONLY = ("Hs", "Tp", "gamma", "components", "seed", "band", "phase_deg")
+
+
+def _sea_run(args, model):
+    """The SeaRun of ``prctl simulate --sea jonswap|pm|components`` (checked before any work)."""
+    from prctl import seas
+    from prctl.irregular import SeaRun
+
+    if args.exp is not None:
+        raise PrctlError(f"--sea {args.sea} describes the sea itself; --exp is for the tank experiments' regular waves")
+    if args.U is None:
+        raise PrctlError(f"--sea {args.sea} needs --U (ship speed [m/s])")
+    off = heading_offset(np.radians(args.chi_deg))
+    if off > HEAD_SEA_RANGE + 1e-12 and not args.extrapolate:
+        raise PrctlError(f"--chi-deg {args.chi_deg:g} is {np.degrees(off):.1f} deg off head seas; the model is for "
+                         f"head seas (within {np.degrees(HEAD_SEA_RANGE):.0f} deg of 180); --extrapolate to run anyway")
+    r = model.coefficients.range
+    if not (r.U_min - 1e-12 <= args.U <= r.U_max + 1e-12) and not args.extrapolate:
+        raise PrctlError(f"--U {args.U:g} m/s is outside the tabulated speeds [{r.U_min}, {r.U_max}] m/s; "
+                         f"--extrapolate to clamp (flagged)")
+    if args.U < 0:
+        raise PrctlError(f"--U must be non-negative, got {args.U}")
+    band = args.band or ("extrapolate" if args.extrapolate else None)
+    if args.sea == "components":
+        if args.omega is None or args.A_w is None:
+            raise PrctlError("--sea components needs --omega W1,W2,... and --A-w A1,A2,...")
+        ph = args.phase_deg or [0.0] * len(args.omega)
+        if not (len(args.omega) == len(args.A_w) == len(ph)):
+            raise PrctlError(f"--omega, --A-w and --phase-deg need equally many values (got {len(args.omega)}, "
+                             f"{len(args.A_w)}, {len(ph)})")
+        if any(a < 0 for a in args.A_w) or any(w <= 0 for w in args.omega):
+            raise PrctlError("component amplitudes must be >= 0 m and frequencies > 0 rad/s")
+        for a, w in zip(args.A_w, args.omega, strict=True):
+            if float(steepness(a, w)) > BREAKING_STEEPNESS:
+                raise PrctlError(f"component A_w={a:g} m, omega={w:g} rad/s is steeper than the breaking limit "
+                                 f"H/lambda = {BREAKING_STEEPNESS}")
+        sea = seas.components(args.A_w, args.omega, np.radians(ph), band=band, table=r)
+    else:
+        if args.omega is not None or args.A_w is not None:
+            raise PrctlError(f"--sea {args.sea} is given by --Hs and --Tp, not --omega/--A-w")
+        if args.Hs is None or args.Tp is None:
+            raise PrctlError(f"--sea {args.sea} needs --Hs [m] and --Tp [s]")
+        if args.sea == "pm":
+            if args.gamma is not None and args.gamma != 1.0:
+                raise PrctlError("--sea pm has gamma = 1 (use --sea jonswap --gamma G)")
+            spec = seas.PiersonMoskowitz(args.Hs, args.Tp)
+        else:
+            spec = seas.Jonswap(args.Hs, args.Tp, 3.3 if args.gamma is None else args.gamma)
+        sea = spec.realise(args.components, seed=args.seed, band=band, table=r)
+    phi0 = np.radians(DEFAULT_PHI0_DEG if args.phi0_deg is None else args.phi0_deg)
+    return SeaRun(sea, args.U, np.radians(args.chi_deg), phi0, args.z0 or 0.0)
+
+
 def _cmd_simulate(args) -> int:
+    from prctl import seas
     from prctl.analysis.plots import plot_time_series
 
     _whole_steps("--t-final", args.t_final, args.h)
     model = ShipModel()
-    cond = _condition(args, model)
+    if args.sea == "regular":
+        given = [f"--{n.replace('_', '-')}" for n in _SEA_ONLY if getattr(args, n) not in (None, False)
+                 and not (n == "components" and args.components == 40) and not (n == "seed" and args.seed == 0)]
+        if given:
+            raise PrctlError(f"{', '.join(given)} describe an irregular sea: add --sea jonswap|pm|components")
+        cond = _condition(args, model)
+        run = None
+    else:
+        if args.method != "rk4":
+            raise PrctlError(f"--sea {args.sea} runs with the fixed-step RK4 only (--method rk4)")
+        run = _sea_run(args, model)
     out = _out_dir(args.out)
-    res = simulate(model, cond, t_final=args.t_final, h=args.h, method=args.method,
-                   extrapolate=args.extrapolate, capsize_deg=args.capsize_deg)
+    if run is None:
+        res = simulate(model, cond, t_final=args.t_final, h=args.h, method=args.method,
+                       extrapolate=args.extrapolate, capsize_deg=args.capsize_deg)
+        sea = seas.regular(cond.A_w, cond.omega, band="extrapolate" if res.extrapolated else None,
+                           table=model.coefficients.range if not res.extrapolated else None)
+        sea_d = {**sea.to_dict(), "band_energy_fraction": 0.0 if res.extrapolated else 1.0,
+                 "extrapolated": bool(res.extrapolated)}
+    else:
+        from prctl.irregular import simulate_sea
+
+        res = simulate_sea(model, run, t_final=args.t_final, h=args.h, extrapolate=args.extrapolate,
+                           capsize_deg=args.capsize_deg)
+        cond = res.condition
+        sea_d = run.sea.to_dict()
     res.to_csv(out / "simulation.csv")
     plot_time_series(res, out / "simulation.png", title=f"{cond.label}")
     notes = []
@@ -173,19 +262,26 @@ def _cmd_simulate(args) -> int:
                      "is stable (give --phi0-deg to test stability)")
     if args.exp is None and args.phi0_deg is None:
         notes.append(f"phi0 not given: started at the default {DEFAULT_PHI0_DEG} deg")
-    if cond.A_w > TESTED_A_W_MAX:
+    if run is None and cond.A_w > TESTED_A_W_MAX:
         notes.append(f"A_w = {cond.A_w:g} m is above the tank tests' largest amplitude ({TESTED_A_W_MAX} m)")
+    if run is not None:
+        notes.append(f"{100 * sea_d['band_energy_fraction']:.1f} % of the sea's energy lies inside the coefficients' "
+                     f"band omega in [{model.coefficients.range.omega_min}, {model.coefficients.range.omega_max}] "
+                     f"rad/s (band policy {sea_d['band_policy']}); radiation coefficients at the peak "
+                     f"{sea_d['omega_peak_rad_s']:.4f} rad/s")
     off = heading_offset(cond.chi)
     summary = {
         "experiment": int(cond.label) if cond.label.isdigit() else None,
         "condition": {"omega_rad_s": cond.omega, "U_m_s": cond.U, "A_w_m": cond.A_w,
                       "chi_deg": float(np.degrees(cond.chi)), "omega_e_rad_s": cond.omega_e, "z0_m": cond.z0,
                       "phi0_deg": float(np.degrees(cond.phi0))},
-        "tuning": cond.omega_e / model.roll_natural_frequency(cond.omega, cond.U),
+        "sea": sea_d, "band_energy_fraction": sea_d["band_energy_fraction"], "n_components": sea_d["n_components"],
+        "tuning": cond.omega_e / model.roll_natural_frequency(
+            *((cond.omega, cond.U) if model.coefficients.range.contains(cond.omega, cond.U) else (None, None))),
         "method": res.method, "status": res.status, "message": res.message, "t_event_s": res.t_event,
         "extrapolated": bool(res.extrapolated),
         "heading_offset_deg": float(np.degrees(off)), "heading_extrapolated": bool(off > HEAD_SEA_RANGE + 1e-12),
-        "amplitude_beyond_tests": bool(cond.A_w > TESTED_A_W_MAX),
+        "amplitude_beyond_tests": bool(run is None and cond.A_w > TESTED_A_W_MAX),
         "max_roll_deg": float(np.degrees(res.max_abs("phi"))), "max_heave_m": res.max_abs("z"),
         "max_pitch_deg": float(np.degrees(res.max_abs("theta"))), "notes": notes,
     }
@@ -195,6 +291,43 @@ def _cmd_simulate(args) -> int:
     for n in notes:
         print(f"note: {n}")
     return EXIT_OK
+
+
+def _cmd_exceedance(args) -> int:
+    from .exceedance import exceedance_points, run_exceedance, write_convergence
+
+    _check_scheduler(args)
+    if args.band is None:
+        from prctl import seas
+
+        J = seas.Jonswap(args.Hs[0], args.Tp[0], args.gamma)
+        r = ShipModel().coefficients.range
+        frac = J.energy_between(r.omega_min, r.omega_max) / J.m0
+        raise PrctlError(f"{100 * (1 - frac):.0f} % of the spectrum's energy (Hs={args.Hs[0]:g} m, Tp={args.Tp[0]:g} s)"
+                         f" lies outside the coefficients' band [{r.omega_min}, {r.omega_max}] rad/s: choose "
+                         f"--band truncate (drop it) or --band extrapolate (clamped coefficients, flagged)")
+    fixed = {"gamma": args.gamma, "hours": args.hours, "realisations": args.realisations,
+             "components": args.components, "band": args.band, "seed": args.seed}
+    pts = exceedance_points({"Hs": args.Hs, "Tp": args.Tp, "U": args.U}, fixed, extrapolate=args.extrapolate)
+    out = _out_dir(args.out)
+    try:
+        rows = run_exceedance(pts, out, extrapolate=args.extrapolate, workers=args.workers or 1,
+                              scheduler=args.scheduler, resume=not args.restart, progress=_progress(args, "exceedance"))
+    except KeyboardInterrupt:
+        print(f"prctl: interrupted; finished points are in {out / 'exceedance.csv'}; rerun to resume", file=sys.stderr)
+        return 130
+    ok = [r for r in rows if r.get("status") == "ok"]
+    if args.convergence and ok:
+        from .exceedance import _spec
+
+        best = min(ok, key=lambda r: abs(float(r["p_exceed_10deg"]) - 0.5))
+        p = {k: v for k, v in pts[int(best["point"])].items() if k != "point"}
+        write_convergence(_spec(p), out, extrapolate=args.extrapolate)
+    err = len(rows) - len(ok)
+    bf = sorted({round(float(r["band_energy_fraction"]), 3) for r in ok})
+    print(f"exceedance: {len(rows)} points x {args.realisations} realisations x {args.hours:g} h, {err} failed; "
+          f"band energy fraction {', '.join(f'{v:.3f}' for v in bf)} ({args.band}) -> {out / 'exceedance.csv'}")
+    return EXIT_OK if err == 0 else (EXIT_FAILURE if err == len(rows) else EXIT_PARTIAL)
 
 
 def _cmd_modes(args) -> int:
@@ -415,9 +548,20 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("simulate", help="simulate one condition (an experiment or U, omega, A_w)")
     s.add_argument("--out", required=True, help="output directory")
     s.add_argument("--exp", help="experiment id of Table 6 (e.g. 1172)")
-    s.add_argument("--omega", type=_finite, help="wave frequency [rad/s]")
+    s.add_argument("--sea", choices=["regular", "jonswap", "pm", "components"], default="regular",
+                   help="regular wave (--omega, --A-w; default), JONSWAP or Pierson-Moskowitz spectrum (--Hs, --Tp), "
+                        "or components (--omega W1,W2 --A-w A1,A2 [--phase-deg P1,P2])")
+    s.add_argument("--omega", type=_float_list, help="wave frequency [rad/s] (comma-separated for components)")
     s.add_argument("--U", type=_finite, help="ship speed [m/s]")
-    s.add_argument("--A-w", dest="A_w", type=_finite, help="wave amplitude [m]")
+    s.add_argument("--A-w", dest="A_w", type=_float_list, help="wave amplitude [m] (comma-separated for components)")
+    s.add_argument("--phase-deg", type=_float_list, help="component phases [deg] (--sea components; default 0)")
+    s.add_argument("--Hs", type=_pos, help="significant wave height [m] (--sea jonswap|pm)")
+    s.add_argument("--Tp", type=_pos, help="peak period [s] (--sea jonswap|pm)")
+    s.add_argument("--gamma", type=_finite, help="JONSWAP peak enhancement (default 3.3)")
+    s.add_argument("--components", type=_pos_int, default=40, help="spectral components (default 40)")
+    s.add_argument("--seed", type=_int_at_least(0), default=0, help="seed of frequencies and phases (default 0)")
+    s.add_argument("--band", choices=["truncate", "extrapolate"],
+                   help="energy outside the coefficients' band: drop it, or keep it with clamped coefficients")
     s.add_argument("--chi-deg", type=_finite, default=180.0,
                    help="wave heading [deg] (180 = head seas; the model covers 150-210, wider with --extrapolate)")
     s.add_argument("--z0", type=_finite, help="initial heave [m]")
@@ -430,6 +574,28 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--extrapolate", action="store_true",
                    help="allow conditions outside the tables or off head seas (coefficients clamped, flagged)")
     s.set_defaults(func=_cmd_simulate)
+
+    ex = sub.add_parser("exceedance", help="roll exceedance probabilities in JONSWAP head seas (Monte Carlo)")
+    ex.add_argument("--out", required=True, help="output directory (finished points are kept for resuming)")
+    ex.add_argument("--Hs", type=_float_list, required=True, help="significant wave heights [m], comma-separated")
+    ex.add_argument("--Tp", type=_float_list, required=True, help="peak periods [s], comma-separated")
+    ex.add_argument("--U", type=_float_list, required=True, help="ship speeds [m/s], comma-separated")
+    ex.add_argument("--gamma", type=_finite, default=3.3, help="JONSWAP peak enhancement (default 3.3)")
+    ex.add_argument("--hours", type=_pos, default=1.0, help="exposure of each realisation [h] (default 1)")
+    ex.add_argument("--realisations", type=_pos_int, default=200, help="realisations per point (default 200)")
+    ex.add_argument("--components", type=_pos_int, default=30, help="spectral components (default 30)")
+    ex.add_argument("--band", choices=["truncate", "extrapolate"],
+                    help="required: drop the energy outside the coefficients' band, or keep it (clamped, flagged)")
+    ex.add_argument("--seed", type=_int_at_least(0), default=0, help="first seed (default 0)")
+    ex.add_argument("--convergence", action="store_true",
+                    help="also write convergence.csv/png for the point with P(>10 deg) nearest 0.5")
+    ex.add_argument("--workers", type=_pos_int,
+                    help="local processes (default 1: each point already uses 2 threads)")
+    ex.add_argument("--scheduler", help="dask.distributed scheduler address (tcp://host:port)")
+    ex.add_argument("--restart", action="store_true", help="discard finished points instead of resuming")
+    ex.add_argument("--extrapolate", action="store_true", help="allow speeds outside the tables (clamped, flagged)")
+    ex.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    ex.set_defaults(func=_cmd_exceedance)
 
     m = sub.add_parser("modes", help="print calm-water heave, roll, pitch natural frequencies and damping")
     m.add_argument("--omega", type=_pos, default=0.4640, help="wave frequency for the coefficients [rad/s]")

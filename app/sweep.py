@@ -2,7 +2,8 @@
 result set (CSV), on local processes or a dask.distributed cluster.
 
 * evaluations: ``"floquet"`` (largest multiplier of the upright roll), ``"simulate"`` (max and steady roll
-  of a nonlinear run), ``"closed_loop"`` (an NMPC or baseline closed loop, see :mod:`prctl.mpc`);
+  of a nonlinear run), ``"closed_loop"`` (an NMPC or baseline closed loop, see :mod:`prctl.mpc`),
+  ``"exceedance"`` (roll exceedance in a JONSWAP sea over (Hs, Tp, U, ...), see :mod:`prctl.app.exceedance`);
 * executors: ``"local"`` (a process pool, ``workers`` processes, default all cores) or a dask scheduler
   address (``scheduler="tcp://..."``, needs the optional ``dask[distributed]``); ``"serial"`` for debugging;
 * results are appended to ``out/points.csv`` as each point finishes (fsync'ed), so a killed sweep loses
@@ -30,7 +31,7 @@ from prctl.tables import read_toml
 
 __all__ = ["SweepSpec", "run_sweep", "evaluate_point", "EVALUATIONS", "grid_points"]
 
-EVALUATIONS = ("floquet", "simulate", "closed_loop")
+EVALUATIONS = ("floquet", "simulate", "closed_loop", "exceedance")
 _RESULT_COLS = {
     "floquet": ["max_abs_multiplier", "exponent_1_s", "kind", "tuning"],
     "simulate": ["max_roll_deg", "steady_roll_deg", "sim_status", "tuning"],
@@ -72,6 +73,8 @@ class SweepSpec:
         if not pts:
             raise PrctlError("the sweep has no points (give grid or points)")
         out = []
+        if self.evaluation == "exceedance":
+            return [{"point": i, **fixed, **p} for i, p in enumerate(pts)]
         for i, p in enumerate(pts):
             q = {**fixed, **p}
             bad = set(q) - set(_PARAMS)
@@ -83,6 +86,10 @@ class SweepSpec:
     def validate(self) -> list[dict]:
         """Expand and check every point (condition, ranges, durations) before any work; returns the points."""
         pts = self.expand()
+        if self.evaluation == "exceedance":
+            from .exceedance import exceedance_points
+
+            return exceedance_points({"_": [0]}, None, extrapolate=self.extrapolate, points=pts)
         m = worker_model()
         for p in pts:
             try:
@@ -201,6 +208,10 @@ def evaluate_point(evaluation: str, params: dict, extrapolate: bool = False) -> 
 
 
 def _columns(evaluation):
+    if evaluation == "exceedance":
+        from .exceedance import result_columns
+
+        return ["point", *result_columns(), "status", "error", "seconds"]
     return ["point", *_PARAMS.values(), *_RESULT_COLS[evaluation], "extrapolated", "status", "error", "seconds"]
 
 
@@ -223,6 +234,10 @@ def _done(path: Path) -> dict[int, dict]:
 
 
 def _sweep_task(evaluation: str, extrapolate: bool, p: dict) -> dict:
+    if evaluation == "exceedance":
+        from .exceedance import exceedance_task
+
+        return {"point": p["point"], **exceedance_task(p, extrapolate, threads=1)}
     res = evaluate_point(evaluation, p, extrapolate)
     return {"point": p["point"], **{col: p.get(k, "") for k, col in _PARAMS.items()}, **res}
 

@@ -232,24 +232,26 @@ class SeaStatistics:
         return ~np.isnan(self.first_exceedance_s)
 
 
-def _stats_function(model, n, h, n_steps, n_levels, n_real, compiled):
+def _stats_function(model, n, h, n_steps, n_levels, n_real, compiled, threads):
     def build():
         st = _sea_step(model, n, h, n_levels)
         fold = st.stat_step.fold(n_steps)
         S0 = ca.MX.sym("S0", st.n_s)
         P = ca.MX.sym("P", st.n_p + n_levels + 1)
         one = ca.Function("chunk", [S0, P], [fold(S0, ca.repmat(P, 1, n_steps))])
-        mapped = one.map(n_real, "thread", 2) if n_real > 1 else one
+        mapped = one.map(n_real, "thread", threads) if n_real > 1 and threads > 1 else (
+            one.map(n_real) if n_real > 1 else one)
         Sa = ca.MX.sym("Sa", st.n_s, n_real)
         Pa = ca.MX.sym("Pa", P.numel(), n_real)
-        return jit_function(f"sea_stats_{n}_{n_steps}_{n_levels}_{n_real}", [Sa, Pa], [mapped(Sa, Pa)],
+        return jit_function(f"sea_stats_{n}_{n_steps}_{n_levels}_{n_real}_{threads}", [Sa, Pa], [mapped(Sa, Pa)],
                             compiled=compiled)
-    return model.functions.get(("sea_stats", n, float(h), n_steps, n_levels, n_real, compiled), build)
+    return model.functions.get(("sea_stats", n, float(h), n_steps, n_levels, n_real, compiled, threads), build)
 
 
 def sea_statistics(model: ShipModel, runs: Sequence[SeaRun], *, duration: float, h: float = 1.0,
                    levels_deg: Sequence[float] = DEFAULT_LEVELS_DEG, capsize_deg: float = 60.0,
-                   chunk_s: float = 600.0, extrapolate: bool = False, compiled: bool = True) -> SeaStatistics:
+                   chunk_s: float = 600.0, extrapolate: bool = False, compiled: bool = True,
+                   threads: int = 2) -> SeaStatistics:
     """Roll statistics of many realisations (all with the same number of components) in batched compiled calls.
 
     Parameters
@@ -261,6 +263,8 @@ def sea_statistics(model: ShipModel, runs: Sequence[SeaRun], *, duration: float,
     chunk_s : float
         The run is integrated in chunks of this length (a fold of the step: only the statistics state is
         kept); the chunk function is compiled once per (N, chunk, batch size).
+    threads : int
+        Threads over the realisations of a batch (2 = this machine's cores; 1 under a multi-process executor).
     """
     from .simulate import _n_steps
 
@@ -290,7 +294,7 @@ def sea_statistics(model: ShipModel, runs: Sequence[SeaRun], *, duration: float,
     with np.errstate(all="ignore"):
         while done < n_total:
             m = min(n_chunk, n_total - done)
-            S = np.array(_stats_function(model, n, h, m, K, len(runs), compiled)(S, P))
+            S = np.array(_stats_function(model, n, h, m, K, len(runs), compiled, int(threads))(S, P))
             done += m
     o = 6 + 2 * n
     mx = np.degrees(S[o + 1])

@@ -83,7 +83,7 @@ class Sea:
         True if a component lies outside the band (its coefficients will be clamped).
     omega_peak : float
         Frequency at which the radiation coefficients (added mass, damping; Tables 10-11) are taken [rad/s]:
-        the spectral peak, or the largest component.
+        the spectral peak, or the largest component (equal largest components: their mean frequency).
     """
 
     amplitude: np.ndarray
@@ -108,8 +108,9 @@ class Sea:
         for n, v in (("amplitude", a), ("omega", w), ("phase", e)):
             v.setflags(write=False)
             object.__setattr__(self, n, v)
-        if not np.isfinite(self.omega_peak):
-            object.__setattr__(self, "omega_peak", float(w[np.argmax(a)]))
+        if not np.isfinite(self.omega_peak):  # the largest component (ties: their energy-weighted mean)
+            top = np.isclose(a, a.max(), rtol=1e-9, atol=0.0)
+            object.__setattr__(self, "omega_peak", float(np.average(w[top], weights=a[top] ** 2 + 1e-300)))
 
     @property
     def n_components(self) -> int:

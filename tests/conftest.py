@@ -11,3 +11,18 @@ from prctl.model import ShipModel  # noqa: E402
 @pytest.fixture(scope="session")
 def model():
     return ShipModel()
+
+
+@pytest.fixture
+def run_cli(capsys):
+    """``run_cli(argv) -> (exit code, stderr)`` of the prctl CLI in this process."""
+    from prctl.app.cli import main
+
+    def run(argv):
+        try:
+            rc = main(list(argv))
+        except SystemExit as e:  # argparse
+            rc = e.code
+        return rc, capsys.readouterr().err
+
+    return run

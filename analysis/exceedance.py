@@ -1,0 +1,197 @@
+"""Exceedance probabilities of roll in long-crested irregular head seas (Monte Carlo).
+
+For a sea state (Hs, Tp, γ) and a speed U, R independent realisations (seeds ``seed .. seed + R − 1``) of
+the JONSWAP sea are simulated for the exposure T (:func:`prctl.irregular.sea_statistics`). For each roll
+level a:
+
+* ``p_exceed``: the share of realisations in which |φ| exceeded a within T, with the Clopper-Pearson
+  (exact binomial) interval at ``confidence``;
+* ``upcrossings_per_hour``: up-crossings of φ through +a per hour of exposure (before any capsize), with the
+  exact Poisson (Garwood) interval of the total count;
+* the median and 90 % of the realisations' largest roll.
+
+Each realisation starts upright but for φ0 = 0.5° (the upright ship is an equilibrium in head seas: some
+disturbance is needed to reveal instability); the exposure counts from t = 0. The same seeds serve every
+sea state of a study (common random numbers: the maps are smoother than independent draws would be, and
+differences between neighbouring points are not confounded by sampling).
+
+Every result carries the sea's ``band_energy_fraction`` (share of the spectrum's m0 inside the coefficients'
+band ω ∈ [0.4425, 0.4893] rad/s), the band policy and ``extrapolated``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import stats
+
+from prctl.errors import ConditionError
+from prctl.irregular import DEFAULT_LEVELS_DEG, SeaRun, sea_statistics
+from prctl.model import ShipModel
+from prctl.seas import BAND_POLICIES, Jonswap
+
+__all__ = ["ExceedanceSpec", "ExceedanceResult", "exceedance", "clopper_pearson", "poisson_interval"]
+
+
+def clopper_pearson(k, n, confidence: float = 0.95):
+    """Exact binomial interval (Clopper & Pearson 1934) for k successes in n trials: (low, high)."""
+    k, n = np.asarray(k, float), np.asarray(n, float)
+    a = 1 - confidence
+    with np.errstate(invalid="ignore"):
+        lo = np.where(k > 0, stats.beta.ppf(a / 2, k, n - k + 1), 0.0)
+        hi = np.where(k < n, stats.beta.ppf(1 - a / 2, k + 1, n - k), 1.0)
+    return lo, hi
+
+
+def poisson_interval(k, exposure, confidence: float = 0.95):
+    """Exact (Garwood) interval of a Poisson rate from k events in ``exposure``: (low, high) per unit."""
+    k = np.asarray(k, float)
+    a = 1 - confidence
+    with np.errstate(invalid="ignore"):
+        lo = np.where(k > 0, stats.chi2.ppf(a / 2, 2 * k) / 2, 0.0)
+    hi = stats.chi2.ppf(1 - a / 2, 2 * k + 2) / 2
+    return lo / exposure, hi / exposure
+
+
+@dataclass(frozen=True)
+class ExceedanceSpec:
+    """One sea state and speed of an exceedance study.
+
+    Attributes
+    ----------
+    Hs, Tp, gamma : float
+        JONSWAP significant height [m], peak period [s], peak enhancement [-].
+    U : float
+        Ship speed [m/s] in head seas.
+    hours : float
+        Exposure per realisation [h].
+    realisations : int
+    n_components : int
+        Components per realisation (equal-energy, see :mod:`prctl.seas`).
+    band : {"truncate", "extrapolate"}
+        Band policy (a JONSWAP sea always has energy outside the coefficients' band).
+    seed : int
+        First seed.
+    levels_deg : tuple
+        Roll levels [deg].
+    confidence : float
+        Of the intervals.
+    """
+
+    Hs: float
+    Tp: float
+    U: float
+    gamma: float = 3.3
+    hours: float = 1.0
+    realisations: int = 200
+    n_components: int = 30
+    band: str = "extrapolate"
+    seed: int = 0
+    levels_deg: tuple = DEFAULT_LEVELS_DEG
+    confidence: float = 0.95
+    h: float = 1.0
+
+    def validate(self, model: ShipModel, *, extrapolate: bool = False) -> Jonswap:
+        """Check every value (the sea's steepness, the speed against the tables) before any work."""
+        if self.band not in BAND_POLICIES:
+            raise ConditionError(f"band policy must be {' or '.join(BAND_POLICIES)}, got {self.band!r}")
+        if not (np.isfinite(self.hours) and self.hours > 0):
+            raise ConditionError(f"hours must be positive, got {self.hours}")
+        T = self.hours * 3600
+        if abs(round(T / self.h) * self.h - T) > 1e-9 * T:
+            raise ConditionError(f"the exposure {T:g} s is not a whole number of {self.h:g} s steps")
+        for n in ("realisations", "n_components"):
+            v = getattr(self, n)
+            if int(v) != v or v < 1:
+                raise ConditionError(f"{n} must be a positive integer, got {v!r}")
+        if not 0 < self.confidence < 1:
+            raise ConditionError(f"confidence must be in (0, 1), got {self.confidence}")
+        r = model.coefficients.range
+        if not (r.U_min - 1e-12 <= self.U <= r.U_max + 1e-12) and not extrapolate:
+            raise ConditionError(f"U={self.U:g} m/s is outside the tabulated speeds [{r.U_min}, {r.U_max}] m/s; "
+                                 f"--extrapolate to clamp (flagged)")
+        if self.U < 0:
+            raise ConditionError(f"U must be non-negative, got {self.U}")
+        return Jonswap(self.Hs, self.Tp, self.gamma)
+
+
+@dataclass(frozen=True)
+class ExceedanceResult:
+    """Exceedance statistics of one :class:`ExceedanceSpec` (see the module's notes).
+
+    Arrays indexed by level have shape (K,); ``first_exceedance_s`` is (R, K) for convergence studies.
+    """
+
+    spec: ExceedanceSpec
+    p_exceed: np.ndarray
+    p_low: np.ndarray
+    p_high: np.ndarray
+    upcrossings_per_hour: np.ndarray
+    rate_low: np.ndarray
+    rate_high: np.ndarray
+    max_roll_median_deg: float
+    max_roll_p90_deg: float
+    capsize_fraction: float
+    band_energy_fraction: float
+    represented_energy_fraction: float
+    extrapolated: bool
+    first_exceedance_s: np.ndarray
+    status: str = "ok"
+
+    def row(self) -> dict:
+        """A flat record (units in the names) for CSV output."""
+        s = self.spec
+        out = {"Hs_m": s.Hs, "Tp_s": s.Tp, "gamma": s.gamma, "U_m_s": s.U, "hours": s.hours,
+               "realisations": s.realisations, "n_components": s.n_components, "band_policy": s.band,
+               "band_energy_fraction": self.band_energy_fraction,
+               "represented_energy_fraction": self.represented_energy_fraction,
+               "max_roll_median_deg": self.max_roll_median_deg, "max_roll_p90_deg": self.max_roll_p90_deg,
+               "capsize_fraction": self.capsize_fraction}
+        for i, a in enumerate(s.levels_deg):
+            tag = f"{a:g}deg"
+            out.update({f"p_exceed_{tag}": float(self.p_exceed[i]), f"p_low_{tag}": float(self.p_low[i]),
+                        f"p_high_{tag}": float(self.p_high[i]),
+                        f"upcrossings_per_hour_{tag}": float(self.upcrossings_per_hour[i])})
+        out["extrapolated"] = bool(self.extrapolated)
+        return out
+
+    def convergence(self, sizes) -> dict:
+        """p_exceed and its interval from the first n realisations, for n in ``sizes``: arrays (len(sizes), K)."""
+        sizes = [int(n) for n in sizes if 0 < n <= self.first_exceedance_s.shape[0]]
+        ex = ~np.isnan(self.first_exceedance_s)
+        k = np.array([ex[:n].sum(axis=0) for n in sizes])
+        n = np.array(sizes)[:, None]
+        lo, hi = clopper_pearson(k, n, self.spec.confidence)
+        return {"n": np.array(sizes), "p": k / n, "low": lo, "high": hi}
+
+
+def exceedance(model: ShipModel, spec: ExceedanceSpec, *, extrapolate: bool = False, batch: int = 250,
+               compiled: bool = True, threads: int = 2) -> ExceedanceResult:
+    """Run the Monte Carlo of ``spec`` (realisations in batches of ``batch`` per compiled call, on ``threads``)."""
+    spectrum = spec.validate(model, extrapolate=extrapolate)
+    table = model.coefficients.range
+    R = int(spec.realisations)
+    duration = spec.hours * 3600
+    seas = [spectrum.realise(spec.n_components, seed=spec.seed + i, band=spec.band, table=table)
+            for i in range(R)]
+    stats_parts = []
+    for i in range(0, R, batch):
+        chunk = [SeaRun(s, spec.U) for s in seas[i: i + batch]]
+        stats_parts.append(sea_statistics(model, chunk, duration=duration, h=spec.h, levels_deg=spec.levels_deg,
+                                          extrapolate=extrapolate, compiled=compiled, threads=threads))
+    first = np.concatenate([s.first_exceedance_s for s in stats_parts])
+    ups = np.concatenate([s.upcrossings for s in stats_parts])
+    mx = np.concatenate([s.max_roll_deg for s in stats_parts])
+    cap = np.concatenate([s.capsize_s for s in stats_parts])
+    k = (~np.isnan(first)).sum(axis=0)
+    lo, hi = clopper_pearson(k, R, spec.confidence)
+    live_h = np.where(np.isnan(cap), duration, cap).sum() / 3600
+    up_tot = ups.sum(axis=0)
+    rlo, rhi = poisson_interval(up_tot, live_h, spec.confidence)
+    return ExceedanceResult(spec, k / R, np.asarray(lo), np.asarray(hi), up_tot / live_h, np.asarray(rlo),
+                            np.asarray(rhi), float(np.median(mx)), float(np.percentile(mx, 90)),
+                            float(np.mean(~np.isnan(cap))), seas[0].band_energy_fraction,
+                            seas[0].represented_energy_fraction,
+                            bool(any(s.extrapolated for s in stats_parts) or not model.coefficients.range.contains(
+                                seas[0].omega_peak, spec.U)), first)
