@@ -103,7 +103,8 @@ def run_exceedance(points: list[dict], out: Path, *, extrapolate: bool = False, 
 
     meta = {"evaluation": "exceedance", "points": points, "extrapolate": extrapolate}
     threads = 2 if scheduler is None and (workers or 1) == 1 or scheduler == "serial" else 1
-    rows = run_tasks(functools.partial(exceedance_task, extrapolate=extrapolate, threads=threads), points, out, "exceedance.csv",
+    task = functools.partial(exceedance_task, extrapolate=extrapolate, threads=threads)
+    rows = run_tasks(task, points, out, "exceedance.csv",
                      result_columns(), meta=meta, workers=workers, scheduler=scheduler, resume=resume,
                      progress=progress)
     ok = [r for r in rows if r.get("status") == "ok"]

@@ -51,7 +51,8 @@ class SeaRun:
     chi : float
         Wave heading [rad] (π = head seas).
     phi0, z0 : float
-        Initial roll [rad] and heave [m]; the upright state is an equilibrium in head seas (no direct roll excitation), so
+        Initial roll [rad] and heave [m]; the upright state is an equilibrium in head seas (no direct roll
+        excitation), so
         a roll disturbance is needed to reveal instability. Default 0.5°.
     """
 

@@ -47,7 +47,7 @@ from scipy import integrate
 
 from .errors import ConditionError
 from .interp import TableRange
-from .waves import G, HEAD_SEAS, encounter_frequency
+from .waves import HEAD_SEAS, G, encounter_frequency
 
 __all__ = ["Sea", "regular", "components", "Jonswap", "PiersonMoskowitz", "BandError", "BAND_POLICIES",
            "steepness_limit", "RETAINED_ENERGY"]
@@ -313,8 +313,8 @@ class Jonswap:
         m0 = self.m0
         inside = self.energy_between(table.omega_min, table.omega_max) / m0 if table is not None else 1.0
         if table is not None and band is None:
-            raise BandError(f"{100 * (1 - inside):.1f} % of the {self.kind.upper()} spectrum's energy (Hs={self.Hs:g} m, "
-                            f"Tp={self.Tp:g} s) lies outside the tabulated band [{table.omega_min}, "
+            raise BandError(f"{100 * (1 - inside):.1f} % of the {self.kind.upper()} spectrum's energy "
+                            f"(Hs={self.Hs:g} m, Tp={self.Tp:g} s) lies outside the tabulated band [{table.omega_min}, "
                             f"{table.omega_max}] rad/s; choose a band policy (truncate or extrapolate)")
         if band == "truncate":
             Ea, Eb = np.interp([table.omega_min, table.omega_max], w, E)
