@@ -293,6 +293,37 @@ def _cmd_simulate(args) -> int:
     return EXIT_OK
 
 
+def _cmd_detect(args) -> int:
+    from dataclasses import replace
+
+    from prctl.analysis.detection import MonitorConfig
+
+    from .detect import read_series, run_detect
+
+    cfg = replace(MonitorConfig(), p_false_alarm=args.p_false_alarm, reference=args.reference)
+    read_series(args.series)  # every check of the input before any output
+    out = _out_dir(args.out)
+    s = run_detect(args.series, out, config=cfg)
+    fa = s["first_alarm_s"]
+    first = "no alarm" if fa is None else f"first alarm (combined) at t = {fa:g} s"
+    print(f"detect: {s['samples']} samples at {s['sample_rate_hz']:g} Hz, {first}, {s['alarms']} alarms in all "
+          f"-> {out / 'alarms.csv'}")
+    return EXIT_OK
+
+
+def _cmd_detect_eval(args) -> int:
+    from .detect import evaluate_monitor
+
+    out = _out_dir(args.out)
+    r = evaluate_monitor(out, progress=_progress(args, "detect-eval"))
+    row = r["summary"]["table"][-1]
+    lead = row["median_lead_5deg_s"]
+    print(f"detect-eval: {row['detected_before_5deg']}/{row['resonant']} resonant records alarmed before 5 deg "
+          f"(median lead {'-' if lead is None else f'{lead:.0f} s'}), {row['non_resonant_silent']}/"
+          f"{row['non_resonant']} non-resonant records silent -> {out / 'detect_eval_summary.csv'}")
+    return EXIT_OK
+
+
 def _cmd_exceedance(args) -> int:
     from .exceedance import exceedance_points, run_exceedance, write_convergence
 
@@ -574,6 +605,22 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--extrapolate", action="store_true",
                    help="allow conditions outside the tables or off head seas (coefficients clamped, flagged)")
     s.set_defaults(func=_cmd_simulate)
+
+    de = sub.add_parser("detect", help="early-warning monitor over a measured record (CSV: time_s, roll_deg, "
+                        "pitch_deg, heave_m)")
+    de.add_argument("series", help="CSV file with a header: time_s, roll_deg, pitch_deg, heave_m (or prctl "
+                    "simulate's phi_deg, theta_deg, z_m)")
+    de.add_argument("--out", required=True, help="output directory")
+    de.add_argument("--p-false-alarm", type=_number(float, lambda v: 0 < v < 1, "in (0, 1)"), default=1e-2,
+                    help="false-alarm probability per GLRT test (default 0.01)")
+    de.add_argument("--reference", choices=["pitch", "heave"], default="pitch",
+                    help="motion that roll squared is correlated with (default pitch)")
+    de.set_defaults(func=_cmd_detect)
+
+    dv = sub.add_parser("detect-eval", help="evaluate the monitor on noisy simulated records (table, ROC, figures)")
+    dv.add_argument("--out", required=True, help="output directory")
+    dv.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    dv.set_defaults(func=_cmd_detect_eval)
 
     ex = sub.add_parser("exceedance", help="roll exceedance probabilities in JONSWAP head seas (Monte Carlo)")
     ex.add_argument("--out", required=True, help="output directory (finished points are kept for resuming)")

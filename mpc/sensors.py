@@ -30,7 +30,7 @@ import numpy as np
 
 from prctl.errors import PrctlError
 
-__all__ = ["Measurement", "SensorSuite", "NOISE_MODELS"]
+__all__ = ["Measurement", "SensorSuite", "NOISE_MODELS", "imu_sigma"]
 
 NOISE_MODELS = ("imu", "none")
 
@@ -46,6 +46,13 @@ _CHANNELS = {
     "chi": ("chi", np.radians(0.1)),
     "r": ("r", np.radians(0.01)),
 }
+
+
+def imu_sigma(channel: str) -> float:
+    """1 σ of the ``imu`` noise model on a channel, SI units (e.g. ``imu_sigma("phi")`` [rad])."""
+    if channel not in _CHANNELS:
+        raise PrctlError(f"no sensor channel {channel!r}; channels are {', '.join(_CHANNELS)}")
+    return float(_CHANNELS[channel][1])
 
 
 @dataclass(frozen=True)
