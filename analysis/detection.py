@@ -199,7 +199,9 @@ def spectral_test(roll: np.ndarray, ref: np.ndarray, fs: float, band) -> tuple[f
     nper = max(16, len(roll) // 2)
     kw = {"fs": fs, "nperseg": nper, "noverlap": nper // 2, "nfft": 4 * nper}  # zero-padded: finer peak location
     x = roll**2
-    f, Cxy = signal.coherence(x - x.mean(), ref - ref.mean(), **kw)
+    with np.errstate(invalid="ignore", divide="ignore"):  # a flat channel has no coherence: NaN -> 0
+        f, Cxy = signal.coherence(x - x.mean(), ref - ref.mean(), **kw)
+    Cxy = np.nan_to_num(Cxy)
     _, Pp = signal.welch(ref - ref.mean(), **kw)
     _, Pr = signal.welch(roll - roll.mean(), **kw)
     w = 2 * np.pi * f

@@ -298,10 +298,10 @@ def _cmd_detect(args) -> int:
 
     from prctl.analysis.detection import MonitorConfig
 
-    from .detect import read_series, run_detect
+    from .detect import check_series, run_detect
 
     cfg = replace(MonitorConfig(), p_false_alarm=args.p_false_alarm, reference=args.reference)
-    read_series(args.series)  # every check of the input before any output
+    check_series(args.series, cfg)  # every check of the input before any output
     out = _out_dir(args.out)
     s = run_detect(args.series, out, config=cfg)
     fa = s["first_alarm_s"]

@@ -37,15 +37,21 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from prctl.analysis.detection import (DETECTORS, MonitorConfig, calibrate, detect_record, glrt_threshold,
-                                     null_indicator_samples)
+from prctl.analysis.detection import (
+    DETECTORS,
+    MonitorConfig,
+    calibrate,
+    detect_record,
+    glrt_threshold,
+    null_indicator_samples,
+)
 from prctl.errors import PrctlError
 from prctl.integrators import rk4_step
 from prctl.model import ShipModel
 from prctl.mpc.sensors import imu_sigma
 from prctl.simulate import simulate
 
-__all__ = ["read_series", "run_detect", "evaluate_monitor", "Record", "FORCED_WARMUP_S"]
+__all__ = ["read_series", "check_series", "run_detect", "evaluate_monitor", "Record", "FORCED_WARMUP_S"]
 
 #: forced-roll records start this long after the moment is switched on [s] (the free transient at ω_0 has
 #: decayed by then: a steadily forced roll, as the issue's "roll at ω_e")
@@ -107,14 +113,21 @@ def _config_for(fs: float, base: MonitorConfig | None = None) -> MonitorConfig:
     return replace(base or MonitorConfig(), fs_hz=float(fs))
 
 
-def run_detect(path: str | Path, out: Path, *, config: MonitorConfig | None = None, figure: bool = True) -> dict:
-    """Run the monitor over the record in ``path``; write alarms.csv, summary.json, detect.png into ``out``."""
+def check_series(path: str | Path, config: MonitorConfig | None = None) -> tuple[dict, MonitorConfig]:
+    """:func:`read_series` plus the monitor's needs (enough samples for its windows); the config at the
+    record's sample rate."""
     rec = read_series(path)
     cfg = _config_for(rec["fs_hz"], config)
     n_needed = cfg.n_window * cfg.glrt_samples
     if rec["time_s"].size < n_needed:
         raise PrctlError(f"{path}: {rec['time_s'].size} samples are fewer than the {n_needed} the tests need "
                          f"({cfg.glrt_samples} windows of {cfg.window_s:g} s)")
+    return rec, cfg
+
+
+def run_detect(path: str | Path, out: Path, *, config: MonitorConfig | None = None, figure: bool = True) -> dict:
+    """Run the monitor over the record in ``path``; write alarms.csv, summary.json, detect.png into ``out``."""
+    rec, cfg = check_series(path, config)
     res = detect_record(rec["time_s"], rec["roll"], rec["pitch"], rec["heave"], cfg)
     with (out / "alarms.csv").open("w", newline="") as fh:
         w = csv.writer(fh)
