@@ -325,7 +325,8 @@ class Monitor:
     alarm list grows by one per alarm; ``keep_trace=True`` also keeps every test's statistics, for plots);
     per sample one biquad cascade for φ² and one for the reference; every ``step_s`` one correlation over the
     window; every ``spectral_every_s`` one Welch coherence. ``alarms`` lists every alarm (a detector re-arms
-    when its condition has been clear for ``rearm_s``); ``first_alarm`` maps each detector to its first alarm time (None if none).
+    when its condition has been clear for ``rearm_s``); ``first_alarm`` maps each detector to its first alarm
+    time (None if none).
     """
 
     def __init__(self, config: MonitorConfig | None = None, *, keep_trace: bool = False):
@@ -450,4 +451,5 @@ def detect_record(time_s, roll_rad, pitch_rad, heave_m=None, config: MonitorConf
         m.update(float(t), float(r), float(p), float(h))
     tr = m.trace
     return DetectionResult(tuple(m.alarms), dict(m.first_alarm), np.array(tr.t), np.array(tr.indicator),
-                           np.array(tr.glrt), np.array(tr.coherence), np.array(tr.ratio_ok, bool), np.array(tr.sustained, bool), m._h, m.cfg)
+                           np.array(tr.glrt), np.array(tr.coherence), np.array(tr.ratio_ok, bool),
+                           np.array(tr.sustained, bool), m._h, m.cfg)

@@ -39,7 +39,7 @@ def test_glrt_statistic_is_the_maximised_weibull_likelihood_ratio():
     for scale in (0.5, 0.6, 0.8, 1.2):
         x = stats.weibull_min.rvs(k, scale=scale, size=5, random_state=rng)
 
-        def nll(lam):
+        def nll(lam, x=x):
             return -np.sum(stats.weibull_min.logpdf(x, k, scale=lam))
 
         best = optimize.minimize_scalar(nll, bounds=(lam0, 50 * lam0), method="bounded",
@@ -68,7 +68,7 @@ def test_monitor_filters_equal_scipy_batch_filters():
     roll = np.radians(2) * np.cos(WE / 2 * t) + 0.002 * rng.standard_normal(t.size)
     mon = Monitor(cfg)
     got = []
-    for k, (tk, r) in enumerate(zip(t, roll, strict=True)):
+    for tk, r in zip(t, roll, strict=True):
         mon.update(tk, r, 0.0)
         got.append(mon._phi2f.view(1)[0])
     nyq = np.pi * cfg.fs_hz
