@@ -324,6 +324,113 @@ def _cmd_detect_eval(args) -> int:
     return EXIT_OK
 
 
+def _bifurcation_specs(args, model):
+    from prctl.analysis.bifurcation import BifurcationSpec
+    from prctl.analysis.charts import ChartSpec, tuning_to_condition
+
+    specs = []
+    for A in args.A_w:
+        if not (np.isfinite(A) and A > 0):
+            raise PrctlError(f"--A-w must be positive, got {A:g}")
+        lo, hi = args.lam_min, args.lam_max
+        if args.sweep != "A_w" and (args.tuning_min is not None or args.tuning_max is not None):
+            if lo is not None or hi is not None:
+                raise PrctlError("give --tuning-min/--tuning-max or --lam-min/--lam-max, not both")
+            om0, U0 = model.coefficients.centre
+            cs = ChartSpec(sweep=args.sweep, fixed=args.fixed if args.fixed is not None else
+                           (om0 if args.sweep == "U" else U0))
+            conv = [tuning_to_condition(model, cs, t, A) if t is not None else None
+                    for t in (args.tuning_min, args.tuning_max)]
+            lo, hi = ((None if c is None else (c.U if args.sweep == "U" else c.omega)) for c in conv)
+        sp = BifurcationSpec(args.sweep, A_w=A, fixed=args.fixed, fixed2=args.fixed_U, lam_min=lo, lam_max=hi,
+                             extrapolate=args.extrapolate)
+        specs.append(sp.resolved(model))
+        if args.sweep == "A_w":
+            break
+    return specs
+
+
+def _cmd_bifurcation(args) -> int:
+    from prctl.analysis.bifurcation import write_bifurcation
+
+    model = ShipModel()
+    specs = _bifurcation_specs(args, model)
+    out = _out_dir(args.out)
+    s = write_bifurcation(model, specs, out, progress=_progress(args, "bifurcation"))
+    for f in s["families"]:
+        print(f"A_w = {f['A_w_m']:g} m: flips at tuning {', '.join(f'{v:.4f}' for v in f['flips_tuning']) or '-'}; "
+              f"folds {', '.join(f'{v:.4f}' for v in f['folds_tuning']) or '-'}; bistable "
+              f"{', '.join(f'{a:.4f}-{b:.4f}' for a, b in f['bistable_tuning']) or '-'}"
+              f"{' (extrapolated)' if f['extrapolated'] else ''}")
+    print(f"-> {out / 'branches.csv'}")
+    return EXIT_OK
+
+
+def _cmd_basin(args) -> int:
+    from prctl.analysis.bifurcation import basin
+
+    model = ShipModel()
+    if args.exp is not None and any(v is not None for v in (args.omega, args.U, args.A_w)):
+        raise PrctlError("give either --exp or --omega/--U/--A-w, not both")
+    if args.exp is not None:
+        cond = model.condition(args.exp)
+    else:
+        missing = [n for n, v in (("--omega", args.omega), ("--U", args.U), ("--A-w", args.A_w)) if v is None]
+        if missing:
+            raise PrctlError(f"give --exp ID, or all of --omega, --U, --A-w (missing {', '.join(missing)})")
+        cond = Condition(args.omega, args.U, args.A_w, z0=0.05, label="custom")
+        model.coefficients.check(cond.omega, cond.U, extrapolate=args.extrapolate)
+        if float(steepness(cond.A_w, cond.omega)) > BREAKING_STEEPNESS:
+            raise PrctlError(f"--A-w {cond.A_w:g} m at omega {cond.omega:g} rad/s is steeper than the breaking limit")
+    _whole_steps("--t-final", args.t_final, 1.0)
+    if not args.phi0_max_deg > 0 or not args.phidot0_max_deg_s > 0:
+        raise PrctlError("--phi0-max-deg and --phidot0-max-deg-s must be positive")
+    out = _out_dir(args.out)
+    b = basin(model, cond, phi0_deg=np.linspace(0, args.phi0_max_deg, args.n), t_final=args.t_final,
+              phidot0_deg_s=np.linspace(-args.phidot0_max_deg_s, args.phidot0_max_deg_s, args.n),
+              extrapolate=args.extrapolate)
+    _write_basin(b, cond, model, out)
+    s = b["smallest_resonant_phi0_deg"]
+    print(f"basin: {100 * b['resonant_fraction']:.1f} % of the starts end in parametric roll; smallest resonant "
+          f"phi0 (phidot0 = 0): {'none' if s is None else f'{s:g} deg'} -> {out / 'basin.csv'}")
+    return EXIT_OK
+
+
+def _write_basin(b, cond, model, out):
+    import csv as _csv
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    with (out / "basin.csv").open("w", newline="") as fh:
+        w = _csv.writer(fh)
+        w.writerow(["phi0_deg", "phidot0_deg_s", "steady_roll_deg", "resonant", "status"])
+        for j, d in enumerate(b["phidot0_deg_s"]):
+            for i, a in enumerate(b["phi0_deg"]):
+                v = b["steady_roll_deg"][j, i]
+                w.writerow([f"{a:.6g}", f"{d:.6g}", f"{v:.6g}", "true" if v > 1.0 else "false", b["status"][j, i]])
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    im = ax.pcolormesh(b["phi0_deg"], b["phidot0_deg_s"], b["steady_roll_deg"], shading="nearest", cmap="viridis")
+    fig.colorbar(im, ax=ax, label="steady roll amplitude [deg]")
+    ax.contour(b["phi0_deg"], b["phidot0_deg_s"], b["steady_roll_deg"], levels=[1.0], colors="w", linewidths=1)
+    ax.set_xlabel("initial roll phi0 [deg]")
+    ax.set_ylabel("initial roll rate [deg/s]")
+    tun = cond.omega_e / model.roll_natural_frequency()
+    ax.set_title(f"basin of parametric roll: omega={cond.omega:g} rad/s, U={cond.U:g} m/s, A_w={cond.A_w:g} m "
+                 f"(tuning {tun:.3f})", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "basin.png", dpi=110)
+    plt.close(fig)
+    (out / "summary.json").write_text(json.dumps({
+        "condition": {"omega_rad_s": cond.omega, "U_m_s": cond.U, "A_w_m": cond.A_w, "z0_m": cond.z0,
+                      "experiment": int(cond.label) if cond.label.isdigit() else None},
+        "tuning": tun, "smallest_resonant_phi0_deg": b["smallest_resonant_phi0_deg"],
+        "resonant_fraction": b["resonant_fraction"], "extrapolated": b["extrapolated"],
+        "criterion": "steady roll (max |phi| over the last 300 s of an RK4 h = 1 s run) above 1 deg"}, indent=2))
+
+
 def _cmd_exceedance(args) -> int:
     from .exceedance import exceedance_points, run_exceedance, write_convergence
 
@@ -605,6 +712,37 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--extrapolate", action="store_true",
                    help="allow conditions outside the tables or off head seas (coefficients clamped, flagged)")
     s.set_defaults(func=_cmd_simulate)
+
+    bf = sub.add_parser("bifurcation", help="continuation of the parametric-roll orbits: bifurcation diagram, "
+                        "flips, folds, bistable bands")
+    bf.add_argument("--out", required=True, help="output directory")
+    bf.add_argument("--sweep", choices=["U", "omega", "A_w"], default="omega",
+                    help="continuation parameter (default omega at fixed U, the experiments' omega series)")
+    bf.add_argument("--fixed", type=_finite, help="the fixed omega [rad/s] (sweep U, A_w) or U [m/s] (sweep omega)")
+    bf.add_argument("--fixed-U", dest="fixed_U", type=_finite, help="sweep A_w: the fixed U [m/s]")
+    bf.add_argument("--A-w", dest="A_w", type=_float_list, default=[1.5, 2.5, 3.5],
+                    help="wave amplitudes [m], comma-separated (one diagram each; default 1.5,2.5,3.5)")
+    bf.add_argument("--tuning-min", type=_pos, help="lowest omega_e/omega_0 (converted to the sweep parameter)")
+    bf.add_argument("--tuning-max", type=_pos, help="highest omega_e/omega_0")
+    bf.add_argument("--lam-min", type=_finite, help="lowest value of the sweep parameter (SI)")
+    bf.add_argument("--lam-max", type=_finite, help="highest value of the sweep parameter (SI)")
+    bf.add_argument("--extrapolate", action="store_true", help="allow ranges outside the tables (clamped, flagged)")
+    bf.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    bf.set_defaults(func=_cmd_bifurcation)
+
+    bs = sub.add_parser("basin", help="basin of attraction of parametric roll in (phi0, phidot0)")
+    bs.add_argument("--out", required=True, help="output directory")
+    bs.add_argument("--exp", help="experiment id (its condition)")
+    bs.add_argument("--omega", type=_finite, help="wave frequency [rad/s]")
+    bs.add_argument("--U", type=_finite, help="ship speed [m/s]")
+    bs.add_argument("--A-w", dest="A_w", type=_finite, help="wave amplitude [m]")
+    bs.add_argument("--phi0-max-deg", type=_finite, default=30.0, help="largest initial roll [deg] (default 30)")
+    bs.add_argument("--phidot0-max-deg-s", type=_finite, default=6.0,
+                    help="largest |initial roll rate| [deg/s] (default 6)")
+    bs.add_argument("--n", type=_int_at_least(3), default=41, help="grid points per axis (default 41)")
+    bs.add_argument("--t-final", type=_pos, default=1500.0, help="duration of each run [s] (default 1500)")
+    bs.add_argument("--extrapolate", action="store_true")
+    bs.set_defaults(func=_cmd_basin)
 
     de = sub.add_parser("detect", help="early-warning monitor over a measured record (CSV: time_s, roll_deg, "
                         "pitch_deg, heave_m)")
