@@ -161,7 +161,7 @@ def flip_points(model: ShipModel, spec: BifurcationSpec, lam: np.ndarray, mu: np
     return out
 
 
-def _start_orbit(model, spec, lam, n_steps, *, phi0=np.radians(3.0), periods=400):
+def _start_orbit(model, spec, lam, n_steps, *, phi0=0.05236, periods=400):  # phi0 = 3 deg
     """A stable roll orbit at λ by iterating the 2T map from a small roll (a long run), then Newton."""
     sm = ship_shooting_map(model, n_steps)
     p = _params(model, spec)(lam)

@@ -200,7 +200,8 @@ def continue_orbit(sm: ShootingMap, params: Callable[[float], np.ndarray], x0, l
         while ds >= ds_min:
             yp = y + ds * tan
             yc = yp.copy()
-            for it in range(8):
+            for n_it in range(8):
+                iters = n_it
                 g, DG, J, tr = G(yc)
                 F = np.r_[g, tan @ (yc - yp)]
                 if np.max(np.abs(g * sx)) < tol and abs(F[-1]) < 1e-12:
@@ -226,7 +227,7 @@ def continue_orbit(sm: ShootingMap, params: Callable[[float], np.ndarray], x0, l
             folds.append(len(pts))  # the fold lies between the previous and this point
         y, tan = yc, new_tan
         record(y, J, tr, float(np.max(np.abs(g * sx))))
-        ds = min(ds_max, ds * (1.5 if it <= 2 else (1.0 if it <= 4 else 0.6)))
+        ds = min(ds_max, ds * (1.5 if iters <= 2 else (1.0 if iters <= 4 else 0.6)))
         lam = y[n] * lam_scale
         if not lam_range[0] <= lam <= lam_range[1]:
             end = "range"
