@@ -497,6 +497,17 @@ def _cmd_chart(args) -> int:
                      extrapolate=args.extrapolate)
     spec.resolved(ShipModel())  # all checks before any work
     _whole_steps("--t-final", args.t_final, 1.0)
+    if args.tank == "passive":
+        from .tank_chart import write_tank_chart
+
+        out = _out_dir(args.out)
+        s = write_tank_chart(ShipModel(), spec, out, n_steps=args.n_steps,
+                             progress=None if args.quiet else Progress("chart tank"))
+        m = s["modes_rad_s"]
+        print(f"chart with a passive U-tank: {s['n_unstable_tank']}/{s['n_points']} points unstable (bare ship "
+              f"{s['n_unstable_bare']}); roll-tank modes {m['omega_minus']:.4f}, {m['omega_plus']:.4f} rad/s; "
+              f"{s['extrapolated_points']} points extrapolated -> {out / 'chart_tank.csv'}")
+        return EXIT_OK
     out = _out_dir(args.out)
     stages: dict = {}
 
@@ -803,6 +814,8 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--n-steps", type=_int_at_least(4), default=96, help="RK4 steps per encounter period (Floquet)")
     c.add_argument("--t-final", type=_pos, default=1500.0, help="duration of the nonlinear runs [s]")
     c.add_argument("--no-amplitude", action="store_true", help="skip the nonlinear amplitude map")
+    c.add_argument("--tank", choices=["none", "passive"], default="none",
+                   help="passive: the Floquet chart of the ship with the passive U-tank (pump off; 8 states)")
     c.add_argument("--restart", action="store_true", help="discard finished rows instead of resuming")
     c.add_argument("--extrapolate", action="store_true", help="allow clamped coefficients outside the tables")
     c.add_argument("--quiet", action="store_true", help="no progress on stderr")
