@@ -30,7 +30,7 @@ from .orbits import Branch, ShootingMap, continue_orbit, newton_orbit
 from .ship_floquet import ship_floquet_batch
 
 __all__ = ["BifurcationSpec", "BifurcationResult", "ship_shooting_map", "bifurcation_diagram", "SWEEPS",
-           "flip_points", "branch_rows", "special_rows", "edge_table", "basin"]
+           "flip_points", "branch_rows", "special_rows", "edge_table", "basin", "write_rows", "write_bifurcation"]
 
 SWEEPS = ("U", "omega", "A_w")
 _X_SCALE = np.array([0.5, 0.2, 0.02, 0.3, 0.06, 0.01])  # z, φ, θ, ż, φ̇, θ̇: typical magnitudes (SI)
@@ -388,13 +388,16 @@ def basin(model: ShipModel, condition: Condition, *, phi0_deg=None, phidot0_deg_
     line = steady[j0]
     hit = np.flatnonzero((line > resonant_deg) & (p0 > 0))
     smallest = float(p0[hit[0]]) if hit.size else None
+    below = p0[(p0 > 0) & (p0 < (smallest if smallest is not None else np.inf)) & (line <= resonant_deg)]
     return {"phi0_deg": p0, "phidot0_deg_s": d0, "steady_roll_deg": steady, "status": status,
-            "smallest_resonant_phi0_deg": smallest, "resonant_fraction": float(np.mean(steady > resonant_deg)),
+            "smallest_resonant_phi0_deg": smallest,
+            "largest_upright_phi0_deg": float(below.max()) if below.size else None,
+            "resonant_fraction": float(np.mean(steady > resonant_deg)),
             "extrapolated": bool(res[0].extrapolated)}
 
 
 # ---------------------------------------------------------------------------------------------- files
-def _write_rows(path, rows, columns=None):
+def write_rows(path, rows, columns=None):
     """CSV with a header only (``columns`` for a possibly empty table)."""
     import csv
 
@@ -434,10 +437,10 @@ def write_bifurcation(model: ShipModel, specs: list[BifurcationSpec], out, *, pr
                          "extrapolated": r.extrapolated(model, lo) or r.extrapolated(model, hi)})
         if progress:
             progress(i + 1, len(specs))
-    _write_rows(out / "branches.csv", rows)
-    _write_rows(out / "points.csv", prow, ["kind", "tuning", "U_m_s", "omega_rad_s", "A_w_m", "extrapolated",
+    write_rows(out / "branches.csv", rows)
+    write_rows(out / "points.csv", prow, ["kind", "tuning", "U_m_s", "omega_rad_s", "A_w_m", "extrapolated",
                                            "roll_amplitude_deg", "branch"])
-    _write_rows(out / "bistable.csv", brow, ["A_w_m", "sweep", "lam_lo", "lam_hi", "tuning_lo", "tuning_hi",
+    write_rows(out / "bistable.csv", brow, ["A_w_m", "sweep", "lam_lo", "lam_hi", "tuning_lo", "tuning_hi",
                                              "extrapolated"])
     plot_bifurcation(model, results, out / "bifurcation.png")
     summary = {"families": [{"sweep": r.spec.sweep, "A_w_m": r.spec.A_w, "fixed": r.spec.fixed,

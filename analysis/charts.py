@@ -152,6 +152,8 @@ class ChartResult:
         for name, v in self.fields.items():
             a = np.asarray(v)
             if a.dtype == bool or name == "extrapolated":
+                if a.dtype.kind in "OUS":  # rows resumed from a CSV: "True"/"true"/"1"
+                    a = np.isin(np.char.lower(a.astype(str)), ("true", "1"))
                 a = a.astype(np.int8)  # NetCDF has no bool: 1 = true
                 attrs = {"units": "1", "flag_values": "0, 1", "flag_meanings": "false true"}
             elif a.dtype.kind in "OUS":

@@ -106,7 +106,7 @@ def plot_stability_chart(chart, path, *, cases=None) -> Path:
     return Path(path)
 
 
-def plot_amplitude_map(amp, path, *, floquet=None, cases=None) -> Path:
+def plot_amplitude_map(amp, path, *, floquet=None, cases=None, title=None) -> Path:
     """Steady roll amplitude [deg] over the grid, with the Floquet boundary |μ| = 1 drawn on it."""
     A = amp.field("steady_roll_deg")
     fig, ax = plt.subplots(figsize=(8, 5))
@@ -121,7 +121,8 @@ def plot_amplitude_map(amp, path, *, floquet=None, cases=None) -> Path:
     ax.set_xlim(amp.tuning[0], amp.tuning[-1])
     ax.set_xlabel("ω_e / ω_0")
     ax.set_ylabel("A_w [m]")
-    ax.set_title(f"Nonlinear steady roll (white dashed: Floquet |μ| = 1)\n{_sweep_text(amp)}", fontsize=9)
+    ax.set_title(f"{title or 'Nonlinear steady roll (white dashed: Floquet |μ| = 1)'}\n{_sweep_text(amp)}",
+                 fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)

@@ -77,12 +77,18 @@ def _write_grid(chart, path: Path, names):
                             *[_fmt(chart.fields[n][i, j]) for n in names]])
 
 
+#: initial roll of the second amplitude map [deg]: beyond the unstable orbit of the bistable bands (≤ 20° in
+#: the tables' range, see ``prctl bifurcation``)
+LARGE_PHI0_DEG = 25.0
+
+
 def write_chart(spec: ChartSpec, out: str | Path, *, model: ShipModel | None = None, amplitude: bool = True,
                 resume: bool = True, t_final: float = 1500.0, n_steps: int = 96, progress=None) -> dict:
     """Compute and write the Floquet chart (and the nonlinear amplitude map) into ``out``.
 
     Files: ``chart.csv`` and ``chart.nc`` (grid; NetCDF with dims and units), ``chart.png``, ``boundary.csv``,
-    ``floquet_cases.csv``, ``amplitude.csv``/``amplitude.nc``/``amplitude.png`` (unless ``amplitude=False``),
+    ``floquet_cases.csv``, ``amplitude.csv``/``amplitude.nc``/``amplitude.png`` (unless ``amplitude=False``)
+    and the same from a large initial roll (``amplitude_large_start.*``: both attractors where bistable),
     ``chart.json`` (settings and a summary); intermediate per-row results under ``out/partial`` make the run resumable.
     """
     from .plots import plot_amplitude_map, plot_stability_chart
@@ -119,5 +125,19 @@ def write_chart(spec: ChartSpec, out: str | Path, *, model: ShipModel | None = N
         nonlin = am.field("steady_roll_deg") >= 5.0
         summary["linear_unstable_nonlinear_small"] = int(np.sum(lin & ~nonlin))
         summary["linear_stable_nonlinear_large"] = int(np.sum(~lin & nonlin))
+        # the second attractor: the same runs from a large initial roll (a start on the other side of the
+        # unstable orbit where the ship is bistable)
+        big = amplitude_map(model, spec, out=part, resume=resume, t_final=t_final, phi0=np.radians(LARGE_PHI0_DEG),
+                            progress=(lambda k, n: progress("amplitude-large", k, n)) if progress else None)
+        _write_grid(big, out / "amplitude_large_start.csv", ["steady_roll_deg", "max_roll_deg", "status",
+                                                             "extrapolated"])
+        big.to_netcdf(out / "amplitude_large_start.nc")
+        plot_amplitude_map(big, out / "amplitude_large_start.png", floquet=fl, cases=cases,
+                           title=f"Nonlinear steady roll from phi0 = {LARGE_PHI0_DEG:g} deg (white dashed: "
+                                 f"Floquet |mu| = 1)")
+        large = big.field("steady_roll_deg") >= 5.0
+        summary["large_start_phi0_deg"] = LARGE_PHI0_DEG
+        summary["linear_stable_large_start_large"] = int(np.sum(~lin & large))
+        summary["bistable_points"] = int(np.sum(~nonlin & large))
     (out / "chart.json").write_text(json.dumps(summary, indent=2))
     return summary

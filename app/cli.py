@@ -427,6 +427,9 @@ def _write_basin(b, cond, model, out):
         "condition": {"omega_rad_s": cond.omega, "U_m_s": cond.U, "A_w_m": cond.A_w, "z0_m": cond.z0,
                       "experiment": int(cond.label) if cond.label.isdigit() else None},
         "tuning": tun, "smallest_resonant_phi0_deg": b["smallest_resonant_phi0_deg"],
+        "largest_upright_phi0_deg": b["largest_upright_phi0_deg"],
+        "note": "on the grid (phidot0 = 0): the threshold lies between largest_upright_phi0_deg and "
+                "smallest_resonant_phi0_deg (null when none on the grid)",
         "resonant_fraction": b["resonant_fraction"], "extrapolated": b["extrapolated"],
         "criterion": "steady roll (max |phi| over the last 300 s of an RK4 h = 1 s run) above 1 deg"}, indent=2))
 
@@ -528,13 +531,20 @@ def _cmd_chart(args) -> int:
 
 
 def _cmd_stability(args) -> int:
+    from prctl.analysis.bifurcation import edge_table, write_rows
     from prctl.analysis.stability import floquet_cases, write_floquet_cases
 
     out = _out_dir(args.out)
     rows = floquet_cases(n_steps=args.n_steps)
     p = write_floquet_cases(rows, out)
     agree = sum(r["unstable"] == r["experimental_resonance"] for r in rows)
+    edge = edge_table(ShipModel(), t_test=args.test_duration, n_steps=args.n_steps)
+    write_rows(out / "edge_experiments.csv", edge)
+    dis = [r for r in edge if not r["model_agrees_with_tank"]]
+    slow = [r for r in dis if not r["grows_to_5deg_within_test"]]
     print(f"Floquet verdict agrees with the tank in {agree}/22 experiments -> {p}")
+    print(f"model and tank disagree in {len(dis)} experiments; in {len(slow)} of them the roll would need longer than "
+          f"{args.test_duration:g} s to grow to 5 deg -> {out / 'edge_experiments.csv'}")
     return EXIT_OK
 
 
@@ -885,7 +895,10 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--quiet", action="store_true", help="no progress on stderr")
     rp.set_defaults(func=_cmd_report)
 
-    st = sub.add_parser("stability", help="Floquet verdicts for the 22 experiments (floquet_cases.csv)")
+    st = sub.add_parser("stability", help="Floquet verdicts for the 22 experiments (floquet_cases.csv) and the "
+                        "growth-time table of the edge experiments (edge_experiments.csv)")
+    st.add_argument("--test-duration", type=_pos, default=1000.0,
+                    help="test duration the growth time is compared with [s] (default 1000, the paper's runs)")
     st.add_argument("--out", required=True)
     st.add_argument("--n-steps", type=_int_at_least(4), default=96, help="RK4 steps per encounter period")
     st.set_defaults(func=_cmd_stability)

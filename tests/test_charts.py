@@ -117,3 +117,20 @@ def test_cli_chart_and_stability(tmp_path, capsys):
     rc = main(["chart", "--out", str(tmp_path / "x"), "--A-min", "-1"])
     err = capsys.readouterr().err
     assert rc == 2 and "non-negative" in err and len(err.strip().splitlines()) == 1
+
+
+def test_cli_chart_resumed_writes_netcdf_and_the_large_start_map(tmp_path, capsys):
+    """A rerun resumes every row from the partial CSVs (flags come back as text) and still writes NetCDF; the
+    second amplitude map from a large initial roll is written and counted."""
+    argv = ["chart", "--out", str(tmp_path), "--n-tuning", "5", "--n-amp", "3", "--t-final", "400", "--quiet"]
+    assert main(argv) == 0
+    first = json.loads((tmp_path / "chart.json").read_text())
+    (tmp_path / "chart.nc").unlink()
+    assert main(argv) == 0
+    import xarray as xr
+
+    with xr.open_dataset(tmp_path / "chart.nc", engine="h5netcdf") as ds:
+        assert set(np.unique(ds["extrapolated"].values)) <= {0, 1}
+    s = json.loads((tmp_path / "chart.json").read_text())
+    assert s == first and s["large_start_phi0_deg"] == 25.0 and "bistable_points" in s
+    assert (tmp_path / "amplitude_large_start.png").exists() and (tmp_path / "amplitude_large_start.nc").exists()
