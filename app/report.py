@@ -23,13 +23,16 @@ from prctl.tables import read_toml
 
 __all__ = ["build_report", "load_study", "SECTIONS"]
 
-SECTIONS = ("model", "validation", "chart", "mpc")
+SECTIONS = ("model", "validation", "chart", "seas", "detection", "nonlinear", "mpc")
 _ALLOWED = {
     "model": {"omega", "U"},
     "validation": {"t_final", "h", "adaptive", "figures"},
     "chart": {"sweep", "fixed", "tuning_min", "tuning_max", "n_tuning", "A_min", "A_max", "n_amp", "extrapolate",
               "amplitude", "t_final", "n_steps"},
     "mpc": {"closed_loops", "compare_actuators", "compare_exps", "mode", "t_final", "t_engage", "compiled"},
+    "seas": {"Hs", "Tp", "U", "gamma", "hours", "realisations", "components", "bands"},
+    "detection": {"train_seed", "test_seed"},
+    "nonlinear": {"sweep", "A_w", "fixed", "lam_min", "lam_max", "extrapolate", "tank_chart", "basin"},
 }
 
 
@@ -88,6 +91,29 @@ def _check_values(data: dict) -> None:
         T = float(c.get("t_final", 1500.0))
         if not (T > 0 and T == round(T)):
             raise PrctlError(f"[chart] t_final must be a positive whole number of seconds, got {T}")
+    if "seas" in data:
+        from .exceedance import exceedance_points
+
+        c = data["seas"]
+        for b in c.get("bands", ["extrapolate"]):
+            if b not in ("truncate", "extrapolate"):
+                raise PrctlError(f"[seas] band must be truncate or extrapolate, got {b!r}")
+            exceedance_points({"Hs": c.get("Hs", [8.0]), "Tp": [c.get("Tp", 13.5413)], "U": c.get("U", [5.4806])},
+                              {k2: c[k] for k, k2 in (("gamma", "gamma"), ("hours", "hours"),
+                                                     ("realisations", "realisations"),
+                                                     ("components", "components")) if k in c} | {"band": b})
+    if "nonlinear" in data:
+        from prctl.analysis.bifurcation import BifurcationSpec
+
+        c = data["nonlinear"]
+        for A in c.get("A_w", [2.5]):
+            BifurcationSpec(c.get("sweep", "U"), A_w=float(A), fixed=c.get("fixed"), lam_min=c.get("lam_min"),
+                            lam_max=c.get("lam_max"), extrapolate=bool(c.get("extrapolate", False))).resolved(model)
+    if "detection" in data:
+        for k in ("train_seed", "test_seed"):
+            v = data["detection"].get(k, 1)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+                raise PrctlError(f"[detection] {k} must be a non-negative integer, got {v!r}")
     if "mpc" in data:
         from .closed_loops import ACTUATORS
 
@@ -236,6 +262,118 @@ def _chart_section(cfg, out: Path) -> Section:
     return s
 
 
+def _seas_section(cfg, out: Path) -> Section:
+    from .exceedance import exceedance_points, run_exceedance
+
+    Hs, Tp, U = cfg.get("Hs", [6.0, 8.0, 10.0]), float(cfg.get("Tp", 13.5413)), cfg.get("U", [5.4806])
+    fixed = {"gamma": cfg.get("gamma", 3.3), "hours": cfg.get("hours", 1.0),
+             "realisations": cfg.get("realisations", 200), "components": cfg.get("components", 30)}
+    bands = cfg.get("bands", ["extrapolate"])
+    s = Section("seas", "Irregular seas: roll exceedance in JONSWAP head seas",
+                command=f"prctl exceedance --Hs {','.join(f'{v:g}' for v in Hs)} --Tp {Tp:g} "
+                        f"--U {','.join(f'{v:g}' for v in U)} --hours {fixed['hours']:g} --realisations "
+                        f"{fixed['realisations']} --components {fixed['components']} --band "
+                        f"{'|'.join(bands)} --out DIR")
+    numbers = {}
+    for b in bands:
+        pts = exceedance_points({"Hs": Hs, "Tp": [Tp], "U": U}, {**fixed, "band": b})
+        d = out / "seas" / b
+        rows = [r for r in run_exceedance(pts, d, resume=False) if r.get("status") == "ok"]
+        bf = float(rows[0]["band_energy_fraction"])
+        s.text.append(f"Band policy {b}: {100 * bf:.1f} % of each spectrum's energy lies inside the coefficients' "
+                      f"band omega in [0.4425, 0.4893] rad/s" + (" (the rest is dropped)." if b == "truncate" else
+                      " (the rest is kept with coefficients clamped to the band's edges: extrapolated)."))
+        cols = ["Hs_m", "U_m_s", "p_exceed_5deg", "p_exceed_10deg", "p_exceed_20deg", "p_exceed_30deg",
+                "upcrossings_per_hour_10deg", "max_roll_median_deg"]
+        s.tables.append(Table(cols + ["P(>10 deg) 95 % interval"],
+                              [[_fmt(float(r[c])) for c in cols] + [f"{float(r['p_low_10deg']):.3f}-"
+                                                                    f"{float(r['p_high_10deg']):.3f}"]
+                               for r in rows],
+                              f"JONSWAP gamma {fixed['gamma']:g}, Tp {Tp:g} s, {fixed['realisations']} realisations "
+                              f"x {fixed['hours']:g} h, {fixed['components']} components, band policy {b}"))
+        s.figures.append((d / "exceedance.png", f"P(max |roll| > level within {fixed['hours']:g} h), band policy {b}"))
+        numbers[b] = {f"{float(r['Hs_m']):g}/{float(r['U_m_s']):g}": float(r["p_exceed_10deg"]) for r in rows}
+    s.numbers = numbers
+    return s
+
+
+def _detection_section(cfg, out: Path) -> Section:
+    from .detect import evaluate_monitor
+
+    s = Section("detection", "Early warning of parametric roll (monitor evaluation)",
+                command="prctl detect-eval --out DIR")
+    d = out / "detection"
+    d.mkdir(parents=True, exist_ok=True)
+    r = evaluate_monitor(d, train_seed=int(cfg.get("train_seed", 1)), test_seed=int(cfg.get("test_seed", 2)))
+    t = r["summary"]["table"]
+    cols = ["records", "resonant", "detected_before_5deg", "median_lead_5deg_s", "min_lead_5deg_s",
+            "non_resonant", "non_resonant_silent", "false_alarms_per_hour", "marginal", "marginal_alarmed"]
+    s.tables.append(Table(cols, [[_fmt(row[c]) if isinstance(row[c], float) else row[c] for c in cols] for row in t],
+                          "combined detector (GLRT + 2:1 condition + sustained roll), noisy records (IMU noise)"))
+    c = r["calibration"]
+    s.text.append(f"Weibull null of the indicator: shape {c['weibull_shape']:.3f}, scale {c['weibull_scale']:.3f} "
+                  f"(fit to {c['n_indicator_values']} null windows); GLRT threshold {c['glrt_threshold']:.3f} for "
+                  f"P_F = {c['p_false_alarm']:g} per test with M = {c['glrt_samples']}.")
+    s.figures += [(d / "lead_times.png", "alarm vs the time roll reaches 5 and 10 deg"),
+                  (d / "roc.png", "ROC over the GLRT threshold"),
+                  (d / "example_experiment.png", "the monitor on a resonant experiment record")]
+    s.numbers = {"summary": t, "calibration": c}
+    return s
+
+
+def _nonlinear_section(cfg, out: Path) -> Section:
+    from prctl.analysis.bifurcation import BifurcationSpec, edge_table, write_bifurcation
+    from prctl.model import ShipModel
+
+    model = ShipModel()
+    A = [float(a) for a in cfg.get("A_w", [1.5, 2.5, 3.5])]
+    sweep = cfg.get("sweep", "U")
+    specs = [BifurcationSpec(sweep, A_w=a, fixed=cfg.get("fixed"), lam_min=cfg.get("lam_min"),
+                             lam_max=cfg.get("lam_max"), extrapolate=bool(cfg.get("extrapolate", False)))
+             for a in A]
+    opts = "".join(f" --{k.replace('_', '-')} {cfg[k]}" for k in ("fixed", "lam_min", "lam_max") if k in cfg)
+    s = Section("nonlinear", "Nonlinear dynamics: roll branches, bistability, edge experiments",
+                command=f"prctl bifurcation --sweep {sweep} --A-w {','.join(f'{a:g}' for a in A)}{opts}"
+                        f"{' --extrapolate' if cfg.get('extrapolate') else ''} --out DIR; prctl stability --out DIR")
+    d = out / "nonlinear"
+    d.mkdir(parents=True, exist_ok=True)
+    summ = write_bifurcation(model, specs, d)
+    rows = []
+    for f in summ["families"]:
+        rows.append([_fmt(f["A_w_m"]), ", ".join(f"{v:.4f}" for v in f["flips_tuning"]) or "-",
+                     ", ".join(f"{v:.4f}" for v in f["folds_tuning"]) or "-",
+                     ", ".join(f"{a:.4f}-{b:.4f}" for a, b in f["bistable_tuning"]) or "-",
+                     "yes" if f["extrapolated"] else "no"])
+    s.tables.append(Table(["A_w [m]", "flips (tuning)", "folds (tuning)", "bistable bands (tuning)", "extrapolated"],
+                          rows, "flip = |mu| = 1 of the upright ship; bistable = a stable roll orbit beside the stable "
+                                "upright ship"))
+    s.figures.append((d / "bifurcation.png", "roll amplitude of the period-2T orbits (solid stable, dashed "
+                                            "unstable), the Floquet tongue shaded, the experiments"))
+    edge = edge_table(model)
+    cols = ["exp", "tuning", "A_w_m", "phi0_deg", "growth_rate_1_s", "t_to_5deg_s", "model_max_roll_deg",
+            "tank_max_roll_deg", "model_agrees_with_tank"]
+    s.tables.append(Table(cols, [[_fmt(r[c]) if isinstance(r[c], float) else r[c] for c in cols] for r in edge
+                                 if not r["model_agrees_with_tank"] or r["t_to_5deg_s"] is None or
+                                 r["t_to_5deg_s"] > 600],
+                          "edge experiments: Floquet growth time from Table 7's roll to 5 deg vs the 1000 s runs"))
+    if cfg.get("tank_chart", True):
+        from prctl.analysis.charts import ChartSpec
+
+        from .tank_chart import write_tank_chart
+
+        ts = write_tank_chart(model, ChartSpec("omega", tuning_min=1.5, tuning_max=2.6, n_tuning=45, A_max=4.5,
+                                               n_amp=16, extrapolate=True), d)
+        m = ts["modes_rad_s"]
+        s.text.append(f"Passive U-tank (pump off): roll-tank modes {m['omega_minus']:.4f} and {m['omega_plus']:.4f} "
+                      f"rad/s about omega_0 = {m['omega_0']:.4f} rad/s; {ts['n_unstable_tank']} of {ts['n_points']} "
+                      f"chart points unstable with the tank, {ts['n_unstable_bare']} without "
+                      f"({ts['extrapolated_points']} points outside the tables, clamped). Command: prctl chart --tank "
+                      f"passive --sweep omega --tuning-min 1.5 --tuning-max 2.6 --A-max 4.5 --extrapolate --out DIR")
+        s.figures.append((d / "chart_tank.png", "Floquet chart with the passive U-tank"))
+    s.numbers = {"bifurcation": summ, "edge": edge}
+    return s
+
+
 def _mpc_section(cfg, out: Path) -> Section:
     from .closed_loops import compare_controllers, run_scenario
 
@@ -269,7 +407,8 @@ def _mpc_section(cfg, out: Path) -> Section:
     return s
 
 
-_BUILDERS = {"model": _model_section, "validation": _validation_section, "chart": _chart_section, "mpc": _mpc_section}
+_BUILDERS = {"seas": _seas_section, "detection": _detection_section, "nonlinear": _nonlinear_section,
+             "model": _model_section, "validation": _validation_section, "chart": _chart_section, "mpc": _mpc_section}
 
 
 # ----------------------------------------------------------------------------------------------- rendering

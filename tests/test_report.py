@@ -22,7 +22,7 @@ def report(tmp_path_factory):
 
 def test_reduced_report_builds_with_all_sections(report):
     out, res = report
-    assert set(res["sections"]) == {"model", "validation", "chart", "mpc"}
+    assert set(res["sections"]) == {"model", "validation", "chart", "seas", "nonlinear", "mpc"}
     assert all(v["error"] is None for v in res["sections"].values())
     html = (out / "report.html").read_text()
     assert "data:image/png;base64," in html and "<table>" in html  # self-contained
@@ -44,6 +44,12 @@ def test_report_numbers_are_the_library_numbers(report, model):
     for c in floquet_cases(model):
         assert cases[str(c["exp"])] == pytest.approx(c["max_abs_multiplier"], rel=1e-7)  # 8 digits in the CSV
     assert res["sections"]["model"]["numbers"]["omega_0"] == model.roll_natural_frequency()
+    from prctl.analysis.exceedance import ExceedanceSpec, exceedance
+
+    e = exceedance(model, ExceedanceSpec(Hs=9.0, Tp=13.5413, U=5.4806, hours=0.25, realisations=20, n_components=8))
+    assert res["sections"]["seas"]["numbers"]["extrapolate"]["9/5.4806"] == pytest.approx(float(e.p_exceed[1]))
+    fam = res["sections"]["nonlinear"]["numbers"]["bifurcation"]["families"][0]
+    assert fam["A_w_m"] == 2.5 and len(fam["flips_tuning"]) == 1
 
 
 def test_same_study_same_numbers(report, tmp_path):
