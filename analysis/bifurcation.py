@@ -24,7 +24,6 @@ from scipy import optimize
 
 from prctl.errors import ConditionError
 from prctl.model import Condition, ShipModel
-from prctl.waves import G
 
 from .orbits import Branch, ShootingMap, continue_orbit, newton_orbit
 from .ship_floquet import ship_floquet_batch
@@ -291,22 +290,20 @@ def _bistable(branches, floquet) -> list[tuple[float, float]]:
     return [(a, b) for a, b in merged]
 
 
-def encounter_tuning(omega, U, omega_0):
-    return (omega + omega**2 * U / G) / omega_0
-
-
 # ---------------------------------------------------------------------------------------------- outputs
+def _condition_columns(model: ShipModel, res: BifurcationResult, lam: float) -> dict:
+    """The condition of λ as output columns (units in the names) and whether it lies outside the tables."""
+    c = res.spec.condition(lam)
+    return {"tuning": float(c.omega_e / res.omega_0), "U_m_s": c.U, "omega_rad_s": c.omega, "A_w_m": c.A_w,
+            "extrapolated": not model.coefficients.range.contains(c.omega, c.U)}
+
+
 def branch_rows(model: ShipModel, res: BifurcationResult) -> list[dict]:
     """branches.csv rows: the upright branch on its grid, then each roll branch in continuation order."""
     rows = []
 
-    def cond_cols(lam):
-        c = res.spec.condition(lam)
-        return {"tuning": float(c.omega_e / res.omega_0), "U_m_s": c.U, "omega_rad_s": c.omega, "A_w_m": c.A_w,
-                "extrapolated": not model.coefficients.range.contains(c.omega, c.U)}
-
     def row(branch, lam, amp, stable, mu):
-        c = cond_cols(lam)
+        c = _condition_columns(model, res, lam)
         ex = c.pop("extrapolated")
         return {"branch": branch, **c, "roll_amplitude_deg": amp, "stable": bool(stable), "max_abs_multiplier": mu,
                 "extrapolated": ex}
@@ -323,20 +320,14 @@ def branch_rows(model: ShipModel, res: BifurcationResult) -> list[dict]:
 def special_rows(model: ShipModel, res: BifurcationResult) -> list[dict]:
     """points.csv rows: flips (|μ| = 1 of the upright orbit) and folds of the roll branches."""
     rows = []
-
-    def cols(lam):
-        c = res.spec.condition(lam)
-        return {"tuning": float(c.omega_e / res.omega_0), "U_m_s": c.U, "omega_rad_s": c.omega, "A_w_m": c.A_w,
-                "extrapolated": not model.coefficients.range.contains(c.omega, c.U)}
-
     for lam in res.flips:
-        # sub- or supercritical: does a roll branch leave the flip toward the upright-stable side?
-        rows.append({"kind": "flip", **cols(lam), "roll_amplitude_deg": 0.0, "branch": "upright"})
+        rows.append({"kind": "flip", **_condition_columns(model, res, lam), "roll_amplitude_deg": 0.0,
+                     "branch": "upright"})
     for k, br in enumerate(res.branches):
         for i in br.folds:
             q = br.points[i]
-            rows.append({"kind": "fold", **cols(q.lam), "roll_amplitude_deg": float(np.degrees(q.amplitude[1])),
-                         "branch": f"roll-{k + 1}"})
+            rows.append({"kind": "fold", **_condition_columns(model, res, q.lam),
+                         "roll_amplitude_deg": float(np.degrees(q.amplitude[1])), "branch": f"roll-{k + 1}"})
     return rows
 
 

@@ -18,12 +18,13 @@ Evaluation records (all with the ``imu`` sensor noise of :mod:`prctl.mpc.sensors
 * ``decay``: free roll decay from 3° in the non-resonant experiments' waves.
 
 Truth comes from the noise-free simulation: an experiment, wave-group or decay record is *resonant* if its
-roll exceeds 5°, *marginal* if its roll peaks between 2° and 5° (a parametric episode that stays small:
-listed, in neither rate), otherwise non-resonant; forced records are non-resonant; synchronous records are
-reported apart. Calibration (Weibull κ, λ_0) uses the null of the test (independent narrow-band roll and
-pitch, :func:`~prctl.analysis.detection.null_indicator_samples`, seed ``train_seed``); the monitor's window,
-M and P_F were chosen on the records of seed 1; the table uses seed 2 (independent noise, other phases and
-sea realisations).
+roll exceeds 5°, *marginal* if its roll grows to a peak between 2° and 5° (above 1.1 times its initial
+roll: a parametric episode that stays small; listed, in neither rate), otherwise non-resonant; forced
+records are non-resonant; synchronous records are reported apart. Calibration (Weibull κ, λ_0) uses the
+null of the test (independent narrow-band roll and pitch,
+:func:`~prctl.analysis.detection.null_indicator_samples`, seed ``train_seed``); the monitor's window, M and
+P_F were chosen on the records of seed 1; the table uses seed 2 (independent noise, other phases and sea
+realisations).
 """
 
 from __future__ import annotations
@@ -198,6 +199,7 @@ class Record:
     true_max_roll_deg: float
     t5_s: float | None
     t10_s: float | None
+    start_roll_deg: float = 0.0
 
     @property
     def truth(self) -> str:
@@ -208,7 +210,8 @@ class Record:
             return "non-resonant"
         if self.true_max_roll_deg > 5.0:
             return "resonant"
-        return "marginal" if self.true_max_roll_deg > 2.0 and self.kind != "decay" else "non-resonant"
+        grew = self.true_max_roll_deg > max(2.0, 1.1 * self.start_roll_deg)
+        return "marginal" if grew and self.kind != "decay" else "non-resonant"
 
     @property
     def resonant(self) -> bool:
@@ -231,7 +234,7 @@ def _measure(name, kind, t, X, seed) -> Record:
     pitch = X[:, 2] + rng.normal(0, imu_sigma("theta"), n)
     heave = X[:, 0] + rng.normal(0, imu_sigma("z"), n)
     return Record(name, kind, t, roll, pitch, heave, float(np.degrees(np.max(np.abs(X[:, 1])))),
-                  _first(t, X[:, 1], 5.0), _first(t, X[:, 1], 10.0))
+                  _first(t, X[:, 1], 5.0), _first(t, X[:, 1], 10.0), float(np.degrees(abs(X[0, 1]))))
 
 
 def _forced_function(model: ShipModel, h: float, n: int) -> ca.Function:
