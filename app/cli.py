@@ -66,7 +66,7 @@ def _float_list(text):
     try:
         vals = [float(t) for t in items]
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
+        raise argparse.ArgumentTypeError(f"invalid float value in {text!r} (comma-separated numbers)") from None
     if not vals or not all(np.isfinite(v) for v in vals):
         raise argparse.ArgumentTypeError(f"must be finite numbers, got {text!r}")
     return vals
