@@ -1,1 +1,2 @@
-"""prctl.analysis: validation metrics, Floquet analysis and stability charts."""
+"""prctl.analysis: validation, Floquet analysis and stability charts, exceedance in irregular seas, the
+early-warning monitor, continuation of the roll orbits and bifurcation diagrams."""

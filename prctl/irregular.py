@@ -77,10 +77,13 @@ def _weights(model: ShipModel, run: SeaRun, h: float, *, extrapolate: bool):
     sea = run.sea
     coef = model.coefficients
     omegas = np.concatenate([[sea.omega_peak], sea.omega])
-    ok = extrapolate or sea.band_policy == "extrapolate"
-    inside = np.array([coef.range.contains(w, run.U) for w in omegas])
-    if not inside.all() and not ok:
-        coef.check(float(omegas[~inside][0]), run.U, extrapolate=False)  # raises the standard message
+    r = coef.range
+    if not extrapolate and not (r.U_min - 1e-12 <= run.U <= r.U_max + 1e-12):
+        coef.check(float(np.clip(sea.omega_peak, r.omega_min, r.omega_max)), run.U)  # the standard message
+    if not (extrapolate or sea.band_policy == "extrapolate"):
+        inside = np.array([r.omega_min - 1e-12 <= w <= r.omega_max + 1e-12 for w in omegas])
+        if not inside.all():
+            coef.check(float(omegas[~inside][0]), float(np.clip(run.U, r.U_min, r.U_max)))
     C, flags = coef.evaluate_many(omegas, np.full(omegas.size, run.U), extrapolate=True)
     basis = model.signal_basis()
     B = np.stack([np.array(basis(C[:, 1 + i])) for i in range(sea.n_components)])  # (N, 9, 2)

@@ -239,3 +239,13 @@ def test_cli_exceedance_and_sweep_agree(run_cli, tmp_path):
     assert rows[0]["status"] == "ok"
     for k in ("p_exceed_5deg", "p_exceed_10deg", "upcrossings_per_hour_5deg", "max_roll_median_deg"):
         assert float(rows[0][k]) == pytest.approx(float(row[k]), rel=1e-12)
+
+
+def test_speed_outside_the_tables_needs_extrapolate_even_with_a_band_policy(model, table):
+    """The band policy is about wave frequencies; a speed outside the tables is its own error."""
+    from prctl.errors import OutOfTableError
+
+    s = seas.Jonswap(6.0, TP).realise(5, band="extrapolate", table=table)
+    with pytest.raises(OutOfTableError):
+        simulate_sea(model, SeaRun(s, 9.0), t_final=10)
+    assert simulate_sea(model, SeaRun(s, 9.0), t_final=10, extrapolate=True).extrapolated
