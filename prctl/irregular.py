@@ -72,26 +72,50 @@ class SeaRun:
             raise ConditionError(f"ship speed U must be non-negative, got {self.U} m/s")
 
 
-def _weights(model: ShipModel, run: SeaRun, h: float, *, extrapolate: bool):
-    """(c_rad, W, R, q0, extrapolated): radiation coefficients, signal weights, half-step rotation, phasors."""
-    sea = run.sea
-    coef = model.coefficients
-    omegas = np.concatenate([[sea.omega_peak], sea.omega])
+def _check_run(model: ShipModel, run: SeaRun, extrapolate: bool) -> None:
+    """The run's speed and (unless its band policy extrapolates) its frequencies inside the tables."""
+    sea, coef = run.sea, model.coefficients
     r = coef.range
     if not extrapolate and not (r.U_min - 1e-12 <= run.U <= r.U_max + 1e-12):
         coef.check(float(np.clip(sea.omega_peak, r.omega_min, r.omega_max)), run.U)  # the standard message
     if not (extrapolate or sea.band_policy == "extrapolate"):
-        inside = np.array([r.omega_min - 1e-12 <= w <= r.omega_max + 1e-12 for w in omegas])
+        omegas = np.concatenate([[sea.omega_peak], sea.omega])
+        inside = (omegas >= r.omega_min - 1e-12) & (omegas <= r.omega_max + 1e-12)
         if not inside.all():
             coef.check(float(omegas[~inside][0]), float(np.clip(run.U, r.U_min, r.U_max)))
-    C, flags = coef.evaluate_many(omegas, np.full(omegas.size, run.U), extrapolate=True)
+
+
+def _weights_many(model: ShipModel, runs: Sequence[SeaRun], h: float, *, extrapolate: bool):
+    """For runs with equally many components N: radiation coefficients C (nc, R), signal weights W (9·2N, R,
+    column-major 9 × 2N each), half-step rotations (2N, R), initial phasors (2N, R), extrapolated flags (R,).
+    One interpolation and one mapped basis call for all runs."""
+    for r in runs:
+        _check_run(model, r, extrapolate)
+    n = runs[0].sea.n_components
+    R = len(runs)
+    om = np.concatenate([np.r_[r.sea.omega_peak, r.sea.omega] for r in runs])
+    U = np.repeat([r.U for r in runs], n + 1)
+    C, flags = model.coefficients.evaluate_many(om, U, extrapolate=True)
+    C = C.reshape(C.shape[0], R, n + 1)
+    comp = C[:, :, 1:].reshape(C.shape[0], R * n)
     basis = model.signal_basis()
-    B = np.stack([np.array(basis(C[:, 1 + i])) for i in range(sea.n_components)])  # (N, 9, 2)
-    W = np.concatenate([(sea.amplitude[:, None] * B[:, :, 0]).T, (sea.amplitude[:, None] * B[:, :, 1]).T], axis=1)
-    we = sea.encounter_frequencies(run.U, run.chi)
-    R = np.concatenate([np.cos(we * h / 2), np.sin(we * h / 2)])
-    q0 = np.concatenate([np.cos(sea.phase), np.sin(sea.phase)])
-    return C[:, 0], W, R, q0, bool(np.any(flags))
+    B = np.array(basis.map(R * n)(comp) if R * n > 1 else basis(comp)).reshape(9, R * n, 2).reshape(9, R, n, 2)
+    A = np.stack([r.sea.amplitude for r in runs])  # (R, n)
+    W = np.concatenate([A[None, :, :] * B[..., 0], A[None, :, :] * B[..., 1]], axis=2)  # (9, R, 2n)
+    W = W.transpose(2, 0, 1).reshape(9 * 2 * n, R)  # column-major 9 × 2n per run
+    we = np.stack([r.sea.encounter_frequencies(r.U, r.chi) for r in runs], axis=1)  # (n, R)
+    rot = np.concatenate([np.cos(we * h / 2), np.sin(we * h / 2)])
+    ph = np.stack([r.sea.phase for r in runs], axis=1)
+    q0 = np.concatenate([np.cos(ph), np.sin(ph)])
+    ex = flags.reshape(R, n + 1).any(axis=1) | np.array([r.sea.extrapolated for r in runs])
+    return C[:, :, 0], W, rot, q0, ex
+
+
+def _weights(model: ShipModel, run: SeaRun, h: float, *, extrapolate: bool):
+    """(c_rad, W, R, q0, extrapolated) of one run: :func:`_weights_many` for a single run."""
+    c, W, rot, q0, ex = _weights_many(model, [run], h, extrapolate=extrapolate)
+    n = run.sea.n_components
+    return c[:, 0], W[:, 0].reshape(9, 2 * n, order="F"), rot[:, 0], q0[:, 0], bool(ex[0])
 
 
 class _SeaStep:
@@ -285,15 +309,13 @@ def sea_statistics(model: ShipModel, runs: Sequence[SeaRun], *, duration: float,
     n_chunk = min(n_total, max(1, int(round(chunk_s / h))))
     K = len(levels)
     lv = np.radians([*levels, capsize_deg])
-    Ps, S0s, flagged = [], [], False
-    for r in runs:
-        c, W, R, q0, f = _weights(model, r, h, extrapolate=extrapolate)
-        flagged |= f or r.sea.extrapolated
-        Ps.append(np.concatenate([c, W.ravel(order="F"), R, lv]))
-        S0s.append(np.concatenate([[r.z0, r.phi0, 0, 0, 0, 0], q0, [0.0, abs(r.phi0)], np.zeros(2 * K),
-                                   -np.ones(K), [-1.0]]))
-    P = np.stack(Ps, axis=1)
-    S = np.stack(S0s, axis=1)
+    c, W, rot, q0, ex = _weights_many(model, runs, h, extrapolate=extrapolate)
+    R = len(runs)
+    P = np.vstack([c, W, rot, np.repeat(lv[:, None], R, axis=1)])
+    x0 = np.zeros((6, R))
+    x0[0], x0[1] = [r.z0 for r in runs], [r.phi0 for r in runs]
+    S = np.vstack([x0, q0, np.zeros((1, R)), np.abs(x0[1:2]), np.zeros((2 * K, R)), -np.ones((K + 1, R))])
+    flagged = bool(ex.any())
     done = 0
     with np.errstate(all="ignore"):
         while done < n_total:

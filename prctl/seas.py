@@ -275,7 +275,14 @@ class Jonswap:
         return self._norm * self._unnormalised(omega)
 
     def _cumulative_grid(self):
-        """(ω, E(ω)) on a dense grid, E(ω) = ∫_0^ω S: the PM part closed-form where γ = 1."""
+        """(ω, E(ω)) on a dense grid, E(ω) = ∫_0^ω S: the PM part closed-form where γ = 1 (computed once)."""
+        cached = self.__dict__.get("_grid")
+        if cached is None:
+            cached = self._build_cumulative_grid()
+            object.__setattr__(self, "_grid", cached)
+        return cached
+
+    def _build_cumulative_grid(self):
         wp = self.omega_peak
         w = wp * np.geomspace(0.2, 20.0, 40001)
         if self.gamma == 1.0:
