@@ -199,11 +199,12 @@ def spectral_test(roll: np.ndarray, ref: np.ndarray, fs: float, band) -> tuple[f
     nper = max(16, len(roll) // 2)
     kw = {"fs": fs, "nperseg": nper, "noverlap": nper // 2, "nfft": 4 * nper}  # zero-padded: finer peak location
     x = roll**2
+    sig = np.vstack([x - x.mean(), ref - ref.mean(), roll - roll.mean()])
+    f, P = signal.welch(sig, axis=-1, **kw)  # one batched estimate of the three auto-spectra
+    _, Pxy = signal.csd(sig[0], sig[1], **kw)
+    Pp, Pr = P[1], P[2]
     with np.errstate(invalid="ignore", divide="ignore"):  # a flat channel has no coherence: NaN -> 0
-        f, Cxy = signal.coherence(x - x.mean(), ref - ref.mean(), **kw)
-    Cxy = np.nan_to_num(Cxy)
-    _, Pp = signal.welch(ref - ref.mean(), **kw)
-    _, Pr = signal.welch(roll - roll.mean(), **kw)
+        Cxy = np.nan_to_num(np.abs(Pxy) ** 2 / (P[0] * P[1]))
     w = 2 * np.pi * f
     inb = (w >= band[0]) & (w <= band[1])
     low = (w >= band[0] / 2.5) & (w <= band[1] / 1.5)
