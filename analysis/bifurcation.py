@@ -136,6 +136,11 @@ class BifurcationResult:
         c = [self.spec.condition(v) for v in lam]
         return np.array([k.omega_e for k in c]) / self.omega_0
 
+    def axis(self, lam) -> np.ndarray:
+        """The diagram's abscissa of λ: the tuning ω_e/ω_0 (sweeps U, omega) or A_w itself (sweep A_w, where the
+        tuning is constant)."""
+        return np.atleast_1d(np.asarray(lam, float)) if self.spec.sweep == "A_w" else self.tuning(lam)
+
     def extrapolated(self, model: ShipModel, lam: float) -> bool:
         c = self.spec.condition(lam)
         return not model.coefficients.range.contains(c.omega, c.U)
@@ -434,7 +439,8 @@ def write_bifurcation(model: ShipModel, specs: list[BifurcationSpec], out, *, pr
     write_rows(out / "bistable.csv", brow, ["A_w_m", "sweep", "lam_lo", "lam_hi", "tuning_lo", "tuning_hi",
                                              "extrapolated"])
     plot_bifurcation(model, results, out / "bifurcation.png")
-    summary = {"families": [{"sweep": r.spec.sweep, "A_w_m": r.spec.A_w, "fixed": r.spec.fixed,
+    summary = {"families": [{"sweep": r.spec.sweep, "A_w_m": None if r.spec.sweep == "A_w" else r.spec.A_w,
+                             "fixed": r.spec.fixed, "fixed_U": r.spec.fixed2, "flips_lam": list(r.flips),
                              "lam_range": [r.spec.lam_min, r.spec.lam_max],
                              "flips_tuning": r.tuning(list(r.flips)).tolist() if r.flips else [],
                              "folds_tuning": [float(r.tuning([b.points[i].lam])[0]) for b in r.branches
@@ -459,19 +465,19 @@ def plot_bifurcation(model: ShipModel, results: list[BifurcationResult], path) -
     exps = model.data.experiments
     w0 = model.roll_natural_frequency()
     for ax, r in zip(axes[:, 0], results, strict=True):
-        tu = r.tuning(r.upright_lam)
+        tu = r.axis(r.upright_lam)
         unst = r.upright_mu > 1
         edges = [r.upright_lam[0], *r.flips, r.upright_lam[-1]]
         first = True
         for a, b in zip(edges[:-1], edges[1:], strict=True):
             if np.interp(0.5 * (a + b), r.upright_lam, r.upright_mu) > 1:
-                ta, tb = r.tuning([a, b])
+                ta, tb = r.axis([a, b])
                 ax.axvspan(ta, tb, color="0.88", label="upright unstable (Floquet tongue)" if first else None)
                 first = False
         ax.plot(tu, np.where(unst, np.nan, 0.0), "k-", lw=2)
         ax.plot(tu, np.where(unst, 0.0, np.nan), "k--", lw=1)
         for k, br in enumerate(r.branches):
-            t = r.tuning([q.lam for q in br.points])
+            t = r.axis([q.lam for q in br.points])
             a = np.degrees([q.amplitude[1] for q in br.points])
             st = np.array([q.stable for q in br.points])
             ax.plot(t, np.where(st, a, np.nan), "C0-", lw=2, label="roll orbit, stable" if k == 0 else None)
@@ -479,7 +485,7 @@ def plot_bifurcation(model: ShipModel, results: list[BifurcationResult], path) -
             for i in br.folds:
                 ax.plot(t[i], a[i], "C3o", ms=6, label="fold" if k == 0 and i == br.folds[0] else None)
         for j, lam in enumerate(r.flips):
-            ax.plot(r.tuning([lam]), [0], "C2D", ms=6, label="flip (|mu| = 1)" if j == 0 else None)
+            ax.plot(r.axis([lam]), [0], "C2D", ms=6, label="flip (|mu| = 1)" if j == 0 else None)
         # experiments on this family's line
         sel = []
         for e in exps:
@@ -489,8 +495,10 @@ def plot_bifurcation(model: ShipModel, results: list[BifurcationResult], path) -
                 on = on and abs(c.omega - r.spec.fixed) < 1e-9
             elif r.spec.sweep == "omega":
                 on = on and abs(c.U - r.spec.fixed) < 1e-9
+            if r.spec.sweep == "A_w":
+                on = abs(c.omega - r.spec.fixed) < 1e-9 and abs(c.U - r.spec.fixed2) < 1e-9
             if on:
-                sel.append((c.omega_e / w0, e.max_roll_exp_deg, e.exp))
+                sel.append((c.A_w if r.spec.sweep == "A_w" else c.omega_e / w0, e.max_roll_exp_deg, e.exp))
         if sel:
             from prctl.simulate import simulate_batch
 
@@ -500,13 +508,18 @@ def plot_bifurcation(model: ShipModel, results: list[BifurcationResult], path) -
                     label="model, 1000 s ballistic run")
         ax.set_ylabel("roll amplitude [deg]")
         A = r.spec.condition(r.spec.lam_min).A_w
-        fixed = f"omega = {r.spec.fixed:g} rad/s" if r.spec.sweep == "U" else f"U = {r.spec.fixed:g} m/s"
+        fixed = (f"omega = {r.spec.fixed:g} rad/s" if r.spec.sweep == "U" else f"U = {r.spec.fixed:g} m/s"
+                 if r.spec.sweep == "omega" else f"omega = {r.spec.fixed:g} rad/s, U = {r.spec.fixed2:g} m/s, "
+                 f"tuning {float(r.tuning([r.spec.lam_min])[0]):.4f}")
+        if r.spec.sweep == "A_w":
+            A = "swept"
         ext = " (coefficients clamped outside the tables' range: extrapolated)" if any(
             r.extrapolated(model, v) for v in r.upright_lam) else ""
-        ax.set_title(f"A_w = {A:g} m, sweep {r.spec.sweep}, {fixed}{ext}", fontsize=9)
+        a_txt = A if isinstance(A, str) else f"{A:g} m"
+        ax.set_title(f"A_w = {a_txt}, sweep {r.spec.sweep}, {fixed}{ext}", fontsize=9)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="upper left")
-    axes[-1, 0].set_xlabel("tuning omega_e / omega_0")
+    axes[-1, 0].set_xlabel("A_w [m]" if results[-1].spec.sweep == "A_w" else "tuning omega_e / omega_0")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

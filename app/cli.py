@@ -358,6 +358,11 @@ def _cmd_bifurcation(args) -> int:
     out = _out_dir(args.out)
     s = write_bifurcation(model, specs, out, progress=_progress(args, "bifurcation"))
     for f in s["families"]:
+        if f["sweep"] == "A_w":
+            print(f"sweep A_w at omega = {f['fixed']:g} rad/s, U = {f['fixed_U']:g} m/s: flips at A_w = "
+                  f"{', '.join(f'{v:.4f}' for v in f['flips_lam']) or '-'} m"
+                  f"{' (extrapolated)' if f['extrapolated'] else ''}")
+            continue
         print(f"A_w = {f['A_w_m']:g} m: flips at tuning {', '.join(f'{v:.4f}' for v in f['flips_tuning']) or '-'}; "
               f"folds {', '.join(f'{v:.4f}' for v in f['folds_tuning']) or '-'}; bistable "
               f"{', '.join(f'{a:.4f}-{b:.4f}' for a, b in f['bistable_tuning']) or '-'}"

@@ -109,8 +109,11 @@ def run_exceedance(points: list[dict], out: Path, *, extrapolate: bool = False, 
                      progress=progress)
     ok = [r for r in rows if r.get("status") == "ok"]
     if ok:
-        to_dataset(ok).to_netcdf(out / "exceedance.nc", engine="h5netcdf")
+        ds = to_dataset(ok)
+        ds.to_netcdf(out / "exceedance.nc", engine="h5netcdf")
         plot_exceedance(ok, out / "exceedance.png")
+        if ds.sizes["Hs_m"] > 1 and ds.sizes["U_m_s"] > 1:
+            plot_exceedance_map(ds, out / "exceedance_map.png")
     return rows
 
 
@@ -182,6 +185,31 @@ def plot_exceedance(rows: list[dict], path: Path, levels=DEFAULT_LEVELS_DEG) -> 
     for ax in list(axes.flat)[len(keys):]:
         ax.set_visible(False)
     axes.flat[0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_exceedance_map(ds, path: Path, levels=(10.0, 20.0)) -> None:
+    """Maps of P(max |roll| > level) over (U, Hs), one panel per level (first Tp of the study)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(levels), figsize=(5.2 * len(levels), 4), squeeze=False)
+    tp = float(ds.Tp_s.values[0])
+    for ax, a in zip(axes[0], levels, strict=True):
+        P = ds.p_exceed.sel(Tp_s=tp, level_deg=a).values  # (Hs, U)
+        im = ax.pcolormesh(ds.U_m_s.values, ds.Hs_m.values, P, shading="nearest", vmin=0, vmax=1, cmap="magma_r")
+        cs = ax.contour(ds.U_m_s.values, ds.Hs_m.values, P, levels=[0.1, 0.5, 0.9], colors="c", linewidths=1)
+        ax.clabel(cs, fmt="%.1f", fontsize=7)
+        ax.set_xlabel("U [m/s]")
+        ax.set_ylabel("Hs [m]")
+        ax.set_title(f"P(max |roll| > {a:g} deg within the exposure), Tp = {tp:.2f} s", fontsize=9)
+        fig.colorbar(im, ax=ax)
+    bf = float(np.nanmean(ds.band_energy_fraction.values))
+    fig.suptitle(f"band energy fraction {100 * bf:.1f} %, band policy {ds.attrs.get('band_policy', '')}", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

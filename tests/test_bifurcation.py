@@ -167,3 +167,16 @@ def test_cli_bifurcation_bad_input(run_cli, tmp_path, argv, needle):
     rc, err = run_cli([*argv, "--out", str(out)])
     assert rc == 2 and err.startswith("prctl: error:") and needle in err, err
     assert not out.exists()
+
+
+def test_amplitude_sweep_flip_is_the_chart_onset(model, run_cli, tmp_path):
+    """Sweep A_w at 1172's ω and U: the flip is the onset amplitude where max|μ| = 1 (Floquet, to 1e-8 m)."""
+    out = tmp_path / "a"
+    rc, err = run_cli(["bifurcation", "--sweep", "A_w", "--fixed", "0.464", "--fixed-U", "5.4806", "--quiet",
+                       "--out", str(out)])
+    assert rc == 0, err
+    s = json.loads((out / "summary.json").read_text())["families"][0]
+    assert s["sweep"] == "A_w" and len(s["flips_lam"]) == 1
+    A = s["flips_lam"][0]
+    mu = [ship_floquet_batch(model, [Condition(0.464, 5.4806, a)])[0].max_abs_multiplier for a in (A - 1e-6, A + 1e-6)]
+    assert mu[0] < 1 < mu[1]
