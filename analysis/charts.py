@@ -89,8 +89,11 @@ class ChartSpec:
         tmax = hi / w0 if self.tuning_max is None else self.tuning_max
         if not (np.isfinite(tmin) and np.isfinite(tmax)) or tmin <= 0 or tmax <= tmin:
             raise ConditionError(f"tuning range must satisfy 0 < tuning_min < tuning_max, got {tmin}, {tmax}")
-        return ChartSpec(self.sweep, float(fixed), float(tmin), float(tmax), int(self.n_tuning), float(self.A_min),
-                         float(self.A_max), int(self.n_amp), bool(self.extrapolate))
+        out = ChartSpec(self.sweep, float(fixed), float(tmin), float(tmax), int(self.n_tuning), float(self.A_min),
+                        float(self.A_max), int(self.n_amp), bool(self.extrapolate))
+        for t in (tmin, tmax):  # the ends of the line map to valid head-sea conditions (monotone in the tuning)
+            tuning_to_condition(model, out, t, self.A_min)
+        return out
 
     @property
     def tunings(self) -> np.ndarray:

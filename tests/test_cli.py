@@ -158,3 +158,10 @@ def test_validate_short(capsys, tmp_path):
     for col in ("exp", "U_m_s", "omega_rad_s", "A_w_m", "omega_e_rad_s", "tuning", "max_roll_deg", "max_roll_exp_deg",
                 "error_pct", "max_heave_m", "max_pitch_deg", "resonance"):
         assert col in rows[0]
+
+
+@pytest.mark.parametrize("extra", [[], ["--tank", "passive"]])
+def test_chart_line_into_following_seas_is_bad_input_before_work(capsys, tmp_path, extra):
+    """A tuning range that needs a negative speed on the U line is refused before the output folder exists."""
+    rc, _, err = run(capsys, "chart", "--tuning-min", "1.5", *extra, "--out", str(tmp_path / "o"))
+    assert rc == 2 and "negative speed" in err and not (tmp_path / "o").exists()
