@@ -23,5 +23,16 @@ class OutOfTableError(ConditionError):
     """A frequency or speed lies outside the tabulated range and extrapolation was not requested."""
 
 
+def finite_number(name: str, v) -> float:
+    """``float(v)``, or a :class:`ConditionError` naming ``name`` when ``v`` is not a finite number."""
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        raise ConditionError(f"{name} must be a number, got {v!r}") from None
+    if f != f or f in (float("inf"), float("-inf")):
+        raise ConditionError(f"{name} must be finite, got {v!r}")
+    return f
+
+
 class UnknownExperimentError(PrctlError):
     """An experiment id is not one of the 22 of Table 6."""

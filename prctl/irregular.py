@@ -26,12 +26,12 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .errors import ConditionError
+from .errors import ConditionError, finite_number
 from .integrators import jit_function
 from .model import Condition, ShipModel
 from .seas import Sea
-from .simulate import SimulationResult, _truncate
-from .waves import HEAD_SEAS
+from .simulate import SimulationResult, _n_steps, _truncate
+from .waves import HEAD_SEAS, encounter_frequency
 
 __all__ = ["SeaRun", "simulate_sea", "sea_statistics", "SeaStatistics", "DEFAULT_LEVELS_DEG"]
 
@@ -64,10 +64,7 @@ class SeaRun:
 
     def __post_init__(self):
         for n in ("U", "chi", "phi0", "z0"):
-            v = float(getattr(self, n))
-            if not np.isfinite(v):
-                raise ConditionError(f"{n} must be finite")
-            object.__setattr__(self, n, v)
+            object.__setattr__(self, n, finite_number(n, getattr(self, n)))
         if self.U < 0:
             raise ConditionError(f"ship speed U must be non-negative, got {self.U} m/s")
 
@@ -198,8 +195,6 @@ def simulate_sea(model: ShipModel, run: SeaRun, *, t_final: float = 1000.0, h: f
     encounter phase of the peak frequency, ω_e,p t. ``result.condition`` is a summary :class:`Condition`
     (ω = ω_p, A_w = Hs/2 of the represented sea) with ``extras["sea"]`` the sea's description.
     """
-    from .simulate import _n_steps
-
     n_steps = _n_steps(t_final, h)
     if not capsize_deg > 0:
         raise ConditionError(f"capsize_deg must be positive, got {capsize_deg}")
@@ -210,7 +205,6 @@ def simulate_sea(model: ShipModel, run: SeaRun, *, t_final: float = 1000.0, h: f
     with np.errstate(all="ignore"):
         traj = np.array(F(x0, P))[:6]
     time = np.arange(n_steps + 1) * h
-    from .waves import encounter_frequency
     wep = float(encounter_frequency(run.sea.omega_peak, run.U, run.chi))
     X = np.concatenate([np.concatenate([x0[:6, None], traj], axis=1), (wep * time)[None, :]], axis=0).T
     t, X, st, msg, te = _truncate(time, X, np.radians(capsize_deg))
@@ -294,8 +288,6 @@ def sea_statistics(model: ShipModel, runs: Sequence[SeaRun], *, duration: float,
     threads : int
         Threads over the realisations of a batch (2 = this machine's cores; 1 under a multi-process executor).
     """
-    from .simulate import _n_steps
-
     runs = list(runs)
     if not runs:
         raise ConditionError("no realisations to run")

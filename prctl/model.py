@@ -18,7 +18,7 @@ import casadi as ca
 import numpy as np
 
 from .cache import FunctionCache
-from .errors import ConditionError
+from .errors import ConditionError, finite_number
 from .interp import COEFFICIENT_NAMES, CoefficientModel
 from .tables import Experiment, ShipData, load_ship_data
 from .waves import HEAD_SEAS, encounter_frequency
@@ -34,16 +34,6 @@ PARAMETER_LABELS = (*COEFFICIENT_NAMES, "A_w", "omega_e")
 #: The wave-linear terms as time signals: coefficients of z, θ, φ² and the excitation in heave; of φ in roll;
 #: of z, θ, φ² and the excitation in pitch (:meth:`ShipModel.wave_signals_expr`).
 WAVE_SIGNALS = ("Z_z", "Z_th", "Z_phph", "Z_ext", "K_ph", "M_z", "M_th", "M_phph", "M_ext")
-
-
-def _finite(name: str, v) -> float:
-    try:
-        f = float(v)
-    except (TypeError, ValueError):
-        raise ConditionError(f"{name} must be a number, got {v!r}") from None
-    if not np.isfinite(f):
-        raise ConditionError(f"{name} must be finite, got {v!r}")
-    return f
 
 
 @dataclass(frozen=True)
@@ -77,7 +67,7 @@ class Condition:
 
     def __post_init__(self):
         for n in ("omega", "U", "A_w", "chi", "z0", "phi0"):
-            object.__setattr__(self, n, _finite(n, getattr(self, n)))
+            object.__setattr__(self, n, finite_number(n, getattr(self, n)))
         if self.omega <= 0:
             raise ConditionError(f"wave frequency omega must be positive, got {self.omega} rad/s")
         if self.U < 0:

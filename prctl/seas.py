@@ -45,7 +45,7 @@ from typing import Literal
 import numpy as np
 from scipy import integrate
 
-from .errors import ConditionError
+from .errors import ConditionError, finite_number
 from .interp import TableRange
 from .waves import HEAD_SEAS, G, encounter_frequency
 
@@ -231,14 +231,7 @@ class Jonswap:
 
     def __post_init__(self):
         for n in ("Hs", "Tp", "gamma"):
-            v = getattr(self, n)
-            try:
-                v = float(v)
-            except (TypeError, ValueError):
-                raise ConditionError(f"{n} must be a number, got {v!r}") from None
-            if not np.isfinite(v):
-                raise ConditionError(f"{n} must be finite, got {v!r}")
-            object.__setattr__(self, n, v)
+            object.__setattr__(self, n, finite_number(n, getattr(self, n)))
         if self.Hs <= 0 or self.Tp <= 0:
             raise ConditionError(f"Hs and Tp must be positive, got Hs={self.Hs} m, Tp={self.Tp} s")
         if not 1.0 <= self.gamma <= 7.0:
