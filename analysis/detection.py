@@ -55,7 +55,7 @@ from scipy import signal, stats
 
 from prctl.errors import PrctlError
 
-__all__ = ["MonitorConfig", "Monitor", "Alarm", "detect_record", "weibull_glrt", "glrt_threshold",
+__all__ = ["MonitorConfig", "Monitor", "Alarm", "AlarmLatch", "detect_record", "weibull_glrt", "glrt_threshold",
            "phase_correlation", "spectral_test", "calibrate", "null_indicator_samples", "DETECTORS",
            "DetectionResult"]
 
@@ -274,6 +274,28 @@ class Alarm:
     threshold: float
 
 
+class AlarmLatch:
+    """The re-arm rule of an alarm: ``latch(t, on)`` is True when ``on`` raises a new alarm, i.e. the detector
+    was not already alarmed; an alarmed detector re-arms after its condition has been clear ``rearm_s``."""
+
+    def __init__(self, rearm_s: float):
+        self.rearm_s = rearm_s
+        self.active = False
+        self.clear_since: float | None = None
+
+    def __call__(self, t: float, on: bool) -> bool:
+        if on:
+            self.clear_since = None
+            raised = not self.active
+            self.active = True
+            return raised
+        if self.active:
+            self.clear_since = t if self.clear_since is None else self.clear_since
+            if t - self.clear_since >= self.rearm_s:
+                self.active = False
+        return False
+
+
 class _Biquads:
     """A cascade of second-order sections, transposed direct form II, one scalar sample at a time."""
 
@@ -350,8 +372,7 @@ class Monitor:
         self._max_lag = int(round(c.lag_max_s * c.fs_hz))
         self._h = c.threshold
         self._ratio_ok, self._coh = False, 0.0
-        self._active = {d: False for d in DETECTORS}
-        self._clear_since = {d: None for d in DETECTORS}
+        self._latch = {d: AlarmLatch(c.rearm_s) for d in DETECTORS}
         self._t_last: float | None = None
         self.alarms: list[Alarm] = []
         self.first_alarm: dict[str, float | None] = {d: None for d in DETECTORS}
@@ -360,18 +381,10 @@ class Monitor:
         self.last: tuple | None = None
 
     def _raise(self, det: str, t: float, stat: float, thr: float, on: bool):
-        if on:
-            self._clear_since[det] = None
-            if not self._active[det]:
-                self.alarms.append(Alarm(t, det, stat, thr))
-                if self.first_alarm[det] is None:
-                    self.first_alarm[det] = t
-                self._active[det] = True
-        elif self._active[det]:
-            if self._clear_since[det] is None:
-                self._clear_since[det] = t
-            if t - self._clear_since[det] >= self.cfg.rearm_s:
-                self._active[det] = False
+        if self._latch[det](t, on):
+            self.alarms.append(Alarm(t, det, stat, thr))
+            if self.first_alarm[det] is None:
+                self.first_alarm[det] = t
 
     def update(self, t: float, roll: float, pitch: float, heave: float = 0.0) -> list[Alarm]:
         """Add one sample (time [s], roll [rad], pitch [rad], heave [m]); returns the alarms it raised."""

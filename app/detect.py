@@ -40,6 +40,7 @@ import numpy as np
 
 from prctl.analysis.detection import (
     DETECTORS,
+    AlarmLatch,
     MonitorConfig,
     calibrate,
     detect_record,
@@ -302,18 +303,8 @@ def _records(model: ShipModel, seed: int, *, h: float = 0.5) -> list[Record]:
 def _alarm_onsets(res, h: float) -> np.ndarray:
     """Combined-alarm times for threshold h, recomputed from the trace with the monitor's re-arm rule (ROC)."""
     on = (res.glrt >= h) & res.ratio_ok & res.sustained
-    out, active, clear = [], False, None
-    for t, o in zip(res.trace_time_s, on, strict=True):
-        if o:
-            clear = None
-            if not active:
-                out.append(t)
-                active = True
-        elif active:
-            clear = t if clear is None else clear
-            if t - clear >= res.config.rearm_s:
-                active = False
-    return np.array(out)
+    latch = AlarmLatch(res.config.rearm_s)
+    return np.array([t for t, o in zip(res.trace_time_s, on, strict=True) if latch(t, bool(o))])
 
 
 def evaluate_monitor(out: Path, *, config: MonitorConfig | None = None, train_seed: int = 1, test_seed: int = 2,
