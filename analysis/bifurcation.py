@@ -23,6 +23,7 @@ import numpy as np
 from scipy import optimize
 
 from prctl.errors import ConditionError
+from prctl.formats import write_csv
 from prctl.model import Condition, ShipModel
 
 from .orbits import Branch, ShootingMap, continue_orbit, newton_orbit
@@ -394,23 +395,8 @@ def basin(model: ShipModel, condition: Condition, *, phi0_deg=None, phidot0_deg_
 
 # ---------------------------------------------------------------------------------------------- files
 def write_rows(path, rows, columns=None):
-    """CSV with a header only (``columns`` for a possibly empty table)."""
-    import csv
-
-    def cell(v):
-        if v is None:
-            return ""
-        if isinstance(v, bool | np.bool_):
-            return "true" if v else "false"
-        if isinstance(v, float | np.floating):
-            return f"{float(v):.8g}"
-        return v
-
-    with open(path, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(columns or rows[0]))
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: cell(v) for k, v in r.items()})
+    """CSV with a header only (``columns`` for a possibly empty table): :func:`prctl.formats.write_csv`."""
+    return write_csv(path, rows, columns)
 
 
 def write_bifurcation(model: ShipModel, specs: list[BifurcationSpec], out, *, progress=None) -> dict:

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from prctl.formats import csv_cell
 from prctl.model import Condition, ShipModel
 from prctl.simulate import simulate_batch
 
@@ -48,11 +49,7 @@ _HEADER = {"A_w": "A_w_m", "floquet_exponent": "floquet_exponent_1_s", "exponent
 
 
 def _fmt(v):
-    if isinstance(v, bool | np.bool_):
-        return "true" if v else "false"
-    if isinstance(v, float):
-        return f"{v:.8g}"
-    return str(v)
+    return csv_cell(v, ".8g")
 
 
 def write_floquet_cases(rows: list[dict], out: str | Path) -> Path:

@@ -48,6 +48,7 @@ from prctl.analysis.detection import (
     null_indicator_samples,
 )
 from prctl.errors import PrctlError
+from prctl.formats import write_csv
 from prctl.integrators import rk4_step
 from prctl.model import ShipModel
 from prctl.mpc.sensors import imu_sigma
@@ -352,13 +353,7 @@ def evaluate_monitor(out: Path, *, config: MonitorConfig | None = None, train_se
 
 
 def _write_csv(path: Path, rows: list[dict]):
-    from .sweep import csv_cell
-
-    with path.open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: csv_cell(v, ".6g") for k, v in r.items()})
+    write_csv(path, rows, float_fmt=".6g")
 
 
 def _summarise(results, cfg) -> dict:

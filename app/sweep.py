@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from prctl.errors import PrctlError
+from prctl.formats import csv_cell
 from prctl.model import Condition, ShipModel
 from prctl.simulate import simulate
 from prctl.tables import read_toml
@@ -213,17 +214,6 @@ def _columns(evaluation):
 
         return ["point", *result_columns(), "status", "error", "seconds"]
     return ["point", *_PARAMS.values(), *_RESULT_COLS[evaluation], "extrapolated", "status", "error", "seconds"]
-
-
-def csv_cell(v, float_fmt: str | None = None):
-    """One CSV cell in the project's convention: "" for None, true/false, floats as given or ``float_fmt``."""
-    if v is None:
-        return ""
-    if isinstance(v, bool | np.bool_):
-        return "true" if v else "false"
-    if float_fmt is not None and isinstance(v, float):
-        return format(v, float_fmt)
-    return v
 
 
 def _done(path: Path) -> dict[int, dict]:
