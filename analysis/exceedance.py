@@ -107,10 +107,7 @@ class ExceedanceSpec:
                 raise ConditionError(f"{n} must be a positive integer, got {v!r}")
         if not 0 < self.confidence < 1:
             raise ConditionError(f"confidence must be in (0, 1), got {self.confidence}")
-        r = model.coefficients.range
-        if not (r.U_min - 1e-12 <= self.U <= r.U_max + 1e-12) and not extrapolate:
-            raise ConditionError(f"U={self.U:g} m/s is outside the tabulated speeds [{r.U_min}, {r.U_max}] m/s; "
-                                 f"--extrapolate to clamp (flagged)")
+        model.coefficients.check_speed(self.U, extrapolate=extrapolate)
         if self.U < 0:
             raise ConditionError(f"U must be non-negative, got {self.U}")
         return Jonswap(self.Hs, self.Tp, self.gamma)
@@ -193,5 +190,4 @@ def exceedance(model: ShipModel, spec: ExceedanceSpec, *, extrapolate: bool = Fa
                             np.asarray(rhi), float(np.median(mx)), float(np.percentile(mx, 90)),
                             float(np.mean(~np.isnan(cap))), seas[0].band_energy_fraction,
                             seas[0].represented_energy_fraction,
-                            bool(any(s.extrapolated for s in stats_parts) or not model.coefficients.range.contains(
-                                seas[0].omega_peak, spec.U)), first)
+                            bool(any(s.extrapolated for s in stats_parts)), first)

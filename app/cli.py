@@ -139,6 +139,14 @@ def _cmd_validate(args) -> int:
 DEFAULT_PHI0_DEG = 0.5
 
 
+def _check_heading(chi_deg: float, extrapolate: bool) -> None:
+    """Headings more than 30° off head seas are outside the head-sea model unless ``--extrapolate``."""
+    off = heading_offset(np.radians(chi_deg))
+    if off > HEAD_SEA_RANGE + 1e-12 and not extrapolate:
+        raise PrctlError(f"--chi-deg {chi_deg:g} is {np.degrees(off):.1f} deg off head seas; the model is for "
+                         f"head seas (within {np.degrees(HEAD_SEA_RANGE):.0f} deg of 180); --extrapolate to run anyway")
+
+
 def _condition(args, model):
     """The run's Condition from --exp or --omega/--U/--A-w, checked against the model's validity."""
     if args.exp is not None:
@@ -157,10 +165,7 @@ def _condition(args, model):
         phi0_deg = DEFAULT_PHI0_DEG if args.phi0_deg is None else args.phi0_deg
         cond = Condition(args.omega[0], args.U, args.A_w[0], np.radians(args.chi_deg), args.z0 or 0.0,
                          np.radians(phi0_deg), label="custom")
-    off = heading_offset(cond.chi)
-    if off > HEAD_SEA_RANGE + 1e-12 and not args.extrapolate:
-        raise PrctlError(f"--chi-deg {args.chi_deg:g} is {np.degrees(off):.1f} deg off head seas; the model is for "
-                         f"head seas (within {np.degrees(HEAD_SEA_RANGE):.0f} deg of 180); --extrapolate to run anyway")
+    _check_heading(args.chi_deg, args.extrapolate)
     st = float(steepness(cond.A_w, cond.omega))
     if st > BREAKING_STEEPNESS:
         raise PrctlError(f"--A-w {cond.A_w:g} m at omega {cond.omega:g} rad/s is a wave of steepness H/lambda = "
@@ -181,14 +186,9 @@ def _sea_run(args, model):
         raise PrctlError(f"--sea {args.sea} describes the sea itself; --exp is for the tank experiments' regular waves")
     if args.U is None:
         raise PrctlError(f"--sea {args.sea} needs --U (ship speed [m/s])")
-    off = heading_offset(np.radians(args.chi_deg))
-    if off > HEAD_SEA_RANGE + 1e-12 and not args.extrapolate:
-        raise PrctlError(f"--chi-deg {args.chi_deg:g} is {np.degrees(off):.1f} deg off head seas; the model is for "
-                         f"head seas (within {np.degrees(HEAD_SEA_RANGE):.0f} deg of 180); --extrapolate to run anyway")
+    _check_heading(args.chi_deg, args.extrapolate)
     r = model.coefficients.range
-    if not (r.U_min - 1e-12 <= args.U <= r.U_max + 1e-12) and not args.extrapolate:
-        raise PrctlError(f"--U {args.U:g} m/s is outside the tabulated speeds [{r.U_min}, {r.U_max}] m/s; "
-                         f"--extrapolate to clamp (flagged)")
+    model.coefficients.check_speed(args.U, extrapolate=args.extrapolate)
     if args.U < 0:
         raise PrctlError(f"--U must be non-negative, got {args.U}")
     band = args.band or ("extrapolate" if args.extrapolate else None)
@@ -217,7 +217,8 @@ def _sea_run(args, model):
             spec = seas.PiersonMoskowitz(args.Hs, args.Tp)
         else:
             spec = seas.Jonswap(args.Hs, args.Tp, 3.3 if args.gamma is None else args.gamma)
-        sea = spec.realise(args.components, seed=args.seed, band=band, table=r)
+        sea = spec.realise(40 if args.components is None else args.components,
+                           seed=0 if args.seed is None else args.seed, band=band, table=r)
     phi0 = np.radians(DEFAULT_PHI0_DEG if args.phi0_deg is None else args.phi0_deg)
     return SeaRun(sea, args.U, np.radians(args.chi_deg), phi0, args.z0 or 0.0)
 
@@ -229,8 +230,7 @@ def _cmd_simulate(args) -> int:
     _whole_steps("--t-final", args.t_final, args.h)
     model = ShipModel()
     if args.sea == "regular":
-        given = [f"--{n.replace('_', '-')}" for n in _SEA_ONLY if getattr(args, n) not in (None, False)
-                 and not (n == "components" and args.components == 40) and not (n == "seed" and args.seed == 0)]
+        given = [f"--{n.replace('_', '-')}" for n in _SEA_ONLY if getattr(args, n) is not None]
         if given:
             raise PrctlError(f"{', '.join(given)} describe an irregular sea: add --sea jonswap|pm|components")
         cond = _condition(args, model)
@@ -722,8 +722,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--Hs", type=_pos, help="significant wave height [m] (--sea jonswap|pm)")
     s.add_argument("--Tp", type=_pos, help="peak period [s] (--sea jonswap|pm)")
     s.add_argument("--gamma", type=_finite, help="JONSWAP peak enhancement (default 3.3)")
-    s.add_argument("--components", type=_pos_int, default=40, help="spectral components (default 40)")
-    s.add_argument("--seed", type=_int_at_least(0), default=0, help="seed of frequencies and phases (default 0)")
+    s.add_argument("--components", type=_pos_int, help="spectral components (default 40)")
+    s.add_argument("--seed", type=_int_at_least(0), help="seed of frequencies and phases (default 0)")
     s.add_argument("--band", choices=["truncate", "extrapolate"],
                    help="energy outside the coefficients' band: drop it, or keep it with clamped coefficients")
     s.add_argument("--chi-deg", type=_finite, default=180.0,

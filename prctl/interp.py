@@ -217,6 +217,16 @@ class CoefficientModel:
             )
         return not inside
 
+    def check_speed(self, U: float, *, extrapolate: bool = False) -> bool:
+        """Return True if the speed ``U`` [m/s] lies outside the tables; raise :class:`OutOfTableError` then,
+        unless ``extrapolate`` (for seas, whose frequencies have a band policy of their own)."""
+        r = self.range
+        outside = not (r.U_min - 1e-12 <= U <= r.U_max + 1e-12)
+        if outside and not extrapolate:
+            raise OutOfTableError(f"U={U:g} m/s is outside the tabulated speeds [{r.U_min}, {r.U_max}] m/s; "
+                                  "pass extrapolate=True (CLI: --extrapolate) to clamp the coefficients (flagged)")
+        return outside
+
     def _clamp_sym(self, omega, U):
         r = self.range
         return ca.fmin(ca.fmax(omega, r.omega_min), r.omega_max), ca.fmin(ca.fmax(U, r.U_min), r.U_max)

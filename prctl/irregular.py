@@ -73,8 +73,7 @@ def _check_run(model: ShipModel, run: SeaRun, extrapolate: bool) -> None:
     """The run's speed and (unless its band policy extrapolates) its frequencies inside the tables."""
     sea, coef = run.sea, model.coefficients
     r = coef.range
-    if not extrapolate and not (r.U_min - 1e-12 <= run.U <= r.U_max + 1e-12):
-        coef.check(float(np.clip(sea.omega_peak, r.omega_min, r.omega_max)), run.U)  # the standard message
+    coef.check_speed(run.U, extrapolate=extrapolate)
     if not (extrapolate or sea.band_policy == "extrapolate"):
         omegas = np.concatenate([[sea.omega_peak], sea.omega])
         inside = (omegas >= r.omega_min - 1e-12) & (omegas <= r.omega_max + 1e-12)
