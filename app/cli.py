@@ -147,6 +147,14 @@ def _check_heading(chi_deg: float, extrapolate: bool) -> None:
                          f"head seas (within {np.degrees(HEAD_SEA_RANGE):.0f} deg of 180); --extrapolate to run anyway")
 
 
+def _check_breaking(A_w: float, omega: float) -> None:
+    """A regular wave (or component) steeper than H/λ = 0.142 breaks: outside any wave model."""
+    st = float(steepness(A_w, omega))
+    if st > BREAKING_STEEPNESS:
+        raise PrctlError(f"--A-w {A_w:g} m at omega {omega:g} rad/s is a wave of steepness H/lambda = "
+                         f"{st:.3f} > {BREAKING_STEEPNESS} (it breaks): outside any wave model")
+
+
 def _condition(args, model):
     """The run's Condition from --exp or --omega/--U/--A-w, checked against the model's validity."""
     if args.exp is not None:
@@ -166,10 +174,7 @@ def _condition(args, model):
         cond = Condition(args.omega[0], args.U, args.A_w[0], np.radians(args.chi_deg), args.z0 or 0.0,
                          np.radians(phi0_deg), label="custom")
     _check_heading(args.chi_deg, args.extrapolate)
-    st = float(steepness(cond.A_w, cond.omega))
-    if st > BREAKING_STEEPNESS:
-        raise PrctlError(f"--A-w {cond.A_w:g} m at omega {cond.omega:g} rad/s is a wave of steepness H/lambda = "
-                         f"{st:.3f} > {BREAKING_STEEPNESS} (it breaks): outside any wave model")
+    _check_breaking(cond.A_w, cond.omega)
     model.coefficients.check(cond.omega, cond.U, extrapolate=args.extrapolate)
     return cond
 
@@ -202,9 +207,7 @@ def _sea_run(args, model):
         if any(a < 0 for a in args.A_w) or any(w <= 0 for w in args.omega):
             raise PrctlError("component amplitudes must be >= 0 m and frequencies > 0 rad/s")
         for a, w in zip(args.A_w, args.omega, strict=True):
-            if float(steepness(a, w)) > BREAKING_STEEPNESS:
-                raise PrctlError(f"component A_w={a:g} m, omega={w:g} rad/s is steeper than the breaking limit "
-                                 f"H/lambda = {BREAKING_STEEPNESS}")
+            _check_breaking(a, w)
         sea = seas.components(args.A_w, args.omega, np.radians(ph), band=band, table=r)
     else:
         if args.omega is not None or args.A_w is not None:
@@ -385,8 +388,7 @@ def _cmd_basin(args) -> int:
             raise PrctlError(f"give --exp ID, or all of --omega, --U, --A-w (missing {', '.join(missing)})")
         cond = Condition(args.omega, args.U, args.A_w, z0=0.05, label="custom")
         model.coefficients.check(cond.omega, cond.U, extrapolate=args.extrapolate)
-        if float(steepness(cond.A_w, cond.omega)) > BREAKING_STEEPNESS:
-            raise PrctlError(f"--A-w {cond.A_w:g} m at omega {cond.omega:g} rad/s is steeper than the breaking limit")
+        _check_breaking(cond.A_w, cond.omega)
     _whole_steps("--t-final", args.t_final, 1.0)
     if not args.phi0_max_deg > 0 or not args.phidot0_max_deg_s > 0:
         raise PrctlError("--phi0-max-deg and --phidot0-max-deg-s must be positive")
