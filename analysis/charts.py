@@ -219,7 +219,8 @@ def _run_rows(model, spec, tag, cols, evaluate, out, resume, progress):
     path = None
     done: dict[int, list[dict]] = {}
     if out is not None:
-        settings = {"spec": asdict(spec), "tag": tag, "data": model.data.source}
+        settings = {"spec": asdict(spec), "tag": tag, "ship": model.ship,
+                    "data": model.data.source if model.data is not None else model.coefficients.source}
         path = _settings_check(Path(out), tag, settings, resume)
         done = {k: v for k, v in _done_rows(path, cols).items() if len(v) == spec.n_tuning}
     rows: dict[int, list[dict]] = dict(done)

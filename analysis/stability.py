@@ -104,10 +104,11 @@ def write_chart(spec: ChartSpec, out: str | Path, *, model: ShipModel | None = N
         w = csv.writer(fh)
         w.writerow(["tuning", "A_w_m", "edge"])
         w.writerows([_fmt(r["tuning"]), _fmt(r["A_w"]), r["edge"]] for r in b)
-    cases = floquet_cases(model, n_steps=n_steps)
-    write_floquet_cases(cases, out)
+    cases = floquet_cases(model, n_steps=n_steps) if model.experiments else []
+    if cases:
+        write_floquet_cases(cases, out)
     plot_stability_chart(fl, out / "chart.png", cases=cases)
-    summary = {"spec": asdict(fl.spec), "omega_0": model.roll_natural_frequency(), "extrapolated": fl.extrapolated,
+    summary = {"ship": model.ship, "spec": asdict(fl.spec), "omega_0": model.roll_natural_frequency(), "extrapolated": fl.extrapolated,
                "n_unstable": int(np.sum(fl.field("max_abs_multiplier") > 1)),
                "n_points": int(fl.field("max_abs_multiplier").size),
                "not_converged": int(np.sum(fl.field("status") != "ok")),

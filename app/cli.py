@@ -120,9 +120,28 @@ def _whole_steps(name: str, T: float, h: float) -> None:
         raise PrctlError(f"{name}={T:g} s is not a positive whole number of {h:g} s steps")
 
 
+def _model(args) -> ShipModel:
+    """The model of ``--ship`` (default: the paper's container ship), built once per command."""
+    if getattr(args, "_model", None) is None:
+        from prctl.hull.ship import load_model
+
+        args._model = load_model(getattr(args, "ship", None))
+    return args._model
+
+
+def _paper_only(args, what: str) -> None:
+    """Commands that need the tank experiments refuse another ship before any work."""
+    from prctl.ships import load_ship
+
+    s = load_ship(getattr(args, "ship", None))
+    if not s.is_paper:
+        raise PrctlError(f"{what} needs the paper ship's tank experiments (Tables 6-8); ship {s.name!r} has none")
+
+
 def _cmd_validate(args) -> int:
     from prctl.analysis.validation import run_validation, write_validation
 
+    _paper_only(args, "validate")
     _whole_steps("--t-final", args.t_final, args.h)
     out = _out_dir(args.out)
     res = run_validation(t_final=args.t_final, h=args.h, adaptive=not args.no_adaptive,
@@ -231,7 +250,7 @@ def _cmd_simulate(args) -> int:
     from prctl.analysis.plots import plot_time_series
 
     _whole_steps("--t-final", args.t_final, args.h)
-    model = ShipModel()
+    model = _model(args)
     if args.sea == "regular":
         given = [f"--{n.replace('_', '-')}" for n in _SEA_ONLY if getattr(args, n) is not None]
         if given:
@@ -274,6 +293,7 @@ def _cmd_simulate(args) -> int:
                      f"{sea_d['omega_peak_rad_s']:.4f} rad/s")
     off = heading_offset(cond.chi)
     summary = {
+        "ship": model.ship,
         "experiment": int(cond.label) if cond.label.isdigit() else None,
         "condition": {"omega_rad_s": cond.omega, "U_m_s": cond.U, "A_w_m": cond.A_w,
                       "chi_deg": float(np.degrees(cond.chi)), "omega_e_rad_s": cond.omega_e, "z0_m": cond.z0,
@@ -290,7 +310,7 @@ def _cmd_simulate(args) -> int:
     }
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     flag = " (coefficients EXTRAPOLATED, clamped to the table edge)" if res.extrapolated else ""
-    print(f"{res.status}: max roll {summary['max_roll_deg']:.2f} deg, {res.message}{flag} -> {out}")
+    print(f"{model.ship}: {res.status}: max roll {summary['max_roll_deg']:.2f} deg, {res.message}{flag} -> {out}")
     for n in notes:
         print(f"note: {n}")
     return EXIT_OK
@@ -356,7 +376,7 @@ def _bifurcation_specs(args, model):
 def _cmd_bifurcation(args) -> int:
     from prctl.analysis.bifurcation import write_bifurcation
 
-    model = ShipModel()
+    model = _model(args)
     specs = _bifurcation_specs(args, model)
     out = _out_dir(args.out)
     s = write_bifurcation(model, specs, out, progress=_progress(args, "bifurcation"))
@@ -377,7 +397,7 @@ def _cmd_bifurcation(args) -> int:
 def _cmd_basin(args) -> int:
     from prctl.analysis.bifurcation import basin
 
-    model = ShipModel()
+    model = _model(args)
     if args.exp is not None and any(v is not None for v in (args.omega, args.U, args.A_w)):
         raise PrctlError("give either --exp or --omega/--U/--A-w, not both")
     if args.exp is not None:
@@ -449,13 +469,15 @@ def _cmd_exceedance(args) -> int:
         from prctl import seas
 
         J = seas.Jonswap(args.Hs[0], args.Tp[0], args.gamma)
-        r = ShipModel().coefficients.range
+        r = _model(args).coefficients.range
         frac = J.energy_between(r.omega_min, r.omega_max) / J.m0
         raise PrctlError(f"{100 * (1 - frac):.0f} % of the spectrum's energy (Hs={args.Hs[0]:g} m, Tp={args.Tp[0]:g} s)"
                          f" lies outside the coefficients' band [{r.omega_min}, {r.omega_max}] rad/s: choose "
                          f"--band truncate (drop it) or --band extrapolate (clamped coefficients, flagged)")
     fixed = {"gamma": args.gamma, "hours": args.hours, "realisations": args.realisations,
              "components": args.components, "band": args.band, "seed": args.seed}
+    if args.ship is not None:
+        fixed["ship"] = args.ship
     pts = exceedance_points({"Hs": args.Hs, "Tp": args.Tp, "U": args.U}, fixed, extrapolate=args.extrapolate)
     out = _out_dir(args.out)
     try:
@@ -479,7 +501,10 @@ def _cmd_exceedance(args) -> int:
 
 
 def _cmd_modes(args) -> int:
-    model = ShipModel()
+    model = _model(args)
+    if args.omega is None or args.U is None:
+        om0, U0 = model.coefficients.centre
+        args.omega, args.U = (om0 if args.omega is None else args.omega), (U0 if args.U is None else args.U)
     model.coefficients.check(args.omega, args.U, extrapolate=args.extrapolate)
     out = _out_dir(args.out) if args.out is not None else None
     modes = natural_modes(model, args.omega, args.U, extrapolate=args.extrapolate)
@@ -505,13 +530,13 @@ def _cmd_chart(args) -> int:
     spec = ChartSpec(sweep=args.sweep, fixed=args.fixed, tuning_min=args.tuning_min, tuning_max=args.tuning_max,
                      n_tuning=args.n_tuning, A_min=args.A_min, A_max=args.A_max, n_amp=args.n_amp,
                      extrapolate=args.extrapolate)
-    spec.resolved(ShipModel())  # all checks before any work
+    spec.resolved(_model(args))  # all checks before any work
     _whole_steps("--t-final", args.t_final, 1.0)
     if args.tank == "passive":
         from .tank_chart import write_tank_chart
 
         out = _out_dir(args.out)
-        s = write_tank_chart(ShipModel(), spec, out, n_steps=args.n_steps,
+        s = write_tank_chart(_model(args), spec, out, n_steps=args.n_steps,
                              progress=None if args.quiet else Progress("chart tank"))
         m = s["modes_rad_s"]
         print(f"chart with a passive U-tank: {s['n_unstable_tank']}/{s['n_points']} points unstable (bare ship "
@@ -525,7 +550,7 @@ def _cmd_chart(args) -> int:
         stages.setdefault(stage, Progress(f"chart {stage}"))(k, n)
 
     try:
-        s = write_chart(spec, out, amplitude=not args.no_amplitude, resume=not args.restart, t_final=args.t_final,
+        s = write_chart(spec, out, model=_model(args), amplitude=not args.no_amplitude, resume=not args.restart, t_final=args.t_final,
                         n_steps=args.n_steps, progress=None if args.quiet else prog)
     except KeyboardInterrupt:
         print(f"prctl: interrupted; finished rows are kept in {out / 'partial'}; rerun the same command to resume",
@@ -541,11 +566,12 @@ def _cmd_stability(args) -> int:
     from prctl.analysis.bifurcation import edge_table, write_rows
     from prctl.analysis.stability import floquet_cases, write_floquet_cases
 
+    _paper_only(args, "stability (its table is of the tank experiments; use 'prctl chart --ship' for a chart)")
     out = _out_dir(args.out)
-    rows = floquet_cases(n_steps=args.n_steps)
+    rows = floquet_cases(_model(args), n_steps=args.n_steps)
     p = write_floquet_cases(rows, out)
     agree = sum(r["unstable"] == r["experimental_resonance"] for r in rows)
-    edge = edge_table(ShipModel(), t_test=args.test_duration, n_steps=args.n_steps)
+    edge = edge_table(_model(args), t_test=args.test_duration, n_steps=args.n_steps)
     write_rows(out / "edge_experiments.csv", edge)
     dis = [r for r in edge if not r["model_agrees_with_tank"]]
     slow = [r for r in dis if not r["grows_to_5deg_within_test"]]
@@ -576,7 +602,8 @@ def _mpc_checks(args, actuators, model):
 def _cmd_mpc(args) -> int:
     from .closed_loops import run_scenario
 
-    model = ShipModel()
+    _paper_only(args, "mpc (its scenarios are the tank experiments)")
+    model = _model(args)
     model.condition(args.exp)
     if args.controller == "lqr" and args.actuator not in ("tank", "utank"):
         raise PrctlError(f"the LQR baseline is for the tank actuators, not {args.actuator!r}")
@@ -603,7 +630,8 @@ def _cmd_mpc(args) -> int:
 def _cmd_mpc_compare(args) -> int:
     from .closed_loops import compare_controllers
 
-    model = ShipModel()
+    _paper_only(args, "mpc-compare (its scenarios are the tank experiments)")
+    model = _model(args)
     for e in args.exps or ():
         model.condition(e)
     t_engage = _mpc_checks(args, args.actuators, model)
@@ -619,7 +647,8 @@ def _cmd_mpc_compare(args) -> int:
 def _cmd_mpc_robust(args) -> int:
     from .closed_loops import robust_study
 
-    model = ShipModel()
+    _paper_only(args, "mpc-robust (its scenarios are the tank experiments)")
+    model = _model(args)
     for e in args.exps or ():
         model.condition(e)
     args.mode, args.t_engage = "prevention", None
@@ -680,6 +709,25 @@ def _cmd_sweep(args) -> int:
     err = sum(r["status"] == "error" for r in rows)
     print(f"sweep: {len(rows)} points, {err} failed -> {out / 'points.csv'}")
     return EXIT_OK if err == 0 else (EXIT_FAILURE if err == len(rows) else EXIT_PARTIAL)
+
+
+def _cmd_ship(args) -> int:
+    from prctl.hull.ship import HullShip
+    from prctl.ships import load_ship
+
+    from .ship import write_ship
+
+    s = load_ship(args.ship)
+    if s.is_paper:
+        raise PrctlError(f"ship {s.name!r} is the paper's tables; 'prctl ship' computes a hull (try --ship s175)")
+    hs = HullShip(s)
+    hs.equilibrium  # the hull, the loading condition and GM_t > 0 are checked before any output
+    out = _out_dir(args.out)
+    msg = write_ship(hs, args.action, out, omega=args.omega, U=args.U, heel_max_deg=args.heel_max_deg,
+                     heel_step_deg=args.heel_step_deg, wavelength_m=args.wavelength_m, height_m=args.height_m,
+                     n_crest=args.crest_positions, extrapolate=args.extrapolate)
+    print(msg)
+    return EXIT_OK
 
 
 def _cmd_cache(args) -> int:
@@ -811,8 +859,9 @@ def build_parser() -> argparse.ArgumentParser:
     ex.set_defaults(func=_cmd_exceedance)
 
     m = sub.add_parser("modes", help="print calm-water heave, roll, pitch natural frequencies and damping")
-    m.add_argument("--omega", type=_pos, default=0.4640, help="wave frequency for the coefficients [rad/s]")
-    m.add_argument("--U", type=_nonneg, default=5.4806, help="speed for the coefficients [m/s]")
+    m.add_argument("--omega", type=_pos, help="wave frequency for the coefficients [rad/s] (default: the ship's "
+                   "reference, experiment 1172 for the paper's ship)")
+    m.add_argument("--U", type=_nonneg, help="speed for the coefficients [m/s] (default: the ship's reference)")
     m.add_argument("--extrapolate", action="store_true")
     m.add_argument("--out", help="optional output directory for modes.csv")
     m.set_defaults(func=_cmd_modes)
@@ -913,6 +962,25 @@ def build_parser() -> argparse.ArgumentParser:
     ca_ = sub.add_parser("cache", help="the persistent compile cache: info or clear")
     ca_.add_argument("action", choices=["info", "clear"])
     ca_.set_defaults(func=_cmd_cache)
+
+    sh = sub.add_parser("ship", help="a ship's hull: particulars and hydrostatics, coefficients (Tables 12-16), GZ, "
+                        "GM in waves")
+    sh.add_argument("action", choices=["info", "coefficients", "gz", "gm-waves"])
+    sh.add_argument("--out", required=True, help="output directory")
+    sh.add_argument("--omega", type=_float_list, help="coefficients: wave frequencies [rad/s] (default: the ship's grid)")
+    sh.add_argument("--U", type=_float_list, help="coefficients: speeds [m/s] (default: the reference speed)")
+    sh.add_argument("--heel-max-deg", type=_pos, default=60.0, help="gz: largest heel [deg] (default 60)")
+    sh.add_argument("--heel-step-deg", type=_pos, default=1.0, help="gz: heel step [deg] (default 1)")
+    sh.add_argument("--wavelength-m", type=_pos, help="gm-waves: wave length [m] (default L_pp)")
+    sh.add_argument("--height-m", type=_pos, help="gm-waves: wave height [m] (default 0.0167 L_pp)")
+    sh.add_argument("--crest-positions", type=_int_at_least(11), default=21,
+                    help="gm-waves: crest positions over one wavelength (default 21)")
+    sh.add_argument("--extrapolate", action="store_true", help="coefficients: allow speeds outside the declared range")
+    sh.set_defaults(func=_cmd_ship)
+
+    for sp_ in sub.choices.values():
+        if sp_ is not ca_:
+            sp_.add_argument("--ship", help="ship name (container-2007 default, s175, ...) or folder with a ship.toml")
     return p
 
 

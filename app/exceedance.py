@@ -29,7 +29,7 @@ EXCEEDANCE_PARAMS = {"Hs": "Hs", "Tp": "Tp", "U": "U", "gamma": "gamma", "hours"
 
 
 def result_columns(levels=DEFAULT_LEVELS_DEG) -> list[str]:
-    cols = ["Hs_m", "Tp_s", "gamma", "U_m_s", "hours", "realisations", "n_components", "band_policy",
+    cols = ["ship", "Hs_m", "Tp_s", "gamma", "U_m_s", "hours", "realisations", "n_components", "band_policy",
             "band_energy_fraction", "represented_energy_fraction", "max_roll_median_deg", "max_roll_p90_deg",
             "capsize_fraction"]
     for a in levels:
@@ -39,7 +39,7 @@ def result_columns(levels=DEFAULT_LEVELS_DEG) -> list[str]:
 
 
 def _spec(p: dict) -> ExceedanceSpec:
-    bad = set(p) - set(EXCEEDANCE_PARAMS) - {"point"}
+    bad = set(p) - set(EXCEEDANCE_PARAMS) - {"point", "ship"}
     if bad:
         raise PrctlError(f"unknown exceedance parameters: {', '.join(sorted(bad))}")
     missing = [k for k in ("Hs", "Tp", "U") if k not in p]
@@ -67,7 +67,6 @@ def exceedance_points(grid: dict, fixed: dict | None = None, *, extrapolate: boo
                       points: list[dict] | None = None) -> list[dict]:
     """All points of ``grid`` (parameter -> list) × ``fixed`` (or the given ``points``), each validated before
     any work."""
-    m = worker_model()
     if points is None:
         keys = list(grid)
         points = [{"point": i, **(fixed or {}),
@@ -77,7 +76,7 @@ def exceedance_points(grid: dict, fixed: dict | None = None, *, extrapolate: boo
     for p in points:
         i = p["point"]
         try:
-            _spec(p).validate(m, extrapolate=extrapolate)
+            _spec(p).validate(worker_model(p.get("ship")), extrapolate=extrapolate)
         except PrctlError as exc:
             desc = ", ".join(f"{k}={v}" for k, v in p.items() if k != "point")
             raise PrctlError(f"exceedance point {i} ({desc}): {exc}") from None
@@ -89,8 +88,9 @@ def exceedance_points(grid: dict, fixed: dict | None = None, *, extrapolate: boo
 
 def exceedance_task(p: dict, extrapolate: bool = False, threads: int = 2) -> dict:
     """One point (runs in a worker): the result row of :class:`~prctl.analysis.exceedance.ExceedanceResult`."""
-    r = exceedance(worker_model(), _spec(p), extrapolate=extrapolate, threads=threads)
-    return r.row()
+    m = worker_model(p.get("ship"))
+    r = exceedance(m, _spec(p), extrapolate=extrapolate, threads=threads)
+    return {"ship": m.ship, **r.row()}
 
 
 def run_exceedance(points: list[dict], out: Path, *, extrapolate: bool = False, workers: int | None = 1,

@@ -114,15 +114,18 @@ def grid_points(grid: dict):
         yield {k: (v.item() if hasattr(v, "item") else v) for k, v in zip(keys, vals, strict=True)}
 
 
-_MODEL = None
+_MODELS: dict = {}
 
 
-def worker_model() -> ShipModel:
-    """The paper's ship, built once per (worker) process and shared by every point it evaluates."""
-    global _MODEL
-    if _MODEL is None:
-        _MODEL = ShipModel()
-    return _MODEL
+def worker_model(ship: str | None = None) -> ShipModel:
+    """The ship's model (default: the paper's), built once per (worker) process and ship and shared by every
+    point it evaluates."""
+    from prctl.hull.ship import load_model
+
+    key = ship or "container-2007"
+    if key not in _MODELS:
+        _MODELS[key] = ShipModel() if key == "container-2007" else load_model(key)
+    return _MODELS[key]
 
 
 def _positive_duration(v, h: float = 1.0) -> float:

@@ -107,15 +107,12 @@ class WaveEKF:
         cm, nc = self.cm, len(COEFFICIENT_NAMES)
         om, A = xa[self.i_om], xa[self.i_A]
         co = cm.model.coefficients
-        r = co.range
         if cm.fixed_coefficients:
             U, chi = q[0], q[1]
             c = co.casadi(om, U, clamp=True)
             we = ca.fabs(om - om**2 * U * ca.cos(chi) / G)
             return ca.vertcat(c, A, we)
-        om_c = ca.fmin(ca.fmax(om, r.omega_min), r.omega_max)
-        f0 = ca.DM([f.f0 for f in co._interps])
-        c_om = co._part_sym(om_c, "omega") - f0
+        c_om = co.casadi_omega_part(om, clamp=True)
         assert c_om.numel() == nc
         return ca.vertcat(c_om, om, A, q[0], q[1])
 

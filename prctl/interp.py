@@ -148,13 +148,44 @@ class _OmegaInterp:
 
 
 class CoefficientModel:
-    """Condition-dependent coefficients of the container ship as functions of (ω, U).
+    """The coefficient source: condition-dependent coefficients (:data:`COEFFICIENT_NAMES`) as functions of (ω, U).
 
-    Parameters
+    This is the one interface the model, the simulators, Floquet, the NMPC and the EKF see. Every coefficient is
+    ``S_ω(ω) + S_U(U) − f0`` with natural cubic splines (either part may be absent); two sources build it:
+
+    * ``CoefficientModel(data)``: the paper's tables on their (ω, U) cross (module docstring);
+    * :meth:`from_omega_grid`: coefficients computed on a wave-frequency grid (a hull, :mod:`prctl.hull`),
+      independent of the speed within a declared speed range.
+
+    Attributes
     ----------
-    data : ShipData
-        The tables.
+    range : TableRange
+        Where the data are: outside it, :class:`OutOfTableError` or clamped and flagged.
+    centre : tuple
+        The source's reference condition (ω [rad/s], U [m/s]) for defaults (the paper: experiment 1172).
+    source : str
+        What the numbers are (for results and reports).
     """
+
+    source = "the paper's Tables 10, 11, 13-16 (Holden et al. 2007)"
+
+    @classmethod
+    def from_omega_grid(cls, omega, values: dict, *, U_range: tuple[float, float], centre: tuple[float, float],
+                        source: str) -> CoefficientModel:
+        """Coefficients given on a wave-frequency grid ``omega`` [rad/s] (``values``: name -> array), constant
+        in the speed over ``U_range`` [m/s] (outside it: flagged or refused like the tables)."""
+        omega = np.asarray(omega, dtype=float)
+        missing = set(COEFFICIENT_NAMES) - set(values)
+        if missing:
+            raise DataError(f"coefficient grid lacks {sorted(missing)}")
+        self = cls.__new__(cls)
+        self.data = None
+        self._interps = [_OmegaInterp(omega, np.broadcast_to(np.asarray(values[n], float), omega.shape))
+                         for n in COEFFICIENT_NAMES]
+        self.range = TableRange(float(omega[0]), float(omega[-1]), float(U_range[0]), float(U_range[1]))
+        self.centre = (float(centre[0]), float(centre[1]))
+        self.source = source
+        return self
 
     def __init__(self, data: ShipData):
         self.data = data
@@ -271,6 +302,13 @@ class CoefficientModel:
                 basis[g] = Spline1D.power_basis(x, s.x)
             out.append(ca.dot(ca.DM(s.power_coefficients()), basis[g]))
         return ca.vertcat(*out)
+
+    def casadi_omega_part(self, omega, *, clamp: bool = True):
+        """Symbolic S_ω(ω) − f0 (ω clamped to the table if ``clamp``): with :meth:`casadi_U_part`, the whole
+        coefficient vector."""
+        r = self.range
+        om = ca.fmin(ca.fmax(omega, r.omega_min), r.omega_max) if clamp else omega
+        return self._part_sym(om, "omega") - ca.DM([f.f0 for f in self._interps])
 
     def casadi_U_part(self, U, *, clamp: bool = True):
         """Symbolic S_U(U) for the cross tables (0 for the ω-only ones), U clamped to the table if ``clamp``."""

@@ -23,7 +23,8 @@ from .interp import COEFFICIENT_NAMES, CoefficientModel
 from .tables import Experiment, ShipData, load_ship_data
 from .waves import HEAD_SEAS, encounter_frequency
 
-__all__ = ["ShipModel", "Condition", "STATE_LABELS", "STATE_UNITS", "N_STATES", "N_INPUTS", "WAVE_SIGNALS"]
+__all__ = ["ShipModel", "ModelSource", "Condition", "STATE_LABELS", "STATE_UNITS", "N_STATES", "N_INPUTS",
+           "WAVE_SIGNALS"]
 
 STATE_LABELS = ("z", "phi", "theta", "z_dot", "phi_dot", "theta_dot", "psi")
 STATE_UNITS = ("m", "rad", "rad", "m/s", "rad/s", "rad/s", "rad")
@@ -90,13 +91,56 @@ class Condition:
         return x0
 
 
+@dataclass(frozen=True)
+class ModelSource:
+    """Everything the model takes from a ship: the coefficient source and the constant coefficients.
+
+    Attributes
+    ----------
+    ship : str
+        The ship's name (every result names it).
+    coefficients : CoefficientModel
+        Condition-dependent coefficients in (ω, U) (the coefficient-source interface).
+    rigid : mapping
+        ``m`` [kg], ``I_x``, ``I_y`` [kg m²] (Table 9).
+    restoring : mapping
+        Body-motion restoring coefficients of eqs. (31)-(34) (Table 12; absent terms are zero).
+    experiments : tuple
+        Tank experiments of this ship (Tables 6-8; the paper ship only).
+    data : ShipData or None
+        The paper's tables when the source is the paper.
+    notes : tuple of str
+        What every result of this ship must state (e.g. sides extended, damping not from a BEM).
+    """
+
+    ship: str
+    coefficients: CoefficientModel
+    rigid: dict
+    restoring: dict
+    experiments: tuple = ()
+    data: ShipData | None = None
+    notes: tuple = ()
+
+    @classmethod
+    def paper(cls, data: ShipData | None = None, name: str = "container-2007") -> ModelSource:
+        data = data if data is not None else load_ship_data()
+        return cls(name, CoefficientModel(data), dict(data.rigid), dict(data.restoring), tuple(data.experiments),
+                   data)
+
+
+#: restoring coefficients of eq. (34) that the paper's Table 12 does not list (zero for the paper's ship)
+OPTIONAL_RESTORING = ("Z_zzz", "Z_zzth", "Z_ththz", "M_zzz", "M_zzth", "M_ththz", "K_zphth")
+
+
 class ShipModel:
-    """The container ship of Holden et al. (2007) as a CasADi model.
+    """A ship as a CasADi model (default: the container ship of Holden et al. 2007).
 
     Parameters
     ----------
     data : ShipData, optional
-        Tables (default: the paper's, shipped in ``prctl.data``).
+        The paper's tables (default: those shipped in ``prctl.data``).
+    source : ModelSource, optional
+        Any ship's coefficients (a hull ship: :func:`prctl.hull.load_model`); overrides ``data``.
 
     Attributes
     ----------
@@ -113,12 +157,14 @@ class ShipModel:
     input_labels = ("K_u",)
     input_units = ("N m",)
 
-    def __init__(self, data: ShipData | None = None, *, coefficient_factors: dict | None = None,
-                 restoring_factors: dict | None = None):
-        self.data = data if data is not None else load_ship_data()
-        self.coefficients = CoefficientModel(self.data)
-        self.rigid = dict(self.data.rigid)
-        self.restoring = dict(self.data.restoring)
+    def __init__(self, data: ShipData | None = None, *, source: ModelSource | None = None,
+                 coefficient_factors: dict | None = None, restoring_factors: dict | None = None):
+        self.source = source if source is not None else ModelSource.paper(data)
+        self.data = self.source.data
+        self.ship = self.source.ship
+        self.coefficients = self.source.coefficients
+        self.rigid = dict(self.source.rigid)
+        self.restoring = {k: 0.0 for k in OPTIONAL_RESTORING} | dict(self.source.restoring)
         bad = set(coefficient_factors or {}) - set(COEFFICIENT_NAMES) | set(restoring_factors or {}) - set(
             self.restoring)
         if bad:
@@ -179,11 +225,16 @@ class ShipModel:
         """c_res(s, ζ) of eq. (10): the sum of eqs. (31)-(35) [N, N m, N m]; ``w`` the wave signals."""
         r = self.restoring
         z, ph, th = s[0], s[1], s[2]
+        def cubic(X, r):  # the heave/pitch terms of eq. (34) Table 12 has no entry for (zero for the paper)
+            t = [(f"{X}_zzz", z**3), (f"{X}_zzth", 3 * z**2 * th), (f"{X}_ththz", 3 * th**2 * z)]
+            return sum((r[n] * e for n, e in t if r[n] != 0.0), 0) / 6
+
         Z = (
             r["Z_z"] * z + r["Z_th"] * th  # (31)
             + 0.5 * (r["Z_zz"] * z**2 + 2 * r["Z_zth"] * z * th + r["Z_phph"] * ph**2 + r["Z_thth"] * th**2)  # (32)
             + w[0] * z + w[1] * th  # (33)
             + (r["Z_ththth"] * th**3 + 3 * r["Z_phphz"] * ph**2 * z + 3 * r["Z_phphth"] * ph**2 * th) / 6  # (34)
+            + cubic("Z", r)
             + w[2] * ph**2  # (35)
         )
         K = (
@@ -191,12 +242,14 @@ class ShipModel:
             + r["K_zph"] * z * ph + r["K_phth"] * ph * th  # (32)
             + w[4] * ph  # (33), (27)
             + (r["K_phphph"] * ph**3 + 3 * r["K_zzph"] * z**2 * ph + 3 * r["K_ththph"] * th**2 * ph) / 6  # (34)
+            + (r["K_zphth"] * z * ph * th if r["K_zphth"] != 0.0 else 0)
         )
         M = (
             r["M_z"] * z + r["M_th"] * th
             + 0.5 * (r["M_zz"] * z**2 + 2 * r["M_zth"] * z * th + r["M_phph"] * ph**2 + r["M_thth"] * th**2)
             + w[5] * z + w[6] * th
             + (r["M_ththth"] * th**3 + 3 * r["M_phphz"] * ph**2 * z + 3 * r["M_phphth"] * ph**2 * th) / 6
+            + cubic("M", r)
             + w[7] * ph**2
         )  # fmt: skip
         return ca.vertcat(Z, K, M)
@@ -271,8 +324,9 @@ class ShipModel:
     def perturbed(self, *, coefficient_factors: dict | None = None, restoring_factors: dict | None = None
                   ) -> ShipModel:
         """A ship whose coefficients differ from this one's by the given factors (e.g. the 'true' plant of a
-        robustness study: ``{"B44": 1.2}``, ``{"K_ph": 0.95}``); the tables are shared."""
-        return ShipModel(self.data, coefficient_factors=coefficient_factors, restoring_factors=restoring_factors)
+        robustness study: ``{"B44": 1.2}``, ``{"K_ph": 0.95}``); the coefficient source is shared."""
+        return ShipModel(source=self.source, coefficient_factors=coefficient_factors,
+                         restoring_factors=restoring_factors)
 
     @property
     def is_nominal(self) -> bool:
@@ -301,6 +355,19 @@ class ShipModel:
         A44 *= self.coefficient_factors[COEFFICIENT_NAMES.index("A44")]
         return float(np.sqrt(self.restoring["K_ph"] / (self.rigid["I_x"] + A44)))
 
+    @property
+    def experiments(self) -> tuple:
+        """This ship's tank experiments (Tables 6-8; empty for a ship that is not the paper's)."""
+        return self.source.experiments
+
+    def require_experiments(self, what: str) -> tuple:
+        """The experiments, or a :class:`ConditionError` saying that ``what`` needs them."""
+        if not self.source.experiments:
+            raise ConditionError(f"{what} needs the paper ship's tank experiments (Tables 6-8); ship "
+                                 f"{self.ship!r} has none (use --ship container-2007)")
+        return self.source.experiments
+
     def condition(self, exp: int | str) -> Condition:
         """The :class:`Condition` of experiment ``exp`` (Tables 6-7)."""
+        self.require_experiments(f"experiment {exp}")
         return Condition.from_experiment(self.data.experiment(exp))

@@ -1,0 +1,177 @@
+"""``prctl ship info|coefficients|gz|gm-waves``: a hull ship's particulars, hydrostatics and coefficients as files.
+
+The numbers come from :mod:`prctl.hull`; this module writes them (JSON, CSV with units in ``#`` lines, NetCDF,
+figures) and nothing else.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from prctl.errors import PrctlError
+from prctl.hull.coefficients import EXTRA_WAVE_TERMS, RESTORING_TERMS
+from prctl.hull.ship import HullShip
+from prctl.waves import encounter_frequency
+
+__all__ = ["write_ship"]
+
+_UNITS = {0: "N", 1: "N m", 2: "N m"}
+_VAR_UNITS = {0: "m", 1: "rad", 2: "rad"}
+
+
+def _unit(out_i: int, e: tuple[int, int, int]) -> str:
+    den = " ".join(f"{_VAR_UNITS[i]}^{p}" if p > 1 else _VAR_UNITS[i] for i, p in enumerate(e) if p)
+    return f"{_UNITS[out_i]}/({den})" if den else _UNITS[out_i]
+
+
+def _header(hs: HullShip, what: str) -> list[str]:
+    lines = [f"# {what} of ship {hs.ship.name} computed by prctl from the hull {hs.ship.geometry['file']}",
+             "# method: prctl.hull (exact pressure integration over the clipped hull mesh; see prctl/hull/coefficients.py)"]
+    lines += [f"# note: {n}" for n in hs.notes]
+    return lines
+
+
+def _json_default(o):
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, np.floating | np.integer):
+        return o.item()
+    raise TypeError(type(o))
+
+
+def write_ship(hs: HullShip, action: str, out: Path, *, omega=None, U=None, heel_max_deg: float = 60.0,
+               heel_step_deg: float = 1.0, wavelength_m=None, height_m=None, n_crest: int = 21,
+               extrapolate: bool = False) -> str:
+    """Write one ``prctl ship`` action into ``out``; returns the one-line summary."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    if action == "info":
+        info = hs.info()
+        (out / "hydrostatics.json").write_text(json.dumps(info, indent=2, default=_json_default))
+        return (f"{hs.ship.name}: volume {info['volume_m3']:.1f} m3, draught {info['draught_m']:.3f} m, GM_t "
+                f"{info['GM_t_m']:.3f} m, roll period {info['natural_periods_s']['roll']:.2f} s -> "
+                f"{out / 'hydrostatics.json'}")
+    if action == "gz":
+        if heel_step_deg > heel_max_deg or heel_max_deg > 89.0:
+            raise PrctlError("--heel-step-deg must not exceed --heel-max-deg, and --heel-max-deg must be < 90")
+        heel = np.arange(0.0, heel_max_deg + 1e-9, heel_step_deg)
+        gz = hs.gz(heel)
+        lines = _header(hs, "GZ curve (constant displacement, free sinkage and trim)")
+        lines += ["heel_deg,GZ_m"] + [f"{h:.6g},{v:.6g}" for h, v in zip(heel, gz, strict=True)]
+        (out / "gz.csv").write_text("\n".join(lines) + "\n")
+        fig, ax = plt.subplots(figsize=(6, 4))
+        ax.plot(heel, gz, "b-")
+        ax.set_xlabel("heel [deg]")
+        ax.set_ylabel("GZ [m]")
+        ax.set_title(f"{hs.ship.name}: GZ")
+        ax.grid(True, alpha=0.3)
+        fig.savefig(out / "gz.png", dpi=110, bbox_inches="tight")
+        plt.close(fig)
+        i = int(np.argmax(gz))
+        return f"{hs.ship.name}: GZ max {gz[i]:.3f} m at {heel[i]:g} deg -> {out / 'gz.csv'}"
+    if action == "gm-waves":
+        r = hs.gm_in_waves(wavelength_m=wavelength_m, height_m=height_m, n=n_crest)
+        lines = _header(hs, f"GM_t in a head wave of length {r['wavelength_m']:g} m and height {r['height_m']:g} m "
+                            f"({r['wave']}), balanced in sinkage and trim at each crest position")
+        lines += ["# crest_x_m: crest position in the hull frame (x forward); sinkage_m: downwards from the calm "
+                  "equilibrium; trim_deg: bow up positive",
+                  "crest_x_m,GM_m,sinkage_m,trim_deg"]
+        lines += [f"{a:.6g},{b:.6g},{c:.6g},{d:.6g}"
+                  for a, b, c, d in zip(r["crest_x_m"], r["GM_m"], r["sinkage_m"], r["trim_deg"], strict=True)]
+        (out / "gm_waves.csv").write_text("\n".join(lines) + "\n")
+        summary = {k: r[k] for k in ("wavelength_m", "height_m", "wave", "balanced", "smith", "GM_calm_m", "GM_mean_m",
+                                     "dGM_m", "dGM_over_GM")}
+        summary["ship"] = hs.ship.name
+        summary["notes"] = list(hs.notes) + ["a physical quantity, not a regulatory verdict"]
+        (out / "summary.json").write_text(json.dumps(summary, indent=2, default=_json_default))
+        fig, ax = plt.subplots(figsize=(6, 4))
+        ax.plot(r["crest_x_m"], r["GM_m"], "b-o", ms=3)
+        ax.axhline(r["GM_calm_m"], color="k", lw=0.8, ls="--", label="calm water")
+        ax.set_xlabel("crest position x [m]")
+        ax.set_ylabel("GM_t [m]")
+        ax.set_title(f"{hs.ship.name}: GM in waves (λ = {r['wavelength_m']:g} m, H = {r['height_m']:.3g} m)")
+        ax.legend()
+        ax.grid(True, alpha=0.3)
+        fig.savefig(out / "gm_waves.png", dpi=110, bbox_inches="tight")
+        plt.close(fig)
+        return (f"{hs.ship.name}: GM in waves {r['GM_mean_m']:.3f} +- {r['dGM_m']:.3f} m (dGM/GM = "
+                f"{r['dGM_over_GM']:.3f}) -> {out / 'gm_waves.csv'}")
+    if action == "coefficients":
+        return _write_coefficients(hs, out, omega, U, extrapolate)
+    raise PrctlError(f"unknown ship action {action!r}")
+
+
+def _write_coefficients(hs: HullShip, out: Path, omega, U, extrapolate: bool) -> str:
+    import xarray as xr
+
+    gr = hs.ship.grid
+    lo, hi = float(gr.get("omega_min", 0.2)), float(gr.get("omega_max", 1.6))
+    U0, U1 = float(gr.get("U_min_m_s", 0.0)), float(gr.get("U_max_m_s", 12.0))
+    omega = hs.omega_grid() if omega is None else np.asarray(omega, dtype=float)
+    if np.any(omega <= 0):
+        raise PrctlError("--omega must be positive")
+    U = np.array([float(gr.get("reference_U_m_s", 0.5 * (U0 + U1)))] if U is None else U, dtype=float)
+    bad = U[(U < U0 - 1e-12) | (U > U1 + 1e-12)]
+    if bad.size and not extrapolate:
+        raise PrctlError(f"--U {bad[0]:g} m/s is outside the speeds the ship's added mass and damping are declared "
+                         f"for [{U0:g}, {U1:g}] m/s; --extrapolate to write them anyway (flagged)")
+    hc = hs.coefficients(omega if not np.array_equal(omega, hs.omega_grid()) else None)
+    head = _header(hs, "coefficients")
+    outside = [o for o in omega if o < lo or o > hi]
+    if outside:
+        head.append(f"# note: {len(outside)} frequencies lie outside the ship's grid [{lo}, {hi}] rad/s (computed "
+                    "directly, not interpolated)")
+    # Table 12
+    rows = head + ["# Table 12 layout: body-motion restoring coefficients of eqs. (31)-(34) about the equilibrium "
+                   "(derivatives of -Q; error = |fit(h) - fit(2h)|)", "symbol,value,unit,error"]
+    for n, (i, e) in RESTORING_TERMS.items():
+        rows.append(f"{n},{hc.restoring[n]:.6e},{_unit(i, e)},{hc.restoring_error[n]:.3e}")
+    (out / "table12_restoring_motion.csv").write_text("\n".join(rows) + "\n")
+
+    def table(name, cols, units, title):
+        lines = head + [f"# {title}", "# units: " + ", ".join(f"{c} [{u}]" for c, u in zip(cols, units, strict=True)),
+                        "omega," + ",".join(cols)]
+        for j, o in enumerate(hc.omega):
+            lines.append(f"{o:.6g}," + ",".join(f"{hc.wave[c][j]:.6e}" for c in cols))
+        (out / name).write_text("\n".join(lines) + "\n")
+
+    table("table13_heave_wave.csv", ["Z_wz_c", "Z_wz_s", "Z_wth_c", "Z_wth_s", "Z_wphph_c", "Z_wphph_s"],
+          ["N/m^2"] * 2 + ["N/(m rad)"] * 2 + ["N/(m rad^2)"] * 2,
+          "Table 13 layout: heave hull-wave coefficients (Taylor coefficients; multiply A_w cos/sin(omega_e t))")
+    table("table14_roll_wave.csv", ["K_wph_c", "K_wph_s"], ["N m/(m rad)"] * 2,
+          "Table 14 layout: roll hull-wave coefficients K_zeta_phi (c, s)")
+    table("table15_pitch_wave.csv", ["M_wz_c", "M_wz_s", "M_wth_c", "M_wth_s", "M_wphph_c", "M_wphph_s"],
+          ["N/m"] * 2 + ["N m/(m rad)"] * 2 + ["N m/(m rad^2)"] * 2,
+          "Table 15 layout: pitch hull-wave coefficients")
+    # Table 16 (magnitude, phase) per (omega, U) with omega_e
+    F3 = hc.wave["F3_re"] + 1j * hc.wave["F3_im"]
+    F5 = hc.wave["F5_re"] + 1j * hc.wave["F5_im"]
+    lines = head + ["# Table 16 layout: Froude-Krylov heave force and pitch moment per metre of wave amplitude, "
+                    "NO diffraction (eqs. (20)-(21)); phase at G's longitudinal position",
+                    "omega,U_m_s,omega_e,F3,alpha3,F5,alpha5"]
+    for uu in U:
+        for j, o in enumerate(hc.omega):
+            lines.append(f"{o:.6g},{uu:.6g},{float(encounter_frequency(o, uu)):.6g},{abs(F3[j]):.6e},"
+                         f"{np.angle(F3[j]):.6f},{abs(F5[j]):.6e},{np.angle(F5[j]):.6f}")
+    (out / "table16_excitation.csv").write_text("\n".join(lines) + "\n")
+    lines = head + ["# terms of eqs. (28)-(29), (35) that the paper's model does not carry (computed, not used)",
+                    "omega," + ",".join(f"{n}_{p}" for n in EXTRA_WAVE_TERMS for p in "cs")]
+    for j, o in enumerate(hc.omega):
+        lines.append(f"{o:.6g}," + ",".join(f"{hc.extra[f'{n}_{p}'][j]:.6e}" for n in EXTRA_WAVE_TERMS for p in "cs"))
+    (out / "extra_wave_terms.csv").write_text("\n".join(lines) + "\n")
+    # NetCDF over (omega, U): the coefficients do not depend on U; omega_e does
+    we = np.array([[float(encounter_frequency(o, uu)) for uu in U] for o in hc.omega])
+    ds = xr.Dataset({n: (("omega", "U"), np.repeat(np.asarray(v)[:, None], len(U), axis=1)) for n, v in hc.wave.items()},
+                    coords={"omega": ("omega", hc.omega, {"units": "rad/s"}), "U": ("U", U, {"units": "m/s"}),
+                            "omega_e": (("omega", "U"), we, {"units": "rad/s"})},
+                    attrs={"ship": hs.ship.name, "notes": "; ".join(hs.notes), "excitation": "Froude-Krylov only"})
+    for n, v in hc.restoring.items():
+        ds.attrs[f"restoring_{n}"] = v
+    ds.to_netcdf(out / "coefficients.nc", engine="h5netcdf")
+    return f"{hs.ship.name}: Tables 12-16 at {len(hc.omega)} frequencies x {len(U)} speeds -> {out}"

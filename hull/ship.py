@@ -1,0 +1,316 @@
+"""A hull ship: its geometry, loading condition, hydrostatics, coefficients and the model built from them.
+
+:func:`load_model` is the one entry point that turns a ship name or folder into a :class:`~prctl.model.ShipModel`
+(the paper's tables for ``container-2007``, the computed coefficient source for a hull ship); every command's
+``--ship`` goes through it.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+
+from prctl.errors import ConditionError, DataError
+from prctl.interp import COEFFICIENT_NAMES, CoefficientModel
+from prctl.model import ModelSource, ShipModel
+from prctl.ships import Ship, load_ship
+from prctl.tables import load_ship_data
+from prctl.waves import BREAKING_STEEPNESS
+
+from .coefficients import EXTRA_WAVE_TERMS, RESTORING_TERMS, HullCoefficients, compute_coefficients
+from .geometry import Mesh, Offsets, read_geometry
+from .hydrostatics import Equilibrium, Hydrostatics, Pose, Wave
+
+__all__ = ["HullShip", "load_model", "hull_cache_dir", "COEFFICIENTS_VERSION"]
+
+#: bump when the coefficient computation changes (invalidates cached coefficient sets)
+COEFFICIENTS_VERSION = "hull-coefficients-1"
+
+
+def hull_cache_dir() -> Path:
+    """Folder of cached coefficient sets: ``PRCTL_HULL_CACHE_DIR``, else the user cache ``prctl/hull``."""
+    env = os.environ.get("PRCTL_HULL_CACHE_DIR")
+    if env:
+        return Path(env)
+    import platformdirs
+
+    return Path(platformdirs.user_cache_dir("prctl")) / "hull"
+
+
+@dataclass(frozen=True)
+class _Loading:
+    mass: float
+    KG: float
+    LCG: float
+    I_x: float
+    I_y: float
+    draught: float
+
+
+class HullShip:
+    """A ship defined by its hull (``kind = "hull"`` in ``ship.toml``).
+
+    Everything is derived lazily and checked: the geometry (closed, reaching the deck edge or extended as the
+    ship.toml says), the equilibrium (the hull must carry the mass), GM_t > 0.
+    """
+
+    def __init__(self, ship: Ship | str | Path):
+        self.ship = load_ship(ship)
+        if self.ship.kind != "hull":
+            raise DataError(f"ship {self.ship.name!r} is defined by the paper's tables, not by a hull")
+        self.rho, self.g = self.ship.rho, self.ship.g
+        self.notes: list[str] = []
+
+    # ------------------------------------------------------------------ geometry and loading
+    @cached_property
+    def geometry(self) -> Offsets | Mesh:
+        geo = self.ship.geometry
+        g = read_geometry(self.ship.geometry_file, scale=float(geo.get("scale", 1.0)),
+                          offset=tuple(geo.get("offset_m", (0.0, 0.0, 0.0)))) \
+            if self.ship.geometry_file.suffix.lower() not in (".mgf", ".csv") else read_geometry(self.ship.geometry_file)
+        D = float(self.ship.particulars["D_m"])
+        if isinstance(g, Offsets):
+            ext = geo.get("extend_sides_to_m")
+            if ext is not None:
+                top = g.top
+                g = g.extended(float(ext))
+                self.notes.append(f"hull sides extended vertically from z = {top:g} m to {float(ext):g} m above the "
+                                  "keel (the offsets stop below the deck)")
+            g.check_depth(D)
+        else:
+            top = float(g.bounds()[1][2] - g.bounds()[0][2])
+            if top < D - 1e-6:
+                raise DataError(f"the hull mesh reaches {top:g} m above the keel, below the deck edge D = {D:g} m")
+        return g
+
+    @cached_property
+    def mesh(self) -> Mesh:
+        g = self.geometry
+        if isinstance(g, Mesh):
+            return g
+        geo = self.ship.geometry
+        return g.mesh(n_side=int(geo.get("n_side", 24)), n_x=geo.get("n_x"))
+
+    @cached_property
+    def loading(self) -> _Loading:
+        ld = self.ship.loading
+        mass = float(ld["mass_kg"]) if "mass_kg" in ld else float(ld["displacement_m3"]) * self.rho
+        draught = float(ld["draught_m"])
+        LCG = float(ld["LCG_m"])
+        if "KG_m" in ld:
+            KG = float(ld["KG_m"])
+        else:  # GM_t given: KG = KB + BM - GM at the equilibrium (the upright equilibrium does not depend on KG)
+            H = Hydrostatics(self.mesh, mass=mass, xG=LCG, KG=draught, rho=self.rho, g=self.g)
+            eq = H.equilibrium(draught)
+            gm0 = H.gm(Pose(eq.zG, 0.0, eq.theta))
+            KG = draught + gm0 - float(ld["GM_t_m"])
+        I_x = float(ld["I_x_kg_m2"]) if "I_x_kg_m2" in ld else mass * float(ld["r_x_m"]) ** 2
+        I_y = float(ld["I_y_kg_m2"]) if "I_y_kg_m2" in ld else mass * float(ld["r_y_m"]) ** 2
+        return _Loading(mass, KG, LCG, I_x, I_y, draught)
+
+    @cached_property
+    def hydrostatics(self) -> Hydrostatics:
+        lo = self.loading
+        return Hydrostatics(self.mesh, mass=lo.mass, xG=lo.LCG, KG=lo.KG, rho=self.rho, g=self.g)
+
+    @cached_property
+    def equilibrium(self) -> Equilibrium:
+        H = self.hydrostatics
+        eq = H.equilibrium(self.loading.draught)
+        gm = H.gm(Pose(eq.zG, 0.0, eq.theta))
+        if gm <= 0:
+            raise DataError(f"the loading condition of {self.ship.name!r} has GM_t = {gm:.3f} m <= 0 (not upright-"
+                            "stable): the model's roll restoring would be negative")
+        return eq
+
+    # ------------------------------------------------------------------ results
+    def info(self) -> dict:
+        """Particulars, hydrostatics at the calm-water equilibrium (matrices about G) and natural periods."""
+        H, eq, lo = self.hydrostatics, self.equilibrium, self.loading
+        pose = Pose(eq.zG, 0.0, eq.theta)
+        vol, cb = H.volume_and_centre(pose)
+        wp = H.waterplane(pose)
+        c = self.restoring()
+        W = lo.mass * self.g
+        hy = self.ship.hydrodynamics
+        periods = {
+            "heave": 2 * np.pi * np.sqrt((lo.mass + hy["A33"]) / c["Z_z"]),
+            "roll": 2 * np.pi * np.sqrt((lo.I_x + hy["A44"]) / c["K_ph"]),
+            "pitch": 2 * np.pi * np.sqrt((lo.I_y + hy["A55"]) / c["M_th"]),
+        }
+        return {
+            "ship": self.ship.name,
+            "geometry_file": self.ship.geometry["file"],
+            "mesh_triangles": int(len(self.mesh.faces)),
+            "L_pp_m": float(self.ship.particulars["L_pp_m"]), "B_m": float(self.ship.particulars["B_m"]),
+            "D_m": float(self.ship.particulars["D_m"]),
+            "mass_kg": lo.mass, "KG_m": lo.KG, "LCG_m": lo.LCG, "I_x_kg_m2": lo.I_x, "I_y_kg_m2": lo.I_y,
+            "rho_kg_m3": self.rho, "g_m_s2": self.g,
+            "draught_m": eq.draught_mid_m, "draught_aft_m": eq.draught_ap_m, "draught_fwd_m": eq.draught_fp_m,
+            "trim_deg": float(np.degrees(eq.theta)),
+            "volume_m3": vol, "waterplane_area_m2": wp["A_wp"], "x_f_m": float(wp["x_f"]),
+            "LCB_m": float(cb[0] + lo.LCG), "KB_m": float(cb[2] + lo.KG),
+            "GM_t_m": c["K_ph"] / W, "GM_L_m": c["M_th"] / W,
+            "C33_N_m": c["Z_z"], "C44_N_m_rad": c["K_ph"], "C55_N_m_rad": c["M_th"], "C35_N": c["Z_th"],
+            "natural_periods_s": periods,
+            "natural_periods_source": f"undamped, uncoupled, with the added mass of ship.toml ({hy['source']})",
+            "roll_damping": {"B44": hy["B44"], "B44q": hy["B44q"], "source": hy["source"]},
+            "notes": list(self.notes),
+        }
+
+    def restoring(self) -> dict:
+        """The body-motion restoring coefficients (Table 12 for this hull; calm water only)."""
+        if "_restoring" not in self.__dict__:
+            eq = self.equilibrium
+            self._restoring = compute_coefficients(self.hydrostatics, eq.zG, eq.theta, None, g=self.g).restoring
+        return self._restoring
+
+    def omega_grid(self) -> np.ndarray:
+        gr = self.ship.grid
+        return np.linspace(float(gr.get("omega_min", 0.2)), float(gr.get("omega_max", 1.6)), int(gr.get("n_omega", 40)))
+
+    def _cache_key(self, omega: np.ndarray, smith: bool) -> str:
+        import hashlib
+
+        h = hashlib.sha256(self.ship.digest().encode() + COEFFICIENTS_VERSION.encode() + omega.tobytes()
+                           + str(smith).encode())
+        return h.hexdigest()[:24]
+
+    def coefficients(self, omega=None, *, smith: bool = True, cache: bool = True) -> HullCoefficients:
+        """Restoring and hull-wave coefficients on ``omega`` (default: the ship's grid), cached as NetCDF by a
+        hash of the ship.toml, the hull file, the grid and the method's version."""
+        omega = self.omega_grid() if omega is None else np.asarray(omega, dtype=float)
+        memo = self.__dict__.setdefault("_coef_memo", {})
+        key = self._cache_key(omega, smith)
+        if key in memo:
+            return memo[key]
+        path = hull_cache_dir() / f"{self.ship.name}-{key}.nc"
+        hc = _read_cached(path) if cache else None
+        if hc is None:
+            eq = self.equilibrium
+            hc = compute_coefficients(self.hydrostatics, eq.zG, eq.theta, omega, g=self.g, smith=smith)
+            if cache:
+                _write_cached(path, hc, self)
+        memo[key] = hc
+        return hc
+
+    def model_source(self) -> ModelSource:
+        hc = self.coefficients()
+        hy = self.ship.hydrodynamics
+        gr = self.ship.grid
+        values = {n: np.full(hc.omega.shape, float(hy[n])) for n in COEFFICIENT_NAMES if n in hy}
+        values.update(hc.wave)
+        L = float(self.ship.particulars["L_pp_m"])
+        om_ref = float(gr.get("reference_omega", np.sqrt(2 * np.pi * self.g / L)))  # lambda = L_pp
+        U_ref = float(gr.get("reference_U_m_s", 0.5 * (float(gr.get("U_min_m_s", 0.0)) + float(gr.get("U_max_m_s", 12.0)))))
+        src = CoefficientModel.from_omega_grid(
+            hc.omega, values, U_range=(float(gr.get("U_min_m_s", 0.0)), float(gr.get("U_max_m_s", 12.0))),
+            centre=(om_ref, U_ref),
+            source=f"restoring and hull-wave coefficients and Froude-Krylov excitation (no diffraction) computed "
+                   f"from the hull {self.ship.geometry['file']}; added mass and damping: {hy['source']}")
+        lo = self.loading
+        notes = tuple(self.notes) + ("excitation: Froude-Krylov only (no diffraction)",
+                                     f"added mass and damping: {hy['source']}")
+        return ModelSource(self.ship.name, src, {"m": lo.mass, "I_x": lo.I_x, "I_y": lo.I_y}, dict(hc.restoring),
+                           (), None, notes)
+
+    def gz(self, heel_deg) -> np.ndarray:
+        """GZ [m] at constant displacement with free sinkage and trim."""
+        return self.hydrostatics.gz_curve(self.equilibrium, np.asarray(heel_deg, dtype=float))
+
+    def gm_in_waves(self, *, wavelength_m: float | None = None, height_m: float | None = None, n: int = 21,
+                    balance: bool = True, smith: bool = False) -> dict:
+        """GM_t as the crest moves along the hull (one wavelength, ``n`` positions), the ship balanced in sinkage
+        and trim at each (``balance``); default wave λ = L_pp, H = 0.0167 L_pp (the wave of the IMO
+        second-generation intact-stability level-1 check; not a regulatory verdict). The pressure is hydrostatic
+        under the wave profile unless ``smith``."""
+        L = float(self.ship.particulars["L_pp_m"])
+        lam = L if wavelength_m is None else float(wavelength_m)
+        Hh = 0.0167 * L if height_m is None else float(height_m)
+        if lam <= 0 or Hh < 0 or not np.isfinite(lam) or not np.isfinite(Hh):
+            raise ConditionError(f"wave length and height must be positive and finite, got {lam}, {Hh}")
+        if Hh / lam > BREAKING_STEEPNESS:
+            raise ConditionError(f"a wave of H/lambda = {Hh / lam:.3f} > {BREAKING_STEEPNESS} breaks: outside any "
+                                 "wave model")
+        H, eq, lo = self.hydrostatics, self.equilibrium, self.loading
+        k = 2 * np.pi / lam
+        gm0 = H.gm(Pose(eq.zG, 0.0, eq.theta))
+        rows = []
+        start = (eq.zG, eq.theta)
+        for xc in np.linspace(0.0, lam, n, endpoint=False) + 0.5 * (H.x_aft + H.x_fwd):
+            xc_rel = xc - lo.LCG  # crest position in the earth frame (X from G)
+            wave = Wave(0.5 * Hh, k, -k * xc_rel, smith=smith)
+            zG, th = H.balance(0.0, start, wave) if balance else start
+            if balance:
+                start = (zG, th)
+            gm = H.gm(Pose(zG, 0.0, th), wave)
+            rows.append((xc, gm, eq.zG - zG, float(np.degrees(th))))
+        a = np.array(rows)
+        return {
+            "wavelength_m": lam, "height_m": Hh, "balanced": balance, "smith": smith,
+            "wave": "IMO 2nd-generation level-1 wave (lambda = L_pp, H = 0.0167 L_pp)"
+            if wavelength_m is None and height_m is None else "user wave",
+            "crest_x_m": a[:, 0], "GM_m": a[:, 1], "sinkage_m": a[:, 2], "trim_deg": a[:, 3],
+            "GM_calm_m": gm0, "GM_mean_m": float(a[:, 1].mean()),
+            "dGM_m": float(0.5 * (a[:, 1].max() - a[:, 1].min())),
+            "dGM_over_GM": float(0.5 * (a[:, 1].max() - a[:, 1].min()) / gm0),
+        }
+
+
+# ---------------------------------------------------------------------------------------------- cache
+def _write_cached(path: Path, hc: HullCoefficients, hs: HullShip) -> None:
+    import xarray as xr
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    terms = list(RESTORING_TERMS)
+    ds = xr.Dataset(
+        {n: ("omega", np.asarray(v)) for n, v in hc.wave.items()}
+        | {f"error_{n}": ("omega", np.asarray(v)) for n, v in hc.wave_error.items()}
+        | {f"extra_{n}": ("omega", np.asarray(v)) for n, v in hc.extra.items()}
+        | {"restoring": ("term", [hc.restoring[t] for t in terms]),
+           "restoring_error": ("term", [hc.restoring_error[t] for t in terms])},
+        coords={"omega": ("omega", hc.omega, {"units": "rad/s"}), "term": terms},
+        attrs={"ship": hs.ship.name, "method": COEFFICIENTS_VERSION, "steps": json.dumps(list(hc.steps)),
+               "smith": int(hc.smith), "geometry_file": str(hs.ship.geometry["file"])},
+    )
+    tmp = path.with_suffix(f".tmp{os.getpid()}")
+    ds.to_netcdf(tmp, engine="h5netcdf")
+    os.replace(tmp, path)
+
+
+def _read_cached(path: Path) -> HullCoefficients | None:
+    if not path.is_file():
+        return None
+    import xarray as xr
+
+    try:
+        with xr.open_dataset(path, engine="h5netcdf") as ds:
+            ds = ds.load()
+    except Exception:  # noqa: BLE001 - a corrupt entry is recomputed
+        path.unlink(missing_ok=True)
+        return None
+    terms = [str(t) for t in ds["term"].values]
+    wave = {n: ds[n].values for n in ds.data_vars if not n.startswith(("error_", "extra_", "restoring"))}
+    err = {n[6:]: ds[n].values for n in ds.data_vars if n.startswith("error_")}
+    extra = {n[6:]: ds[n].values for n in ds.data_vars if n.startswith("extra_")}
+    if set(extra) != {f"{t}_{p}" for t in EXTRA_WAVE_TERMS for p in "cs"}:
+        return None
+    return HullCoefficients(dict(zip(terms, map(float, ds["restoring"].values), strict=True)),
+                            dict(zip(terms, map(float, ds["restoring_error"].values), strict=True)),
+                            ds["omega"].values, wave, err, extra, tuple(json.loads(ds.attrs["steps"])),
+                            bool(ds.attrs["smith"]))
+
+
+# ---------------------------------------------------------------------------------------------- models
+def load_model(ship: str | Path | Ship | None = None) -> ShipModel:
+    """The model of a ship by name or folder (default: the paper's container ship, its tables)."""
+    s = load_ship(ship)
+    if s.kind == "tables":
+        data = load_ship_data(s.tables if s.tables and (s.tables / "table06_conditions.csv").is_file() else None)
+        return ShipModel(source=ModelSource.paper(data, name=s.name))
+    return ShipModel(source=HullShip(s).model_source())
