@@ -5,9 +5,14 @@ Method (Section 3 of Holden et al. 2007, eqs. (22)-(30)):
 * **Body-motion coefficients** (Tables 2-3, 12): the generalized restoring vector G(s) = −Q(s) of the exact
   pressure integral (:class:`~prctl.hull.hydrostatics.Hydrostatics`, eq. (23) with the weight) about the calm-water
   equilibrium, s = (z, φ, θ) with z heave downwards. Its partial derivatives up to 3rd order are taken from a
-  least-squares fit of all monomials of total degree ≤ 4 on a 5 × 5 × 5 stencil of poses (steps h_z, h_φ, h_θ);
-  the fit is repeated with the steps doubled and the difference is each coefficient's stated truncation error
-  (``error`` in the result). The model's coefficient of eqs. (31)-(34) is the derivative itself (e.g. Z_zz =
+  least-squares fit of all monomials of total degree ≤ 4 on a 5 × 5 × 5 stencil of poses (steps h_z, h_φ, h_θ;
+  default 0.05 T, 2.5°, 0.5°, so that the stencil spans ±0.1 T, ±5°, ±1°, the motions the 3rd-order model is
+  meant for), with the constant and linear terms fixed at the exact first derivatives at the equilibrium (central
+  differences over 0.001 T, 0.1°, 0.01°), so that GM, A_wp, x_f and the linear hull-wave terms are those of the
+  equilibrium; the fit is repeated with the steps doubled and the difference is each coefficient's stated
+  truncation error (``error`` in the result). For a real hull (flare, overhangs, a knuckle where offsets were
+  extended) the restoring is not a cubic over that range and the 3rd-order terms depend on the range: the
+  error says by how much (the S175's K_θθφ: 29 %). The model's coefficient of eqs. (31)-(34) is the derivative itself (e.g. Z_zz =
   ∂²G_z/∂z², K_zzφ = ∂³G_φ/∂z²∂φ).
 * **Hull-wave coefficients** (Tables 4-5, 13-15): the Froude-Krylov force of eq. (25), linear in the wave
   amplitude, integrated over the hull wetted in calm water at the pose s (:meth:`Hydrostatics.linear_fk`, with the
@@ -75,15 +80,26 @@ def _stencil(h: tuple[float, float, float]) -> np.ndarray:
     return np.array([(a * h[0], b * h[1], c * h[2]) for a in g for b in g for c in g])
 
 
-def taylor_fit(S: np.ndarray, Y: np.ndarray, h) -> dict[tuple[int, int, int], np.ndarray]:
+def taylor_fit(S: np.ndarray, Y: np.ndarray, h, *, linear=None) -> dict[tuple[int, int, int], np.ndarray]:
     """Least-squares fit of the monomials of total degree ≤ 4 in s/h to the values ``Y`` (n, ...) at the poses
-    ``S`` (n, 3); returns the partial derivatives ∂^{a+b+c}/∂z^a∂φ^b∂θ^c at 0 per exponent tuple."""
+    ``S`` (n, 3); returns the partial derivatives ∂^{a+b+c}/∂z^a∂φ^b∂θ^c at 0 per exponent tuple. With
+    ``linear`` = (value at 0, [∂/∂z, ∂/∂φ, ∂/∂θ]) the constant and linear terms are those given (the exact
+    derivatives at the equilibrium) and only the nonlinear terms are fitted."""
     U = S / np.asarray(h)
-    A = np.stack([np.prod(U ** np.array(e), axis=1) for e in _MONOMIALS], axis=1)
+    mons = _MONOMIALS if linear is None else [e for e in _MONOMIALS if sum(e) >= 2]
+    A = np.stack([np.prod(U ** np.array(e), axis=1) for e in mons], axis=1)
     shape = Y.shape[1:]
-    coef, *_ = np.linalg.lstsq(A, Y.reshape(len(Y), -1), rcond=None)
+    Yf = Y.reshape(len(Y), -1)
+    if linear is not None:
+        y0, d = linear
+        Yf = Yf - np.asarray(y0).reshape(1, -1) - sum(S[:, [i]] * np.asarray(d[i]).reshape(1, -1) for i in range(3))
+    coef, *_ = np.linalg.lstsq(A, Yf, rcond=None)
     out = {}
-    for i, e in enumerate(_MONOMIALS):
+    if linear is not None:
+        out[(0, 0, 0)] = np.asarray(linear[0]).reshape(shape)
+        for i, e in enumerate(((1, 0, 0), (0, 1, 0), (0, 0, 1))):
+            out[e] = np.asarray(linear[1][i]).reshape(shape)
+    for i, e in enumerate(mons):
         fac = math.factorial(e[0]) * math.factorial(e[1]) * math.factorial(e[2])
         out[e] = (coef[i] * fac / (h[0] ** e[0] * h[1] ** e[1] * h[2] ** e[2])).reshape(shape)
     return out
@@ -134,15 +150,12 @@ def compute_coefficients(H: Hydrostatics, eq_zG: float, eq_theta: float, omega, 
     """All restoring and hull-wave coefficients of the hull ``H`` about the equilibrium (Z_G, θ); with
     ``omega=None`` the restoring coefficients only (calm water, fast)."""
     omega = np.atleast_1d(np.asarray([] if omega is None else omega, dtype=float))
-    L = H.x_fwd - H.x_aft
     T = max(H.KG - H.z_keel - eq_zG, 1e-3)
-    if steps is None:
-        hz = 0.03 * T
-        steps = (hz, np.radians(2.0), 2.0 * hz / L)
+    if steps is None:  # the stencil spans the motions the 3rd-order model is meant for (±2 steps)
+        steps = (0.05 * T, np.radians(2.5), np.radians(0.5))
     k = omega**2 / g
 
-    def evaluate(h):
-        S = _stencil(h)
+    def evaluate_at(S):
         G = np.empty((len(S), 3))
         C = np.empty((len(S), len(k), 3), dtype=complex)
         for i, (z, ph, th) in enumerate(S):
@@ -150,12 +163,21 @@ def compute_coefficients(H: Hydrostatics, eq_zG: float, eq_theta: float, omega, 
             G[i] = -H.generalized_forces(pose)
             if len(k):
                 C[i] = -H.linear_fk(pose, k, smith=smith)
-        return S, G, C
+        return G, C
 
+    # exact first derivatives at the equilibrium (central differences with small steps), so that the linear
+    # coefficients (GM, A_wp, x_f, ..., the linear hull-wave terms) are those of the equilibrium itself
+    d_small = (1e-3 * T, np.radians(0.1), np.radians(0.01))
+    Sd = np.array([[sg * d_small[i] if j == i else 0.0 for j in range(3)] for i in range(3) for sg in (1, -1)]
+                  + [[0.0, 0.0, 0.0]])
+    Gd, Cd = evaluate_at(Sd)
+    lin_G = (Gd[-1], [(Gd[2 * i] - Gd[2 * i + 1]) / (2 * d_small[i]) for i in range(3)])
+    lin_C = (Cd[-1], [(Cd[2 * i] - Cd[2 * i + 1]) / (2 * d_small[i]) for i in range(3)])
     fits = []
     for h in (steps, tuple(2 * v for v in steps)):
-        S, G, C = evaluate(h)
-        fits.append((taylor_fit(S, G, h), taylor_fit(S, C, h), C[np.all(S == 0, axis=1)][0]))
+        S = _stencil(h)
+        G, C = evaluate_at(S)
+        fits.append((taylor_fit(S, G, h, linear=lin_G), taylor_fit(S, C, h, linear=lin_C), Cd[-1]))
     (dG, dC, C0), (dG2, dC2, _) = fits
     restoring = {n: float(dG[e][i]) for n, (i, e) in RESTORING_TERMS.items()}
     restoring_error = {n: float(abs(dG[e][i] - dG2[e][i])) for n, (i, e) in RESTORING_TERMS.items()}

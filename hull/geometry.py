@@ -175,8 +175,12 @@ def _tube_mesh(xs: np.ndarray, rings: np.ndarray, name: str = "") -> Mesh:
         a, b = i * k, (i + 1) * k
         for j in range(k):
             j2 = (j + 1) % k
-            faces.append((a + j, b + j, b + j2))
-            faces.append((a + j, b + j2, a + j2))
+            if j < m - 1:  # port: one diagonal; starboard: its mirror image, so that the surface is symmetric
+                faces.append((a + j, b + j, b + j2))
+                faces.append((a + j, b + j2, a + j2))
+            else:
+                faces.append((a + j, b + j, a + j2))
+                faces.append((b + j, b + j2, a + j2))
     # end caps: fan from the ring's mean point
     extra = []
     for i, sign in ((0, 1), (n_st - 1, -1)):
@@ -193,7 +197,7 @@ def _tube_mesh(xs: np.ndarray, rings: np.ndarray, name: str = "") -> Mesh:
     mesh = Mesh(V, np.array(faces, dtype=np.int64), name=name)
     if mesh.volume() < 0:
         mesh = Mesh(V, mesh.faces[:, ::-1].copy(), name=name)
-    return mesh.without_degenerate()
+    return mesh  # zero-area triangles (sections of zero breadth) are kept: they close the surface, add nothing
 
 
 @dataclass(frozen=True)
@@ -238,12 +242,16 @@ class Mesh:
         keep = area > tol * max(1.0, float(np.abs(self.vertices).max()) ** 2)
         return Mesh(self.vertices, self.faces[keep], self.name, self.source)
 
-    def check_closed(self) -> None:
+    def check_closed(self, *, merge: bool = True) -> None:
         """Every edge shared by exactly two triangles with opposite directions (a closed, oriented surface),
-        after merging coincident vertices; raise :class:`DataError` otherwise."""
-        V = np.round(self.vertices / 1e-6).astype(np.int64)
-        _, inv = np.unique(V, axis=0, return_inverse=True)
-        F = inv.reshape(-1)[self.faces]
+        after merging coincident vertices (``merge``; a mesh from offsets whose end sections have zero breadth is
+        closed by its indices, not after merging); raise :class:`DataError` otherwise."""
+        if merge:
+            V = np.round(self.vertices / 1e-6).astype(np.int64)
+            _, inv = np.unique(V, axis=0, return_inverse=True)
+            F = inv.reshape(-1)[self.faces]
+        else:
+            F = self.faces
         e = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
         e = e[e[:, 0] != e[:, 1]]
         fwd = {tuple(r) for r in e.tolist()}

@@ -168,7 +168,8 @@ class Hydrostatics:
         mid, S = self._quadrature(W)
         p = self.pressure(mid[..., 0], mid[..., 2], wave)  # (k, 3)
         F = -(p.mean(axis=1)[:, None] * S).sum(axis=0)
-        Mo = -(np.cross(mid, S[:, None, :]) * p[:, :, None]).sum(axis=(0, 1)) / 3.0
+        arm = mid - np.array([0.0, 0.0, pose.zG])  # moments about G
+        Mo = -(np.cross(arm, S[:, None, :]) * p[:, :, None]).sum(axis=(0, 1)) / 3.0
         F[2] -= self.mass * self.g
         return self._generalized(F, Mo, pose.theta)
 
@@ -182,7 +183,7 @@ class Hydrostatics:
         k = np.atleast_1d(np.asarray(k, dtype=float))
         w = (mid[..., 2] + 1j * mid[..., 0]) if smith else 1j * mid[..., 0]
         p = self.rho * self.g * np.exp(k[:, None, None] * w[None])  # e^{kZ} e^{ikX}, (n_k, m, 3)
-        rxs = np.cross(mid, S[:, None, :]).reshape(-1, 3)
+        rxs = np.cross(mid - np.array([0.0, 0.0, pose.zG]), S[:, None, :]).reshape(-1, 3)  # about G
         ps, pf = p.sum(axis=2), p.reshape(len(k), -1)
 
         def cmul(a, b):  # complex (n, m) @ real (m, 3) as two real products

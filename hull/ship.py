@@ -29,7 +29,7 @@ from .hydrostatics import Equilibrium, Hydrostatics, Pose, Wave
 __all__ = ["HullShip", "load_model", "hull_cache_dir", "COEFFICIENTS_VERSION"]
 
 #: bump when the coefficient computation changes (invalidates cached coefficient sets)
-COEFFICIENTS_VERSION = "hull-coefficients-1"
+COEFFICIENTS_VERSION = "hull-coefficients-5"
 
 
 def hull_cache_dir() -> Path:

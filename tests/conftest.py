@@ -26,3 +26,18 @@ def run_cli(capsys):
         return rc, capsys.readouterr().err
 
     return run
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _hull_cache(tmp_path_factory):
+    """Computed hull coefficients go to a per-session folder, never the user's cache."""
+    import os
+
+    d = tmp_path_factory.mktemp("hull-cache")
+    old = os.environ.get("PRCTL_HULL_CACHE_DIR")
+    os.environ["PRCTL_HULL_CACHE_DIR"] = str(d)
+    yield d
+    if old is None:
+        os.environ.pop("PRCTL_HULL_CACHE_DIR", None)
+    else:
+        os.environ["PRCTL_HULL_CACHE_DIR"] = old
