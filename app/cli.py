@@ -550,7 +550,8 @@ def _cmd_chart(args) -> int:
         stages.setdefault(stage, Progress(f"chart {stage}"))(k, n)
 
     try:
-        s = write_chart(spec, out, model=_model(args), amplitude=not args.no_amplitude, resume=not args.restart, t_final=args.t_final,
+        s = write_chart(spec, out, model=_model(args), amplitude=not args.no_amplitude, resume=not args.restart,
+                        t_final=args.t_final,
                         n_steps=args.n_steps, progress=None if args.quiet else prog)
     except KeyboardInterrupt:
         print(f"prctl: interrupted; finished rows are kept in {out / 'partial'}; rerun the same command to resume",
@@ -721,7 +722,7 @@ def _cmd_ship(args) -> int:
     if s.is_paper:
         raise PrctlError(f"ship {s.name!r} is the paper's tables; 'prctl ship' computes a hull (try --ship s175)")
     hs = HullShip(s)
-    hs.equilibrium  # the hull, the loading condition and GM_t > 0 are checked before any output
+    _ = hs.equilibrium  # the hull, the loading condition and GM_t > 0 are checked before any output
     out = _out_dir(args.out)
     msg = write_ship(hs, args.action, out, omega=args.omega, U=args.U, heel_max_deg=args.heel_max_deg,
                      heel_step_deg=args.heel_step_deg, wavelength_m=args.wavelength_m, height_m=args.height_m,
@@ -967,7 +968,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "GM in waves")
     sh.add_argument("action", choices=["info", "coefficients", "gz", "gm-waves"])
     sh.add_argument("--out", required=True, help="output directory")
-    sh.add_argument("--omega", type=_float_list, help="coefficients: wave frequencies [rad/s] (default: the ship's grid)")
+    sh.add_argument("--omega", type=_float_list,
+                    help="coefficients: wave frequencies [rad/s] (default: the ship's grid)")
     sh.add_argument("--U", type=_float_list, help="coefficients: speeds [m/s] (default: the reference speed)")
     sh.add_argument("--heel-max-deg", type=_pos, default=60.0, help="gz: largest heel [deg] (default 60)")
     sh.add_argument("--heel-step-deg", type=_pos, default=1.0, help="gz: heel step [deg] (default 1)")

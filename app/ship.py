@@ -29,7 +29,8 @@ def _unit(out_i: int, e: tuple[int, int, int]) -> str:
 
 def _header(hs: HullShip, what: str) -> list[str]:
     lines = [f"# {what} of ship {hs.ship.name} computed by prctl from the hull {hs.ship.geometry['file']}",
-             "# method: prctl.hull (exact pressure integration over the clipped hull mesh; see prctl/hull/coefficients.py)"]
+             "# method: prctl.hull (exact pressure integration over the clipped hull mesh; "
+             "see prctl/hull/coefficients.py)"]
     lines += [f"# note: {n}" for n in hs.notes]
     return lines
 
@@ -167,7 +168,8 @@ def _write_coefficients(hs: HullShip, out: Path, omega, U, extrapolate: bool) ->
     (out / "extra_wave_terms.csv").write_text("\n".join(lines) + "\n")
     # NetCDF over (omega, U): the coefficients do not depend on U; omega_e does
     we = np.array([[float(encounter_frequency(o, uu)) for uu in U] for o in hc.omega])
-    ds = xr.Dataset({n: (("omega", "U"), np.repeat(np.asarray(v)[:, None], len(U), axis=1)) for n, v in hc.wave.items()},
+    ds = xr.Dataset({n: (("omega", "U"), np.repeat(np.asarray(v)[:, None], len(U), axis=1))
+                     for n, v in hc.wave.items()},
                     coords={"omega": ("omega", hc.omega, {"units": "rad/s"}), "U": ("U", U, {"units": "m/s"}),
                             "omega_e": (("omega", "U"), we, {"units": "rad/s"})},
                     attrs={"ship": hs.ship.name, "notes": "; ".join(hs.notes), "excitation": "Froude-Krylov only"})

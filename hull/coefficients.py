@@ -12,7 +12,7 @@ Method (Section 3 of Holden et al. 2007, eqs. (22)-(30)):
   equilibrium; the fit is repeated with the steps doubled and the difference is each coefficient's stated
   truncation error (``error`` in the result). For a real hull (flare, overhangs, a knuckle where offsets were
   extended) the restoring is not a cubic over that range and the 3rd-order terms depend on the range: the
-  error says by how much (the S175's K_θθφ: 29 %). The model's coefficient of eqs. (31)-(34) is the derivative itself (e.g. Z_zz =
+  error says by how much. The model's coefficient of eqs. (31)-(34) is the derivative itself (e.g. Z_zz =
   ∂²G_z/∂z², K_zzφ = ∂³G_φ/∂z²∂φ).
 * **Hull-wave coefficients** (Tables 4-5, 13-15): the Froude-Krylov force of eq. (25), linear in the wave
   amplitude, integrated over the hull wetted in calm water at the pose s (:meth:`Hydrostatics.linear_fk`, with the

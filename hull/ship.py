@@ -72,7 +72,8 @@ class HullShip:
         geo = self.ship.geometry
         g = read_geometry(self.ship.geometry_file, scale=float(geo.get("scale", 1.0)),
                           offset=tuple(geo.get("offset_m", (0.0, 0.0, 0.0)))) \
-            if self.ship.geometry_file.suffix.lower() not in (".mgf", ".csv") else read_geometry(self.ship.geometry_file)
+            if self.ship.geometry_file.suffix.lower() not in (".mgf", ".csv") \
+            else read_geometry(self.ship.geometry_file)
         D = float(self.ship.particulars["D_m"])
         if isinstance(g, Offsets):
             ext = geo.get("extend_sides_to_m")
@@ -207,7 +208,8 @@ class HullShip:
         values.update(hc.wave)
         L = float(self.ship.particulars["L_pp_m"])
         om_ref = float(gr.get("reference_omega", np.sqrt(2 * np.pi * self.g / L)))  # lambda = L_pp
-        U_ref = float(gr.get("reference_U_m_s", 0.5 * (float(gr.get("U_min_m_s", 0.0)) + float(gr.get("U_max_m_s", 12.0)))))
+        U_mid = 0.5 * (float(gr.get("U_min_m_s", 0.0)) + float(gr.get("U_max_m_s", 12.0)))
+        U_ref = float(gr.get("reference_U_m_s", U_mid))
         src = CoefficientModel.from_omega_grid(
             hc.omega, values, U_range=(float(gr.get("U_min_m_s", 0.0)), float(gr.get("U_max_m_s", 12.0))),
             centre=(om_ref, U_ref),

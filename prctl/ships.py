@@ -199,7 +199,8 @@ def load_ship(ship: str | Path | Ship | None = None) -> Ship:
     elif (_ships_root() / ship / "ship.toml").is_file() and "/" not in ship:
         folder = _ships_root() / ship
     else:
-        raise DataError(f"unknown ship {ship!r}: not one of {', '.join(ship_names())} and not a folder with a ship.toml")
+        raise DataError(f"unknown ship {ship!r}: not one of {', '.join(ship_names())} "
+                        "and not a folder with a ship.toml")
     try:
         doc = tomllib.loads((folder / "ship.toml").read_text())
     except (OSError, tomllib.TOMLDecodeError) as exc:

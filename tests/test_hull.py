@@ -110,8 +110,9 @@ def test_box_froude_krylov_excitation_closed_form(box_coefficients):
     zG = KG - T  # G's height above the water
     for j, kk in enumerate(k):
         # Q_θ = ∫ x dF_Z over the bottom + the end walls' horizontal force × lever (Z − Z_G), complex amplitude
-        bottom = RG * B * np.exp(-kk * T) * (integrate.quad(lambda x, kk=kk: x * np.cos(kk * x), -L / 2, L / 2)[0]
-                                            + 1j * integrate.quad(lambda x, kk=kk: x * np.sin(kk * x), -L / 2, L / 2)[0])
+        cx = integrate.quad(lambda x, kk=kk: x * np.cos(kk * x), -L / 2, L / 2)[0]
+        sx = integrate.quad(lambda x, kk=kk: x * np.sin(kk * x), -L / 2, L / 2)[0]
+        bottom = RG * B * np.exp(-kk * T) * (cx + 1j * sx)
 
         def wall(xe, kk=kk):  # moment about G (−M_y) of the pressure on the end wall at x = xe, normal ±x
             lev = integrate.quad(lambda Z: (Z - zG) * np.exp(kk * Z), -T, 0.0)[0]
