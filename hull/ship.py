@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from prctl.cache import cache_folder
 from prctl.errors import ConditionError, DataError
 from prctl.interp import COEFFICIENT_NAMES, CoefficientModel
 from prctl.model import ModelSource, ShipModel
@@ -34,12 +35,7 @@ COEFFICIENTS_VERSION = "hull-coefficients-5"
 
 def hull_cache_dir() -> Path:
     """Folder of cached coefficient sets: ``PRCTL_HULL_CACHE_DIR``, else the user cache ``prctl/hull``."""
-    env = os.environ.get("PRCTL_HULL_CACHE_DIR")
-    if env:
-        return Path(env)
-    import platformdirs
-
-    return Path(platformdirs.user_cache_dir("prctl")) / "hull"
+    return cache_folder("PRCTL_HULL_CACHE_DIR", "hull")
 
 
 @dataclass(frozen=True)

@@ -33,16 +33,21 @@ from pathlib import Path
 
 import casadi as ca
 
-__all__ = ["CompileCache", "FunctionCache", "compile_cache", "jit_available", "CacheInfo"]
+__all__ = ["CompileCache", "FunctionCache", "compile_cache", "jit_available", "CacheInfo", "cache_folder"]
+
+
+def cache_folder(env: str, sub: str) -> Path:
+    """The folder named by the environment variable ``env``, else ``sub`` in the user cache folder of prctl."""
+    value = os.environ.get(env)
+    if value:
+        return Path(value)
+    import platformdirs
+
+    return Path(platformdirs.user_cache_dir("prctl")) / sub
 
 
 def _default_dir() -> Path:
-    env = os.environ.get("PRCTL_CACHE_DIR")
-    if env:
-        return Path(env)
-    import platformdirs
-
-    return Path(platformdirs.user_cache_dir("prctl")) / "jit"
+    return cache_folder("PRCTL_CACHE_DIR", "jit")
 
 
 @dataclass(frozen=True)
