@@ -105,6 +105,8 @@ def write_ship(hs: HullShip, action: str, out: Path, *, omega=None, U=None, heel
                 f"{r['dGM_over_GM']:.3f}) -> {out / 'gm_waves.csv'}")
     if action == "coefficients":
         return _write_coefficients(hs, out, omega, U, extrapolate)
+    if action == "compare-paper":
+        return _write_compare_paper(hs, out)
     raise PrctlError(f"unknown ship action {action!r}")
 
 
@@ -177,3 +179,60 @@ def _write_coefficients(hs: HullShip, out: Path, omega, U, extrapolate: bool) ->
         ds.attrs[f"restoring_{n}"] = v
     ds.to_netcdf(out / "coefficients.nc", engine="h5netcdf")
     return f"{hs.ship.name}: Tables 12-16 at {len(hc.omega)} frequencies x {len(U)} speeds -> {out}"
+
+
+def _write_compare_paper(hs: HullShip, out: Path) -> str:
+    """The hull's Tables 12-15 beside the paper's (ratio per coefficient and frequency) and the 22 experiments run
+    with the hull's restoring and hull-wave coefficients, the paper's Tables 9-11 and 16 kept, beside the paper's
+    model and the tank: what a hull that is *not* the paper's gives (stated in every file)."""
+    from prctl.analysis.validation import run_validation
+    from prctl.hull.ship import HULL_WAVE_NAMES, paper_hybrid_model, table16_phase_reference
+    from prctl.model import ShipModel
+    from prctl.tables import load_ship_data
+
+    data = load_ship_data()
+    paper = ShipModel()
+    hybrid = paper_hybrid_model(hs, data=data)
+    x0 = table16_phase_reference(hs, data)
+    head = _header(hs, "comparison with the paper's tables") + [
+        "# the hull is NOT the paper's (whose lines are not published): a hull with its particulars"]
+    lines = head + ["symbol,paper,hull,ratio"]
+    for n, v in data.restoring.items():
+        h = hybrid.restoring.get(n, 0.0)
+        lines.append(f"{n},{v:.6e},{h:.6e},{h / v:.4g}")
+    (out / "table12_ratios.csv").write_text("\n".join(lines) + "\n")
+    lines = head + [f"# hull-wave pairs as complex a - i b; the hull's moved to Table 16's phase reference x0 = "
+                    f"{x0:.1f} m from G (estimated from the Froude-Krylov phases; the paper states none)",
+                    "omega,coefficient,paper_magnitude,hull_magnitude,magnitude_ratio,phase_difference_deg"]
+    for om in data.roll_wave.grid:
+        U0 = paper.coefficients.centre[1]
+        cp, ch = paper.coefficients.as_dict(om, U0), hybrid.coefficients.as_dict(om, U0)
+        for n in sorted({m[:-2] for m in HULL_WAVE_NAMES}):
+            a = cp[n + "_c"] - 1j * cp[n + "_s"]
+            b = ch[n + "_c"] - 1j * ch[n + "_s"]
+            lines.append(f"{om:.4f},{n},{abs(a):.6e},{abs(b):.6e},{abs(b) / abs(a):.4g},"
+                         f"{np.degrees(np.angle(b / a)):.1f}")
+    (out / "tables13_15_ratios.csv").write_text("\n".join(lines) + "\n")
+    rp = run_validation(paper, adaptive=False)
+    rh = run_validation(hybrid, adaptive=False)
+    lines = head + ["exp,A_w_m,omega_rad_s,U_m_s,max_roll_tank_deg,max_roll_paper_model_deg,max_roll_hull_deg,"
+                    "resonant_tank,resonant_paper_model,resonant_hull"]
+    for a, b in zip(rp.rows, rh.rows, strict=True):
+        lines.append(f"{a.exp},{a.A_w:g},{a.omega:g},{a.U:g},{a.max_roll_exp_deg:.4g},{a.max_roll_deg:.4g},"
+                     f"{b.max_roll_deg:.4g},{a.resonance_exp},{a.resonance},{b.resonance}")
+    (out / "validation_22.csv").write_text("\n".join(lines) + "\n")
+
+    def err(r):
+        res = [x for x in r.rows if x.resonance_exp]
+        return float(np.mean([abs(x.error_pct) for x in res]))
+
+    summary = {"ship": hs.ship.name, "model": hybrid.ship, "phase_reference_x0_m": x0,
+               "paper_model": {"confusion": rp.confusion, "mean_abs_error_resonant_pct": err(rp)},
+               "hull_model": {"confusion": rh.confusion, "mean_abs_error_resonant_pct": err(rh)},
+               "roll_restoring_polynomial_range_deg": hs.cubic_roll_range(),
+               "notes": list(hybrid.source.notes) + ["the hull is not the paper's; Tables 9-11 and 16 are the paper's"]}
+    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=_json_default))
+    c = rh.confusion
+    return (f"{hs.ship.name}: with its Tables 12-15 the 22 experiments give {c['true_positive']} TP, "
+            f"{c['false_positive']} FP, {c['true_negative']} TN, {c['false_negative']} FN (the paper's model: "
+            f"{rp.confusion['true_positive']} TP, {rp.confusion['false_positive']} FP) -> {out}")

@@ -27,7 +27,11 @@ from .coefficients import EXTRA_WAVE_TERMS, RESTORING_TERMS, HullCoefficients, c
 from .geometry import Mesh, Offsets, read_geometry
 from .hydrostatics import Equilibrium, Hydrostatics, Pose, Wave
 
-__all__ = ["HullShip", "load_model", "hull_cache_dir", "COEFFICIENTS_VERSION"]
+__all__ = ["HullShip", "load_model", "paper_hybrid_model", "hull_cache_dir", "COEFFICIENTS_VERSION",
+           "HULL_WAVE_NAMES"]
+
+#: the coefficients of Tables 13-15 (hull-wave terms), which a hull provides
+HULL_WAVE_NAMES = tuple(n for n in COEFFICIENT_NAMES if n.startswith(("Z_w", "K_w", "M_w")))
 
 #: bump when the coefficient computation changes (invalidates cached coefficient sets)
 COEFFICIENTS_VERSION = "hull-coefficients-5"
@@ -157,6 +161,7 @@ class HullShip:
             "natural_periods_s": periods,
             "natural_periods_source": f"undamped, uncoupled, with the added mass of ship.toml ({hy['source']})",
             "roll_damping": {"B44": hy["B44"], "B44q": hy["B44q"], "source": hy["source"]},
+            "roll_restoring_polynomial_range_deg": self.cubic_roll_range(),
             "notes": list(self.notes),
         }
 
@@ -166,6 +171,19 @@ class HullShip:
             eq = self.equilibrium
             self._restoring = compute_coefficients(self.hydrostatics, eq.zG, eq.theta, None, g=self.g).restoring
         return self._restoring
+
+    def cubic_roll_range(self, tol: float = 0.05, max_deg: float = 60.0, step_deg: float = 0.25) -> dict:
+        """The roll angle [deg] up to which the model's restoring moment K_φ φ + K_φφφ φ³/6 (eqs. (31), (34) at the
+        equilibrium heave and trim) stays within ``tol`` of the exact integral, and the same for the linear term."""
+        H, eq, r = self.hydrostatics, self.equilibrium, self.restoring()
+        out = {"tolerance": tol, "cubic_deg": max_deg, "linear_deg": max_deg}
+        for d in np.arange(step_deg, max_deg + 1e-9, step_deg):
+            ph = np.radians(d)
+            exact = -H.generalized_forces(Pose(eq.zG, ph, eq.theta))[1]
+            for key, model in (("cubic_deg", r["K_ph"] * ph + r["K_phphph"] * ph**3 / 6), ("linear_deg", r["K_ph"] * ph)):
+                if out[key] == max_deg and abs(model - exact) > tol * abs(exact):
+                    out[key] = float(d - step_deg)
+        return out
 
     def omega_grid(self) -> np.ndarray:
         gr = self.ship.grid
@@ -305,6 +323,51 @@ def _read_cached(path: Path) -> HullCoefficients | None:
 
 
 # ---------------------------------------------------------------------------------------------- models
+def table16_phase_reference(hull: HullShip, data=None) -> float:
+    """The longitudinal position x0 [m, from G] at which the paper's Table 16 phases are referenced, estimated by
+    least squares: the hull's Froude-Krylov F3, F5 (phase at G) shifted by e^{i k x0} against Table 16's α3, α5
+    at the experiments' wave frequencies (U = 5.4806 m/s arm). The paper does not state its reference."""
+    data = data if data is not None else load_ship_data()
+    hc = hull.coefficients()
+    om_of = {round(e.omega_e_table, 4): e.omega for e in data.experiments}
+    g = data.excitation.grid
+    om = np.array([om_of[round(w, 4)] for w in g])
+    k = om**2 / hull.g
+    cost = np.zeros(4001)
+    xs = np.linspace(-1.0, 1.0, cost.size) * float(hull.ship.particulars["L_pp_m"])
+    for n in ("F3", "F5"):
+        paper = data.excitation.column(n) * np.exp(1j * data.excitation.column("alpha" + n[1]))
+        ours = np.interp(om, hc.omega, hc.wave[n + "_re"]) + 1j * np.interp(om, hc.omega, hc.wave[n + "_im"])
+        cost += np.array([np.sum(np.angle(paper / (ours * np.exp(1j * k * x))) ** 2) for x in xs])
+    return float(xs[int(np.argmin(cost))])
+
+
+def paper_hybrid_model(hull: HullShip, *, data=None) -> ShipModel:
+    """The paper's model with a hull's restoring (Table 12) and hull-wave (Tables 13-15) coefficients, and the
+    paper's inertia, added mass, damping and excitation (Tables 9-11, 16) kept: the honest comparison of a hull's
+    Section 3 coefficients on the paper's 22 experiments (the hull is not the paper's). The hull-wave terms are
+    moved to the phase reference of Table 16 (:func:`table16_phase_reference`), so that they keep their phase
+    relative to the excitation."""
+    data = data if data is not None else load_ship_data()
+    paper = ModelSource.paper(data)
+    hc = hull.coefficients()
+    x0 = table16_phase_reference(hull, data)
+    shift = np.exp(1j * hc.omega**2 / hull.g * x0)
+    vals = {}
+    for n in {m[:-2] for m in HULL_WAVE_NAMES}:
+        c = (np.asarray(hc.wave[n + "_c"]) - 1j * np.asarray(hc.wave[n + "_s"])) * shift  # a − i b, moved to x0
+        vals[n + "_c"], vals[n + "_s"] = c.real, -c.imag
+    cm = paper.coefficients.with_omega_coefficients(
+        hc.omega, vals,
+        source=f"Tables 10, 11, 16 of the paper; Tables 12-15 computed from the hull {hull.ship.name} "
+               f"({hull.ship.geometry['file']}), phases moved to x0 = {x0:.1f} m from G (Table 16's reference)")
+    name = f"container-2007 with {hull.ship.name} restoring and hull-wave coefficients"
+    notes = tuple(hull.notes) + ("restoring and hull-wave coefficients from the hull, the rest the paper's",)
+    return ShipModel(source=ModelSource(name, cm, dict(paper.rigid), dict(hull.restoring()) | dict(hc.restoring),
+                                        paper.experiments, data, notes))
+
+
+
 def load_model(ship: str | Path | Ship | None = None) -> ShipModel:
     """The model of a ship by name or folder (default: the paper's container ship, its tables)."""
     s = load_ship(ship)

@@ -187,6 +187,21 @@ class CoefficientModel:
         self.source = source
         return self
 
+    def with_omega_coefficients(self, omega, values: dict, *, source: str) -> CoefficientModel:
+        """A copy with the coefficients in ``values`` (name -> array over the wave frequencies ``omega``) replaced
+        by splines in ω (e.g. a hull's Tables 13-15 in the paper's model); range and centre kept."""
+        import copy
+
+        bad = set(values) - set(COEFFICIENT_NAMES)
+        if bad:
+            raise DataError(f"unknown coefficients {sorted(bad)}")
+        new = copy.copy(self)
+        new._interps = list(self._interps)
+        for n, v in values.items():
+            new._interps[COEFFICIENT_NAMES.index(n)] = _OmegaInterp(np.asarray(omega, float), np.asarray(v, float))
+        new.source = source
+        return new
+
     def __init__(self, data: ShipData):
         self.data = data
         exps = data.experiments

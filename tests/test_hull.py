@@ -305,3 +305,38 @@ def test_hull_ship_model_runs_and_names_its_ship(tmp_path, run_cli):
     assert rc == 0
     c = json.loads((o / "chart.json").read_text())
     assert c["ship"] == "s175" and not c["extrapolated"]
+
+
+# ------------------------------------------------------------------------------------------------- fitted hull
+def test_fitted_container_hull_has_the_papers_particulars():
+    """The fitted hull reproduces Table 1's displacement and Table 12's A_wp = Z_z/(ρg) and x_f − x_G = −Z_θ/Z_z
+    (its own integrals, 1e-6), and the committed offsets are what make_offsets.py writes (no hand edits)."""
+    from prctl.hull.fit import fit_container_hull
+    from prctl.hull.geometry import read_offsets_csv
+    from prctl.ships import load_ship
+
+    off, rep = fit_container_hull(L=281.0, B=32.26, T=11.75, D=24.0, volume=76468.0, A_wp=7.9882e7 / RG,
+                                  xf_minus_lcb=-7.6622e8 / 7.9882e7, dA_dz=3.0014e6 / RG, lcb=-2.81)
+    assert rep["volume_m3"] == pytest.approx(76468.0, rel=1e-6)
+    assert rep["A_wp_m2"] == pytest.approx(7.9882e7 / RG, rel=1e-6)
+    assert rep["x_f_m"] - rep["LCB_m"] == pytest.approx(-7.6622e8 / 7.9882e7, abs=1e-4)
+    committed = read_offsets_csv(load_ship("container-2007-hull").geometry_file)
+    assert len(committed.sections) == len(off.sections)
+    for a, b in zip(committed.sections, off.sections, strict=True):
+        np.testing.assert_allclose(a.y, b.y, atol=1e-4)  # the CSV keeps 4 decimals
+        np.testing.assert_allclose(a.z, b.z, atol=1e-4)
+
+
+def test_with_omega_coefficients_replaces_only_the_given_terms(model):
+    from prctl.interp import COEFFICIENT_NAMES
+
+    cm = model.coefficients
+    om = np.linspace(0.3, 0.7, 9)
+    new = cm.with_omega_coefficients(om, {"K_wph_c": 2 * om, "K_wph_s": np.zeros_like(om)}, source="test")
+    a, b = cm.as_dict(0.46, 6.0), new.as_dict(0.46, 6.0)
+    for n in COEFFICIENT_NAMES:
+        if n in ("K_wph_c", "K_wph_s"):
+            continue
+        assert a[n] == b[n], n
+    assert b["K_wph_c"] == pytest.approx(0.92, rel=1e-12) and b["K_wph_s"] == 0.0
+    assert cm.source != "test" and new.source == "test"
