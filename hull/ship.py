@@ -180,7 +180,8 @@ class HullShip:
         for d in np.arange(step_deg, max_deg + 1e-9, step_deg):
             ph = np.radians(d)
             exact = -H.generalized_forces(Pose(eq.zG, ph, eq.theta))[1]
-            for key, model in (("cubic_deg", r["K_ph"] * ph + r["K_phphph"] * ph**3 / 6), ("linear_deg", r["K_ph"] * ph)):
+            cubic = r["K_ph"] * ph + r["K_phphph"] * ph**3 / 6
+            for key, model in (("cubic_deg", cubic), ("linear_deg", r["K_ph"] * ph)):
                 if out[key] == max_deg and abs(model - exact) > tol * abs(exact):
                     out[key] = float(d - step_deg)
         return out
