@@ -966,7 +966,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     sh = sub.add_parser("ship", help="a ship's hull: particulars and hydrostatics, coefficients (Tables 12-16), GZ, "
                         "GM in waves")
-    sh.add_argument("action", choices=["info", "coefficients", "gz", "gm-waves", "compare-paper"])
+    sh.add_argument("action", choices=["info", "coefficients", "gz", "gm-waves", "compare-paper", "bem"])
     sh.add_argument("--out", required=True, help="output directory")
     sh.add_argument("--omega", type=_float_list,
                     help="coefficients: wave frequencies [rad/s] (default: the ship's grid)")

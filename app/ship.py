@@ -107,6 +107,16 @@ def write_ship(hs: HullShip, action: str, out: Path, *, omega=None, U=None, heel
         return _write_coefficients(hs, out, omega, U, extrapolate)
     if action == "compare-paper":
         return _write_compare_paper(hs, out)
+    if action == "bem":
+        if not hs.uses_bem:
+            raise PrctlError(f"ship {hs.ship.name!r} takes its added mass and damping from ship.toml, not a BEM")
+        from prctl.hull.ship import _write_bem
+
+        res = hs.bem()
+        _write_bem(out / "bem.nc", res)
+        m = res["mesh"]
+        return (f"{hs.ship.name}: BEM on {len(res['omega'])} frequencies, {m['panels']} panels (+{m['lid_panels']} "
+                f"lid), largest panel radius {m['max_panel_radius_m']:.2f} m -> {out / 'bem.nc'}")
     raise PrctlError(f"unknown ship action {action!r}")
 
 

@@ -35,6 +35,8 @@ HULL_WAVE_NAMES = tuple(n for n in COEFFICIENT_NAMES if n.startswith(("Z_w", "K_
 
 #: bump when the coefficient computation changes (invalidates cached coefficient sets)
 COEFFICIENTS_VERSION = "hull-coefficients-5"
+#: bump when the BEM set-up changes (invalidates cached and committed BEM tables)
+BEM_VERSION = "bem-1"
 
 
 def hull_cache_dir() -> Path:
@@ -139,11 +141,30 @@ class HullShip:
         c = self.restoring()
         W = lo.mass * self.g
         hy = self.ship.hydrodynamics
-        periods = {
-            "heave": 2 * np.pi * np.sqrt((lo.mass + hy["A33"]) / c["Z_z"]),
-            "roll": 2 * np.pi * np.sqrt((lo.I_x + hy["A44"]) / c["K_ph"]),
-            "pitch": 2 * np.pi * np.sqrt((lo.I_y + hy["A55"]) / c["M_th"]),
-        }
+        if self.uses_bem:
+            b, rd = self.bem(), self.roll_damping()
+            periods = {}
+            for name, i, m0, C in (("heave", 0, lo.mass, c["Z_z"]), ("roll", 1, lo.I_x, c["K_ph"]),
+                                   ("pitch", 2, lo.I_y, c["M_th"])):
+                w = float(np.sqrt(C / m0))
+                for _ in range(60):  # ω = sqrt(C / (m + A(ω))), the added mass at the natural frequency
+                    w = float(np.sqrt(C / (m0 + np.interp(w, b["omega"], b["A"][:, i, i]))))
+                periods[name] = 2 * np.pi / w
+            w0 = 2 * np.pi / periods["roll"]
+            damping = {"B44_radiation": float(np.interp(w0, b["omega"], b["B"][:, 1, 1])),
+                       "B44_viscous": float(rd["B44_viscous"][0]), "B44q": float(rd["B44q"][0]),
+                       "B44": float(np.interp(w0, b["omega"], b["B"][:, 1, 1]) + rd["B44_viscous"][0]),
+                       "at": f"omega_0 = {w0:.4f} rad/s, U = {rd['U'][0]:g} m/s", "source": rd["source"],
+                       "ikeda_outside_limits": rd["outside_limits"]}
+            p_src = "undamped, uncoupled, with the BEM added mass at the natural frequency (solved consistently)"
+        else:
+            periods = {
+                "heave": 2 * np.pi * np.sqrt((lo.mass + hy["A33"]) / c["Z_z"]),
+                "roll": 2 * np.pi * np.sqrt((lo.I_x + hy["A44"]) / c["K_ph"]),
+                "pitch": 2 * np.pi * np.sqrt((lo.I_y + hy["A55"]) / c["M_th"]),
+            }
+            damping = {"B44": hy["B44"], "B44q": hy["B44q"], "source": hy["source"]}
+            p_src = f"undamped, uncoupled, with the added mass of ship.toml ({hy['source']})"
         return {
             "ship": self.ship.name,
             "geometry_file": self.ship.geometry["file"],
@@ -159,8 +180,8 @@ class HullShip:
             "GM_t_m": c["K_ph"] / W, "GM_L_m": c["M_th"] / W,
             "C33_N_m": c["Z_z"], "C44_N_m_rad": c["K_ph"], "C55_N_m_rad": c["M_th"], "C35_N": c["Z_th"],
             "natural_periods_s": periods,
-            "natural_periods_source": f"undamped, uncoupled, with the added mass of ship.toml ({hy['source']})",
-            "roll_damping": {"B44": hy["B44"], "B44q": hy["B44q"], "source": hy["source"]},
+            "natural_periods_source": p_src,
+            "roll_damping": damping,
             "roll_restoring_polynomial_range_deg": self.cubic_roll_range(),
             "notes": list(self.notes),
         }
@@ -215,7 +236,118 @@ class HullShip:
         memo[key] = hc
         return hc
 
+    # ------------------------------------------------------------------ hydrodynamics (BEM + Ikeda)
+    @property
+    def uses_bem(self) -> bool:
+        return self.ship.hydrodynamics.get("source") == "bem"
+
+    def bem_settings(self) -> dict:
+        b = self.ship.bem
+        return {"n_side": int(b.get("n_side", 12)), "n_x": int(b.get("n_x", 4 * len(self.geometry.sections)
+                                                                      if isinstance(self.geometry, Offsets) else 0)),
+                "omega_min": float(b.get("omega_min", 0.2)), "omega_max": float(b.get("omega_max", 1.6)),
+                "n_omega": int(b.get("n_omega", 30))}
+
+    def _bem_key(self, settings: dict) -> str:
+        import hashlib
+
+        lo = self.loading
+        h = hashlib.sha256(self.ship.geometry_file.read_bytes())
+        h.update(json.dumps({"settings": settings, "mass": lo.mass, "KG": lo.KG, "LCG": lo.LCG, "rho": self.rho,
+                             "g": self.g, "ext": self.ship.geometry.get("extend_sides_to_m"),
+                             "version": BEM_VERSION}, sort_keys=True).encode())
+        return h.hexdigest()[:24]
+
+    def bem(self, *, settings: dict | None = None, cache: bool = True) -> dict:
+        """Added mass, radiation damping and head-sea excitation of the hull by BEM (:mod:`prctl.hull.bem`) on the
+        ``[bem]`` grid: from the ship's committed table (``[bem] table``) when its key matches the hull, loading and
+        settings, else from the cache (NetCDF by the same key), else solved (minutes) and cached."""
+        s = self.bem_settings() if settings is None else settings
+        key = self._bem_key(s)
+        memo = self.__dict__.setdefault("_bem_memo", {})
+        if key in memo:
+            return memo[key]
+        tab = self.ship.bem.get("table")
+        paths = ([self.ship.folder / str(tab)] if tab and settings is None else []) + \
+            [hull_cache_dir() / f"{self.ship.name}-bem-{key}.nc"]
+        res = None
+        if cache:
+            for p in paths:
+                res = _read_bem(p, key)
+                if res is not None:
+                    break
+        if res is None:
+            from .bem import solve_bem
+
+            geo = self.geometry
+            mesh = geo.mesh(n_side=s["n_side"], n_x=s["n_x"] or None) if isinstance(geo, Offsets) else self.mesh
+            lo = self.loading
+            H = Hydrostatics(mesh, mass=lo.mass, xG=lo.LCG, KG=lo.KG, rho=self.rho, g=self.g)
+            eq = self.equilibrium
+            om = np.linspace(s["omega_min"], s["omega_max"], s["n_omega"])
+            res = solve_bem(H, Pose(eq.zG, 0.0, eq.theta), om, rho=self.rho, g=self.g)
+            res["key"], res["settings"] = key, s
+            if cache:
+                _write_bem(paths[-1], res)
+        memo[key] = res
+        return res
+
+    def ikeda_input(self):
+        from .ikeda import IkedaInput
+
+        eq, lo, hy = self.equilibrium, self.loading, self.ship.hydrodynamics
+        L, B = float(self.ship.particulars["L_pp_m"]), float(self.ship.particulars["B_m"])
+        d = eq.draught_mid_m
+        vol, _ = self.hydrostatics.volume_and_centre(Pose(eq.zG, 0.0, eq.theta))
+        cmid = float(hy["C_mid"]) if "C_mid" in hy else self._midship_coefficient(B, d)
+        return IkedaInput(L=L, B=B, d=d, C_b=vol / (L * B * d), C_mid=cmid, OG=d - lo.KG,
+                          l_BK=float(hy.get("bilge_keel_length_m", 0.0)),
+                          b_BK=float(hy.get("bilge_keel_breadth_m", 0.0)),
+                          rho=self.rho, g=self.g)
+
+    def _midship_coefficient(self, B: float, d: float) -> float:
+        g = self.geometry
+        if not isinstance(g, Offsets):
+            raise DataError("a mesh hull needs [hydrodynamics] C_mid (the midship section coefficient) for Ikeda")
+        xm = 0.5 * (g.x[0] + g.x[-1])
+        s = min(g.sections, key=lambda q: abs(q.x - xm))
+        z = np.linspace(0.0, d, 400)
+        y = np.interp(z, s.z, s.y)
+        return float(2 * np.trapezoid(y, z) / (B * d))
+
+    def roll_natural_frequency(self) -> float:
+        """ω_0 = sqrt(K_φ / (I_x + A44(ω_0))) with the BEM's A44, by fixed-point iteration [rad/s]."""
+        b = self.bem()
+        K, Ix = self.restoring()["K_ph"], self.loading.I_x
+        w = np.sqrt(K / Ix)
+        for _ in range(50):
+            w = float(np.sqrt(K / (Ix + np.interp(w, b["omega"], b["A"][:, 1, 1]))))
+        return w
+
+    def roll_damping(self, U_grid=None) -> dict:
+        """Viscous roll damping of eq. (6) on a speed grid: measured values from ship.toml (which win), or Ikeda's
+        simplified method at the roll natural frequency, equivalently linearised (:mod:`prctl.hull.ikeda`)."""
+        from .ikeda import equivalent_damping
+
+        gr, hy = self.ship.grid, self.ship.hydrodynamics
+        U = np.linspace(float(gr.get("U_min_m_s", 0.0)), float(gr.get("U_max_m_s", 12.0)), 7) if U_grid is None \
+            else np.asarray(U_grid, dtype=float)
+        if hy.get("roll_damping", "ikeda") == "values":
+            return {"U": U, "B44_viscous": np.full(U.shape, float(hy["B44_viscous"])),
+                    "B44q": np.full(U.shape, float(hy["B44q"])), "source": str(hy["roll_damping_source"]),
+                    "outside_limits": []}
+        h = self.ikeda_input()
+        w0 = self.roll_natural_frequency()
+        fits = [equivalent_damping(h, w0, float(u)) for u in U]
+        return {"U": U, "B44_viscous": np.array([f["B44_viscous"] for f in fits]),
+                "B44q": np.array([f["B44q"] for f in fits]), "omega": w0, "input": h,
+                "source": "viscous: simplified Ikeda (Kawahara, Maekawa & Ikeda 2009; friction, eddy, bilge keels, "
+                          f"lift) at omega_0 = {w0:.4f} rad/s, equivalently linearised over 2-20 deg; radiation: BEM",
+                "fit_residual": max(f["fit_residual"] for f in fits), "outside_limits": fits[0]["outside_limits"]}
+
     def model_source(self) -> ModelSource:
+        if self.uses_bem:
+            return self._bem_model_source()
         hc = self.coefficients()
         hy = self.ship.hydrodynamics
         gr = self.ship.grid
@@ -233,6 +365,44 @@ class HullShip:
         lo = self.loading
         notes = tuple(self.notes) + ("excitation: Froude-Krylov only (no diffraction)",
                                      f"added mass and damping: {hy['source']}")
+        return ModelSource(self.ship.name, src, {"m": lo.mass, "I_x": lo.I_x, "I_y": lo.I_y}, dict(hc.restoring),
+                           (), None, notes)
+
+    def _reference(self):
+        gr = self.ship.grid
+        L = float(self.ship.particulars["L_pp_m"])
+        om_ref = float(gr.get("reference_omega", np.sqrt(2 * np.pi * self.g / L)))  # lambda = L_pp
+        U_mid = 0.5 * (float(gr.get("U_min_m_s", 0.0)) + float(gr.get("U_max_m_s", 12.0)))
+        return om_ref, float(gr.get("reference_U_m_s", U_mid))
+
+    def _bem_model_source(self) -> ModelSource:
+        hc, b, rd = self.coefficients(), self.bem(), self.roll_damping()
+        gr = self.ship.grid
+        names = ("A33", "A35", "A44", "A53", "A55", "B33", "B35", "B44", "B53", "B55")
+        idx = {"3": 0, "4": 1, "5": 2}
+        enc = {}
+        for n in names:
+            M = b["A"] if n[0] == "A" else b["B"]
+            enc[n] = M[:, idx[n[2]], idx[n[1]]]  # row: influenced (the equation), column: radiating
+        F = b["F_FK"] + b["F_D"]
+        om_vals = {n: (hc.omega, hc.wave[n]) for n in HULL_WAVE_NAMES}
+        for n, i in (("F3", 0), ("F5", 2)):
+            om_vals[n + "_re"], om_vals[n + "_im"] = (b["omega"], F[:, i].real), (b["omega"], F[:, i].imag)
+        lo_om, hi_om = max(hc.omega[0], b["omega"][0]), min(hc.omega[-1], b["omega"][-1])
+        src = CoefficientModel.from_hull_grids(
+            om_vals, b["omega"], enc, rd["U"], {"B44": rd["B44_viscous"], "B44q": rd["B44q"]},
+            U_range=(float(gr.get("U_min_m_s", 0.0)), float(gr.get("U_max_m_s", 12.0))), omega_range=(lo_om, hi_om),
+            centre=self._reference(), g=self.g,
+            source=f"restoring and hull-wave coefficients computed from the hull {self.ship.geometry['file']}; added "
+                   f"mass, radiation damping (at omega_e) and head-sea excitation (Froude-Krylov + diffraction, at "
+                   f"omega) by BEM (capytaine {b.get('capytaine_version', '')}, {b['mesh']['panels']} panels); roll "
+                   f"damping {rd['source']}")
+        lo = self.loading
+        notes = tuple(self.notes) + (
+            "forward speed as the paper: radiation at omega_e, excitation at omega (zero-speed BEM), no speed "
+            "correction of the coefficients",)
+        if rd["outside_limits"]:
+            notes += ("Ikeda's simplified method used OUTSIDE its limits: " + "; ".join(rd["outside_limits"]),)
         return ModelSource(self.ship.name, src, {"m": lo.mass, "I_x": lo.I_x, "I_y": lo.I_y}, dict(hc.restoring),
                            (), None, notes)
 
@@ -321,6 +491,51 @@ def _read_cached(path: Path) -> HullCoefficients | None:
                             dict(zip(terms, map(float, ds["restoring_error"].values), strict=True)),
                             ds["omega"].values, wave, err, extra, tuple(json.loads(ds.attrs["steps"])),
                             bool(ds.attrs["smith"]))
+
+
+def _write_bem(path: Path, res: dict) -> None:
+    import xarray as xr
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    dof = ["heave", "roll", "pitch"]
+    ds = xr.Dataset(
+        {"added_mass": (("omega", "influenced_dof", "radiating_dof"), np.transpose(res["A"], (0, 2, 1))),
+         "radiation_damping": (("omega", "influenced_dof", "radiating_dof"), np.transpose(res["B"], (0, 2, 1))),
+         "froude_krylov_re": (("omega", "influenced_dof"), res["F_FK"].real),
+         "froude_krylov_im": (("omega", "influenced_dof"), res["F_FK"].imag),
+         "diffraction_re": (("omega", "influenced_dof"), res["F_D"].real),
+         "diffraction_im": (("omega", "influenced_dof"), res["F_D"].imag)},
+        coords={"omega": ("omega", res["omega"], {"units": "rad/s"}), "influenced_dof": dof, "radiating_dof": dof},
+        attrs={"key": res["key"], "settings": json.dumps(res["settings"]), "mesh": json.dumps(res["mesh"]),
+               "capytaine_version": res.get("capytaine_version", ""), "method": BEM_VERSION,
+               "convention": "z down, roll starboard down, pitch bow up, about G; excitation per metre of wave "
+                             "amplitude as Re[F exp(i psi)], zeta = Re[A exp(i(kX + psi))], head seas, phase at G",
+               "units": "added mass kg, kg m, kg m2; damping kg/s, kg m/s, kg m2/s; force N/m, moment N m/m"},
+    )
+    tmp = path.with_suffix(f".tmp{os.getpid()}")
+    ds.to_netcdf(tmp, engine="h5netcdf")
+    os.replace(tmp, path)
+
+
+def _read_bem(path: Path, key: str) -> dict | None:
+    if not path.is_file():
+        return None
+    import xarray as xr
+
+    try:
+        with xr.open_dataset(path, engine="h5netcdf") as ds:
+            ds = ds.load()
+    except Exception:  # noqa: BLE001 - an unreadable entry is recomputed
+        return None
+    if ds.attrs.get("key") != key:
+        return None
+    A = np.transpose(ds["added_mass"].values, (0, 2, 1))
+    B = np.transpose(ds["radiation_damping"].values, (0, 2, 1))
+    return {"omega": ds["omega"].values, "A": A, "B": B,
+            "F_FK": ds["froude_krylov_re"].values + 1j * ds["froude_krylov_im"].values,
+            "F_D": ds["diffraction_re"].values + 1j * ds["diffraction_im"].values,
+            "mesh": json.loads(ds.attrs["mesh"]), "settings": json.loads(ds.attrs["settings"]), "key": key,
+            "capytaine_version": ds.attrs.get("capytaine_version", ""), "path": str(path)}
 
 
 # ---------------------------------------------------------------------------------------------- models

@@ -123,7 +123,7 @@ class ControlledShip:
             U = x[self.index("U")] if self.has_U else p[nc + 2]
             chi = x[self.index("chi")] if self.has_chi else p[nc + 3]
             w_e = ca.fabs(omega - omega**2 * U * ca.cos(chi) / G)
-            c = p[:nc] + m.coefficients.casadi_U_part(ca.fabs(U * ca.cos(chi)), clamp=True)
+            c = m.coefficients.casadi_at_speed(p[:nc], omega, ca.fabs(U * ca.cos(chi)))
         xs = x[:7]
         if self.kind == "utank":
             t = self.utank

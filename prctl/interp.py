@@ -147,6 +147,41 @@ class _OmegaInterp:
         return self.s if arg == "omega" else None
 
 
+class _EncounterInterp:
+    """f(ω, U) = S_e(ω_e) + S_U(U) with ω_e = ω + ω² U / g (head seas): radiation coefficients of a BEM at the
+    encounter frequency, plus a speed-dependent part (e.g. viscous roll damping); ω_e and U clamped to their
+    grids (the caller checks and flags)."""
+
+    f0 = 0.0
+
+    def __init__(self, we_grid, we_vals, U_grid=None, U_vals=None, g: float = 9.81):
+        self.s_e = Spline1D(we_grid, we_vals) if we_vals is not None else None
+        self.s_U = Spline1D(U_grid, U_vals) if U_vals is not None else None
+        self.we = (float(we_grid[0]), float(we_grid[-1])) if we_vals is not None else None
+        self.Ug = (float(U_grid[0]), float(U_grid[-1])) if U_vals is not None else None
+        self.g = g
+
+    def __call__(self, omega, U):
+        out = 0.0
+        if self.s_e is not None:
+            out = out + self.s_e(np.clip(omega + omega**2 * U / self.g, *self.we))
+        if self.s_U is not None:
+            out = out + self.s_U(np.clip(U, *self.Ug))
+        return out
+
+    def spline(self, arg: str):
+        raise DataError("encounter-frequency coefficients do not split into omega and U parts")
+
+    def casadi(self, omega, U):
+        out = 0
+        if self.s_e is not None:
+            we = omega + omega**2 * U / self.g
+            out = out + self.s_e.casadi(ca.fmin(ca.fmax(we, self.we[0]), self.we[1]))
+        if self.s_U is not None:
+            out = out + self.s_U.casadi(ca.fmin(ca.fmax(U, self.Ug[0]), self.Ug[1]))
+        return out
+
+
 class CoefficientModel:
     """The coefficient source: condition-dependent coefficients (:data:`COEFFICIENT_NAMES`) as functions of (ω, U).
 
@@ -168,6 +203,39 @@ class CoefficientModel:
     """
 
     source = "the paper's Tables 10, 11, 13-16 (Holden et al. 2007)"
+    #: encounter-frequency range of the radiation coefficients [rad/s] (None: they are tabulated in (ω, U))
+    omega_e_range = None
+    separable = True
+
+    @classmethod
+    def from_hull_grids(cls, omega_values: dict, omega_e, encounter_values: dict, U_grid, U_values: dict, *,
+                        omega_range: tuple[float, float], U_range: tuple[float, float], centre: tuple[float, float],
+                        source: str, g: float = 9.81) -> CoefficientModel:
+        """A hull ship's coefficients: ``omega_values`` (name -> (wave-frequency grid, values): hull-wave terms,
+        excitation), ``encounter_values`` on the encounter-frequency grid ``omega_e`` (BEM radiation), plus
+        ``U_values`` on ``U_grid`` (speed-dependent viscous terms, added); not separable into ω and U parts."""
+        omega_e, U_grid = (np.asarray(a, dtype=float) for a in (omega_e, U_grid))
+        known = set(omega_values) | set(encounter_values) | set(U_values)
+        missing = set(COEFFICIENT_NAMES) - known
+        if missing:
+            raise DataError(f"hull coefficient grids lack {sorted(missing)}")
+        self = cls.__new__(cls)
+        self.data = None
+        interps = []
+        for n in COEFFICIENT_NAMES:
+            if n in omega_values:
+                grid, vals = omega_values[n]
+                interps.append(_OmegaInterp(np.asarray(grid, float), np.asarray(vals, float)))
+            else:
+                interps.append(_EncounterInterp(omega_e, encounter_values.get(n), U_grid, U_values.get(n), g))
+        self._interps = interps
+        self.range = TableRange(float(omega_range[0]), float(omega_range[1]), float(U_range[0]), float(U_range[1]))
+        self.omega_e_range = (float(omega_e[0]), float(omega_e[-1]))
+        self.separable = False
+        self.centre = (float(centre[0]), float(centre[1]))
+        self.source = source
+        self._g = g
+        return self
 
     @classmethod
     def from_omega_grid(cls, omega, values: dict, *, U_range: tuple[float, float], centre: tuple[float, float],
@@ -251,9 +319,24 @@ class CoefficientModel:
         om_hi = min(max(o for o, _ in om_series), data.heave_wave.grid[-1])
         self.range = TableRange(om_lo, om_hi, min(u for u, _ in U_series), max(u for u, _ in U_series))
 
+    def _encounter_inside(self, omega, U):
+        if self.omega_e_range is None:
+            return np.ones(np.shape(omega), dtype=bool)
+        we = np.asarray(omega) + np.asarray(omega) ** 2 * np.asarray(U) / self._g
+        return (we >= self.omega_e_range[0] - 1e-12) & (we <= self.omega_e_range[1] + 1e-12)
+
     def check(self, omega: float, U: float, *, extrapolate: bool = False) -> bool:
         """Return True if (ω, U) needs extrapolation; raise unless ``extrapolate``."""
         inside = self.range.contains(omega, U)
+        if inside and not bool(self._encounter_inside(omega, U)):
+            if not extrapolate:
+                lo, hi = self.omega_e_range
+                we = omega + omega**2 * U / self._g
+                raise OutOfTableError(
+                    f"(omega={omega:.4f} rad/s, U={U:.4f} m/s) has the encounter frequency {we:.4f} rad/s outside "
+                    f"the radiation coefficients' grid [{lo}, {hi}] rad/s; pass extrapolate=True (CLI: "
+                    "--extrapolate) to clamp them to its edge")
+            return True
         if not inside and not extrapolate:
             r = self.range
             raise OutOfTableError(
@@ -299,6 +382,8 @@ class CoefficientModel:
         """The part of the coefficients that depends on ω only, at a numeric ω (clamped to the table):
         S_ω(ω) − f(ω₀, U₀) for the cross tables, the whole value for the ω tables. With
         :meth:`casadi_U_part` it splits the coefficients for a fixed wave and a varying speed."""
+        if not self.separable:  # the whole vector comes from casadi_at_speed
+            return np.zeros(len(self._interps))
         om = float(np.clip(omega, self.range.omega_min, self.range.omega_max))
         return np.array([f.spline("omega")(om) - f.f0 for f in self._interps], dtype=float)
 
@@ -321,9 +406,19 @@ class CoefficientModel:
     def casadi_omega_part(self, omega, *, clamp: bool = True):
         """Symbolic S_ω(ω) − f0 (ω clamped to the table if ``clamp``): with :meth:`casadi_U_part`, the whole
         coefficient vector."""
+        if not self.separable:
+            return ca.DM.zeros(len(self._interps))
         r = self.range
         om = ca.fmin(ca.fmax(omega, r.omega_min), r.omega_max) if clamp else omega
         return self._part_sym(om, "omega") - ca.DM([f.f0 for f in self._interps])
+
+    def casadi_at_speed(self, c_omega, omega, U):
+        """The symbolic coefficient vector for a speed ``U`` (symbolic) given ``c_omega`` = the numeric or
+        symbolic ω-part (:meth:`omega_part`, :meth:`casadi_omega_part`) and ω: c_omega + S_U(U) for a separable
+        source, the whole :meth:`casadi` (ω, U) otherwise. Clamped to the data."""
+        if self.separable:
+            return c_omega + self.casadi_U_part(U, clamp=True)
+        return self.casadi(omega, U, clamp=True)
 
     def casadi_U_part(self, U, *, clamp: bool = True):
         """Symbolic S_U(U) for the cross tables (0 for the ω-only ones), U clamped to the table if ``clamp``."""
@@ -333,5 +428,8 @@ class CoefficientModel:
     def casadi(self, omega, U, *, clamp: bool = True):
         """Symbolic coefficient vector at symbolic (ω, U); clamped to the table edges if ``clamp``."""
         om, u = self._clamp_sym(omega, U) if clamp else (omega, U)
+        if not self.separable:
+            return ca.vertcat(*[f.casadi(om, u) if isinstance(f, _EncounterInterp) else f.s.casadi(om)
+                                for f in self._interps])
         f0 = ca.DM([f.f0 for f in self._interps])
         return self._part_sym(om, "omega") + self._part_sym(u, "U") - f0

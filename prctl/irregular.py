@@ -103,7 +103,11 @@ def _weights_many(model: ShipModel, runs: Sequence[SeaRun], h: float, *, extrapo
     rot = np.concatenate([np.cos(we * h / 2), np.sin(we * h / 2)])
     ph = np.stack([r.sea.phase for r in runs], axis=1)
     q0 = np.concatenate([np.cos(ph), np.sin(ph)])
-    ex = flags.reshape(R, n + 1).any(axis=1) | np.array([r.sea.extrapolated for r in runs])
+    # the peak's flag covers the radiation coefficients (taken there); a component's only its wave-linear ones,
+    # which depend on (ω, U), not on its encounter frequency
+    rg = model.coefficients.range
+    comp_out = np.array([not rg.contains(o, u) for o, u in zip(om, U, strict=True)]).reshape(R, n + 1)[:, 1:]
+    ex = flags.reshape(R, n + 1)[:, 0] | comp_out.any(axis=1) | np.array([r.sea.extrapolated for r in runs])
     return C[:, :, 0], W, rot, q0, ex
 
 

@@ -88,6 +88,7 @@ class Ship:
     provenance: MappingProxyType = field(default_factory=lambda: MappingProxyType({}))
     description: str = ""
     tables: Path | None = None
+    bem: MappingProxyType = field(default_factory=lambda: MappingProxyType({}))
 
     @property
     def is_paper(self) -> bool:
@@ -153,10 +154,32 @@ def _validate_hull(name: str, doc: dict) -> None:
         _num("loading", ld, r if r in ld else i, positive=True)
     if not isinstance(hy.get("source"), str) or not hy["source"].strip():
         raise DataError("ship.toml: [hydrodynamics] source (where the added mass and damping come from) is missing")
-    for k in HYDRO_COEFFICIENTS:
-        _num("hydrodynamics", hy, k)
-    if hy.get("excitation", "froude-krylov") != "froude-krylov":
-        raise DataError("ship.toml: [hydrodynamics] excitation must be 'froude-krylov' (computed from the hull)")
+    if hy["source"] == "bem":
+        rd = hy.get("roll_damping", "ikeda")
+        if rd not in ("ikeda", "values"):
+            raise DataError(f"ship.toml: [hydrodynamics] roll_damping must be 'ikeda' or 'values', got {rd!r}")
+        if rd == "values":  # measured (roll decay): they win over Ikeda and are named as the source
+            for k in ("B44_viscous", "B44q"):
+                _num("hydrodynamics", hy, k)
+            if not isinstance(hy.get("roll_damping_source"), str):
+                raise DataError("ship.toml: [hydrodynamics] roll_damping_source (where B44_viscous, B44q come "
+                                "from) is missing")
+        for k in ("bilge_keel_length_m", "bilge_keel_breadth_m"):
+            _num("hydrodynamics", hy, k, required=False)
+        bem = doc.get("bem", {})
+        if not isinstance(bem, dict):
+            raise DataError("ship.toml: [bem] must be a table")
+        for k in ("omega_min", "omega_max"):
+            _num("bem", bem, k, required=False, positive=True)
+        for k in ("n_side", "n_x", "n_omega"):
+            v = bem.get(k, 8)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 4:
+                raise DataError(f"ship.toml: [bem] {k} must be an integer >= 4, got {v!r}")
+    else:
+        for k in HYDRO_COEFFICIENTS:
+            _num("hydrodynamics", hy, k)
+        if hy.get("excitation", "froude-krylov") != "froude-krylov":
+            raise DataError("ship.toml: [hydrodynamics] excitation must be 'froude-krylov' (computed from the hull)")
     env = doc.get("environment", {})
     for k in ("rho_kg_m3", "g_m_s2"):
         _num("environment", env, k, required=False, positive=True)
@@ -219,5 +242,5 @@ def load_ship(ship: str | Path | Ship | None = None) -> Ship:
     return Ship(name=name, kind=kind, folder=folder.resolve(), particulars=_freeze(doc.get("particulars")),
                 geometry=_freeze(doc.get("geometry")), loading=_freeze(doc.get("loading")),
                 environment=_freeze(doc.get("environment")), hydrodynamics=_freeze(doc.get("hydrodynamics")),
-                grid=_freeze(doc.get("grid")), provenance=_freeze(doc.get("provenance")),
+                grid=_freeze(doc.get("grid")), provenance=_freeze(doc.get("provenance")), bem=_freeze(doc.get("bem")),
                 description=str(doc.get("description", "")), tables=tables)

@@ -241,7 +241,9 @@ def _ship_dir(tmp_path, **edits):
 @pytest.mark.parametrize("edit, msg", [
     ({"mass_kg = 24609620.0": ""}, "exactly one of mass_kg or displacement_m3"),
     ({"KG_m = 9.55": "KG_m = nan"}, "finite number"),
-    ({"A44 = 233757896.0": ""}, r"\[hydrodynamics\] A44 is missing"),
+    ({'source = "bem"': 'source = "typed values"'}, r"\[hydrodynamics\] A33 is missing"),
+    ({"n_side = 12": "n_side = 2"}, r"\[bem\] n_side must be an integer"),
+    ({"omega_max = 1.6\nn_omega = 30": "omega_max = 3.0\nn_omega = 30"}, "too coarse"),
     ({"mass_kg = 24609620.0": "mass_kg = 2.0e9"}, "cannot float"),
     ({"KG_m = 9.55": "KG_m = 12.0"}, "GM_t"),
     ({"extend_sides_to_m = 15.4": ""}, "below the deck edge"),

@@ -1,0 +1,129 @@
+"""Radiation and diffraction of a hull by a boundary-element method (capytaine, Apache-2.0).
+
+The hull's mesh is clipped at the calm waterline of its equilibrium and its port half is given to capytaine as a
+reflection-symmetric mesh (xOz plane), with a lid on the waterplane against irregular frequencies. Solved, per
+frequency: radiation in heave, roll and pitch about G, and diffraction of a head wave (capytaine's wave direction
+π, travelling towards −x); results in the paper's convention:
+
+* dofs (z, φ, θ) with z down and θ bow up: capytaine's (Heave, Roll, Pitch) times (−1, 1, −1);
+* A(ω), B(ω) [kg, kg m, kg m² ; kg/s, ...] (eqs. (4)-(5));
+* excitation per metre of wave amplitude as Re[F e^{iψ}] with ζ = Re[A e^{i(kX + ψ)}] (capytaine's time factor
+  is e^{−iωt}, so F = conj(F_capytaine)), Froude-Krylov and diffraction parts separately, phase at G.
+
+Forward speed, as the paper does it: the radiation coefficients are taken at the encounter frequency ω_e and the
+excitation at the wave frequency ω (the zero-speed incident wave of that ω), applied at ω_e in time; no speed
+correction of the coefficients (e.g. Salvesen-Tuck-Faltinsen's U/ω_e terms) is applied. That is stated with every
+result.
+
+Checks before any solve: a panel larger than λ/8 at the highest frequency (capytaine's own rule) or no lid above
+the first irregular frequency is a :class:`~prctl.errors.ConditionError`; a non-finite solution is a
+``RuntimeError``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from prctl.errors import ConditionError
+
+from .hydrostatics import Hydrostatics, Pose, clip_below
+
+__all__ = ["BEM_DOFS", "wetted_half_mesh", "floating_body", "solve_bem", "check_mesh"]
+
+BEM_DOFS = ("Heave", "Roll", "Pitch")
+_SIGN = np.array([-1.0, 1.0, -1.0])  # capytaine (Heave up, Roll, Pitch bow down) -> model (z down, φ, θ bow up)
+
+
+def wetted_half_mesh(H: Hydrostatics, pose: Pose):
+    """The port half (y ≥ 0) of the hull wetted in calm water at ``pose``, in the earth frame (G at X = Y = 0), as
+    a capytaine mesh."""
+    import capytaine as cpt
+
+    W = clip_below(H.earth_triangles(pose), H.earth_triangles(pose)[:, :, 2])
+    keep = np.all(W[:, :, 1] >= -1e-9, axis=1)
+    tri = W[keep]
+    area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+    tri = tri[area > 1e-10]
+    tri[:, :, 2] = np.minimum(tri[:, :, 2], 0.0)
+    V = tri.reshape(-1, 3)
+    F = np.arange(len(V)).reshape(-1, 3)
+    return cpt.Mesh(vertices=V, faces=F, name="hull_half")
+
+
+def floating_body(H: Hydrostatics, pose: Pose, *, lid: bool = True):
+    """The capytaine FloatingBody: the symmetric wetted hull, a lid on its waterplane, heave/roll/pitch about G."""
+    import capytaine as cpt
+
+    half = wetted_half_mesh(H, pose)
+    mesh = cpt.ReflectionSymmetricMesh(half=half, plane="xOz", name="hull")
+    lid_mesh = None
+    if lid:  # lid panels no larger than the hull's typical panel (the λ/8 rule counts the lid too)
+        r99 = float(np.percentile(half.faces_radiuses, 99))
+        lid_half = half.generate_lid(z=-0.01 * max(1.0, H.KG - H.z_keel - pose.zG), faces_max_radius=r99)
+        lid_mesh = cpt.ReflectionSymmetricMesh(half=lid_half, plane="xOz", name="lid")
+    dofs = cpt.rigid_body_dofs(only=list(BEM_DOFS), rotation_center=(0.0, 0.0, pose.zG))
+    return cpt.FloatingBody(mesh=mesh, lid_mesh=lid_mesh, dofs=dofs, center_of_mass=(0.0, 0.0, pose.zG),
+                            name="hull")
+
+
+def check_mesh(body, omega_max: float, g: float = 9.81) -> dict:
+    """Capytaine's rules, as errors: panels of radius > λ/8 at ``omega_max``; no lid above the first irregular
+    frequency."""
+    lam = 2 * np.pi * g / omega_max**2
+    # the halves' panels (capytaine reports a mirrored triangle's radius from its padded quad, larger)
+    parts = [body.mesh.half] + ([body.lid_mesh.half] if body.lid_mesh is not None else [])
+    r = float(max(p.faces_radiuses.max() for p in parts))
+    if lam < 8.0 * r:
+        raise ConditionError(f"the BEM mesh is too coarse for omega = {omega_max:g} rad/s: its largest panel has "
+                             f"radius {r:.2f} m > lambda/8 = {lam / 8:.2f} m (capytaine's rule); refine the mesh "
+                             "(ship.toml [bem] n_side, n_x) or lower omega_max")
+    w_irr = body.first_irregular_frequency_estimate(g=g)
+    if body.lid_mesh is None and w_irr < omega_max:
+        raise ConditionError(f"irregular frequencies from about {w_irr:.2f} rad/s lie inside the grid (up to "
+                             f"{omega_max:g} rad/s) and the body has no lid")
+    return {"max_panel_radius_m": r, "panels": int(body.mesh.nb_faces), "lid_panels":
+            int(body.lid_mesh.nb_faces) if body.lid_mesh is not None else 0,
+            "first_irregular_frequency_estimate_rad_s": float(w_irr)}
+
+
+def solve_bem(H: Hydrostatics, pose: Pose, omega, *, rho: float = 1025.0, g: float = 9.81, lid: bool = True) -> dict:
+    """Added mass, radiation damping and head-sea excitation on the frequency grid ``omega`` [rad/s].
+
+    Returns a dict of arrays: ``A`` and ``B`` (n, 3, 3) indexed [ω, radiating dof, influenced dof], ``F_FK`` and
+    ``F_D`` (n, 3) complex (model convention), and ``mesh`` (panel counts and sizes)."""
+    import capytaine as cpt
+
+    omega = np.asarray(omega, dtype=float)
+    body = floating_body(H, pose, lid=lid)
+    info = check_mesh(body, float(omega.max()), g)
+    solver = cpt.BEMSolver()
+    problems = []
+    for w in omega:
+        problems += [cpt.RadiationProblem(body=body, radiating_dof=d, omega=float(w), rho=rho, g=g) for d in BEM_DOFS]
+        problems.append(cpt.DiffractionProblem(body=body, wave_direction=np.pi, omega=float(w), rho=rho, g=g))
+    import logging
+
+    log = logging.getLogger("capytaine")
+    level = log.level
+    log.setLevel(logging.ERROR)  # its mesh/frequency warnings are checked above as errors; restored below
+    try:
+        results = solver.solve_all(problems, progress_bar=False, _check_wavelength=False)
+        ds = cpt.assemble_dataset(results)
+    finally:
+        log.setLevel(level)
+    sel = {"radiating_dof": list(BEM_DOFS), "influenced_dof": list(BEM_DOFS)}
+    order = ("omega", "radiating_dof", "influenced_dof")
+    A = ds["added_mass"].sel(**sel).transpose(*order).values
+    B = ds["radiation_damping"].sel(**sel).transpose(*order).values
+    FK = ds["Froude_Krylov_force"].sel(influenced_dof=list(BEM_DOFS)).transpose("omega", ...).values
+    D = ds["diffraction_force"].sel(influenced_dof=list(BEM_DOFS)).transpose("omega", ...).values
+    FK, D = FK.reshape(len(omega), 3), D.reshape(len(omega), 3)
+    # dims (omega, radiating, influenced) -> model signs; F: conj for the e^{+iψ} convention
+    S = np.outer(_SIGN, _SIGN)
+    A, B = A * S, B * S
+    FK, D = np.conj(FK) * _SIGN, np.conj(D) * _SIGN
+    for name, v in (("added mass", A), ("damping", B), ("excitation", FK + D)):
+        if not np.all(np.isfinite(v)):
+            raise RuntimeError(f"the BEM solution has non-finite {name}")
+    return {"omega": omega, "A": A, "B": B, "F_FK": FK, "F_D": D, "mesh": info,
+            "capytaine_version": cpt.__version__}
