@@ -34,13 +34,17 @@ class FloquetGrid:
 def floquet_grid(model: ShipModel, *, U_eff=None, omega=None, A_w=None, n_steps: int = 48) -> FloquetGrid:
     """Floquet analysis of the upright roll over the grid (one batched compiled call).
 
-    Defaults: U_eff 2.5-9.5 m/s every 0.125 m/s, five ω evenly spanning the table range, A_w 0-4.5 m every 0.5 m;
+    Defaults: U_eff 2.5-9.5 m/s every 0.125 m/s, five ω evenly spanning the table range within ±0.05 rad/s of the
+    coefficient source's reference, A_w 0-4.5 m every 0.5 m;
     ``n_steps`` RK4 steps per period (48: max|μ| within 1e-4 of 96 steps on the tongue, and the map is
     interpolated anyway).
     """
     r = model.coefficients.range
     U_eff = np.round(np.arange(2.5, 9.5 + 1e-9, 0.125), 6) if U_eff is None else np.asarray(U_eff, float)
-    omega = np.linspace(r.omega_min, r.omega_max, 5) if omega is None else np.asarray(omega, float)
+    if omega is None:  # ±0.05 rad/s about the source's reference, inside its range (the paper: its whole range)
+        oc = model.coefficients.centre[0]
+        omega = np.linspace(max(r.omega_min, oc - 0.05), min(r.omega_max, oc + 0.05), 5)
+    omega = np.asarray(omega, float)
     A_w = np.arange(0.0, 4.5 + 1e-9, 0.5) if A_w is None else np.asarray(A_w, float)
     conds = [Condition(float(om), float(u), float(a)) for u in U_eff for om in omega for a in A_w]
     res = ship_floquet_batch(model, conds, n_steps=n_steps, extrapolate=True)

@@ -603,16 +603,29 @@ def _mpc_checks(args, actuators, model):
 def _cmd_mpc(args) -> int:
     from .closed_loops import run_scenario
 
-    _paper_only(args, "mpc (its scenarios are the tank experiments)")
     model = _model(args)
-    model.condition(args.exp)
+    if args.exp is not None:
+        if any(v is not None for v in (args.omega, args.U, args.A_w)):
+            raise PrctlError("give either --exp or --omega/--U/--A-w, not both")
+        scenario = args.exp
+        model.condition(args.exp)
+    else:
+        missing = [n for n, v in (("--omega", args.omega), ("--U", args.U), ("--A-w", args.A_w)) if v is None]
+        if missing:
+            raise PrctlError(f"give --exp ID (the paper's ship), or all of --omega, --U, --A-w (missing "
+                             f"{', '.join(missing)})")
+        _check_breaking(args.A_w, args.omega)
+        scenario = Condition(args.omega, args.U, args.A_w, z0=args.z0 or 0.0,
+                             phi0=np.radians(DEFAULT_PHI0_DEG if args.phi0_deg is None else args.phi0_deg),
+                             label="custom")
+        model.coefficients.check(scenario.omega, scenario.U, extrapolate=False)
     if args.controller == "lqr" and args.actuator not in ("tank", "utank"):
         raise PrctlError(f"the LQR baseline is for the tank actuators, not {args.actuator!r}")
     if args.controller == "rule" and "speed" not in args.actuator:
         raise PrctlError(f"the speed-change rule needs a speed actuator, not {args.actuator!r}")
     t_engage = _mpc_checks(args, [args.actuator], model)
     out = _out_dir(args.out)
-    s = run_scenario(args.exp, args.actuator, mode=args.mode, controller=args.controller, t_final=args.t_final,
+    s = run_scenario(scenario, args.actuator, mode=args.mode, controller=args.controller, t_final=args.t_final,
                      t_engage=t_engage, feedback=args.feedback, noise=args.noise, mismatch=args.mismatch,
                      seed=args.seed, out=out, compiled=not args.no_compile, model=model,
                      progress=_progress(args, "mpc"))
@@ -890,7 +903,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     mp = sub.add_parser("mpc", help="closed loop: NMPC (or a baseline) against the nonlinear plant")
     mp.add_argument("--out", required=True)
-    mp.add_argument("--exp", required=True, help="experiment id (e.g. 1172)")
+    mp.add_argument("--exp", help="experiment id (e.g. 1172; the paper's ship), or give --omega, --U, --A-w")
+    mp.add_argument("--omega", type=_pos, help="wave frequency [rad/s] (instead of --exp)")
+    mp.add_argument("--U", type=_nonneg, help="ordered ship speed [m/s] (instead of --exp)")
+    mp.add_argument("--A-w", dest="A_w", type=_nonneg, help="wave amplitude [m] (instead of --exp)")
+    mp.add_argument("--phi0-deg", type=_finite, help=f"initial roll [deg] (default {DEFAULT_PHI0_DEG})")
+    mp.add_argument("--z0", type=_finite, help="initial heave [m] (default 0)")
     mp.add_argument("--actuator", required=True, choices=["tank", "utank", "speed", "heading", "speed+heading"])
     mp.add_argument("--mode", choices=["prevention", "recovery"], default="prevention")
     mp.add_argument("--controller", choices=["nmpc", "lqr", "rule", "none"], default="nmpc")

@@ -128,7 +128,8 @@ def judge_run(res: ClosedLoopResult, model: ShipModel, smap: StabilityMap | None
 
 
 def _scenario(model, exp, *, mode, t_final, t_engage, feedback="output", noise="imu", mismatch="none", seed=0):
-    cond = model.condition(exp)
+    """The scenario of experiment ``exp`` (the paper's ship), or of the :class:`Condition` ``exp`` (any ship)."""
+    cond = exp if isinstance(exp, Condition) else model.condition(exp)
     return Scenario(cond, mode=mode, t_final=t_final, t_engage=t_engage if mode == "recovery" else 0.0,
                     feedback=feedback, noise=noise, mismatch=draw_mismatch(mismatch, seed), seed=seed)
 
@@ -137,7 +138,8 @@ def run_scenario(exp, actuator: str, *, mode: str = "prevention", controller: st
                  t_engage: float = 400.0, feedback: str = "output", noise: str = "imu", mismatch: str = "none",
                  seed: int = 0, out: str | Path | None = None, compiled: bool = True,
                  model: ShipModel | None = None, progress=None) -> dict:
-    """One closed loop for experiment ``exp`` (and its uncontrolled twin on the same plant); writes into ``out``."""
+    """One closed loop for experiment ``exp`` or a :class:`Condition` (and its uncontrolled twin on the same plant);
+    writes into ``out``."""
     model = model or ShipModel()
     loops = Loops(model, actuator, compiled=compiled)
     sc = _scenario(model, exp, mode=mode, t_final=t_final, t_engage=t_engage, feedback=feedback, noise=noise,
