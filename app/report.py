@@ -23,7 +23,7 @@ from prctl.tables import read_toml
 
 __all__ = ["build_report", "load_study", "SECTIONS"]
 
-SECTIONS = ("model", "validation", "chart", "seas", "detection", "nonlinear", "mpc")
+SECTIONS = ("model", "validation", "chart", "seas", "detection", "nonlinear", "mpc", "hull")
 _ALLOWED = {
     "model": {"omega", "U"},
     "validation": {"t_final", "h", "adaptive", "figures"},
@@ -33,6 +33,8 @@ _ALLOWED = {
     "seas": {"Hs", "Tp", "U", "gamma", "hours", "realisations", "components", "bands"},
     "detection": {"train_seed", "test_seed"},
     "nonlinear": {"sweep", "A_w", "fixed", "lam_min", "lam_max", "extrapolate", "tank_chart", "basin"},
+    "hull": {"ship", "chart_U", "tuning_min", "tuning_max", "n_tuning", "A_max", "n_amp", "Hs", "Tp", "U", "hours",
+             "realisations", "components"},
 }
 
 
@@ -109,6 +111,12 @@ def _check_values(data: dict) -> None:
         for A in c.get("A_w", [2.5]):
             BifurcationSpec(c.get("sweep", "U"), A_w=float(A), fixed=c.get("fixed"), lam_min=c.get("lam_min"),
                             lam_max=c.get("lam_max"), extrapolate=bool(c.get("extrapolate", False))).resolved(model)
+    if "hull" in data:
+        from prctl.ships import load_ship
+
+        s = load_ship(data["hull"].get("ship", "s175"))
+        if s.is_paper:
+            raise PrctlError("[hull] ship must be a hull ship (e.g. s175), not the paper's tables")
     if "detection" in data:
         for k in ("train_seed", "test_seed"):
             v = data["detection"].get(k, 1)
@@ -407,7 +415,93 @@ def _mpc_section(cfg, out: Path) -> Section:
     return s
 
 
-_BUILDERS = {"seas": _seas_section, "detection": _detection_section, "nonlinear": _nonlinear_section,
+def _hull_section(cfg, out: Path) -> Section:
+    """A hull ship: particulars and hydrostatics, GZ, GM in waves, coefficient curves against frequency, the Floquet
+    chart and exceedance in a JONSWAP sea."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from prctl.analysis.charts import ChartSpec
+    from prctl.analysis.exceedance import ExceedanceSpec, exceedance
+    from prctl.analysis.stability import write_chart
+    from prctl.hull.ship import HullShip, load_model
+
+    from .ship import write_ship
+
+    name = cfg.get("ship", "s175")
+    hs = HullShip(name)
+    d = out / "hull" / name
+    d.mkdir(parents=True, exist_ok=True)
+    s = Section("hull", f"A ship from its hull: {name}",
+                command=f"prctl ship info|gz|gm-waves|coefficients --ship {name} --out DIR; prctl chart --ship {name} "
+                        f"...; prctl exceedance --ship {name} ...")
+    info = hs.info()
+    for a in ("gz", "gm-waves"):
+        write_ship(hs, a, d)
+    keys = ("L_pp_m", "B_m", "D_m", "mass_kg", "KG_m", "draught_m", "trim_deg", "volume_m3", "waterplane_area_m2",
+            "x_f_m", "KB_m", "GM_t_m", "GM_L_m", "C33_N_m", "C44_N_m_rad", "C55_N_m_rad", "C35_N")
+    s.tables.append(Table(["quantity", "value"], [[k, _fmt(float(info[k]))] for k in keys]
+                          + [[f"natural period {k} [s]", _fmt(v)] for k, v in info["natural_periods_s"].items()],
+                          f"particulars and hydrostatics at the calm-water equilibrium ({info['natural_periods_source']})"))
+    gmw = json.loads((d / "summary.json").read_text())
+    s.text.append(f"GM in the IMO level-1 wave: {gmw['GM_mean_m']:.3f} ± {gmw['dGM_m']:.3f} m, ΔGM/GM = "
+                  f"{gmw['dGM_over_GM']:.3f} (balanced in sinkage and trim; a physical quantity, not a verdict).")
+    s.text += [f"Note: {n}" for n in info["notes"]]
+    s.figures += [(d / "gz.png", "GZ at constant displacement, free sinkage and trim"),
+                  (d / "gm_waves.png", "GM_t as the crest moves along the hull")]
+    model = load_model(name)
+    om = np.linspace(model.coefficients.range.omega_min, model.coefficients.range.omega_max, 120)
+    C, _ = model.coefficients.evaluate_many(om, np.zeros_like(om), extrapolate=True)
+    from prctl.interp import COEFFICIENT_NAMES as CN
+
+    def col(n):
+        return C[CN.index(n)]
+
+    fig, axs = plt.subplots(2, 2, figsize=(10, 7))
+    axs[0, 0].plot(om, np.hypot(col("K_wph_c"), col("K_wph_s")) / model.restoring["K_ph"])
+    axs[0, 0].set_ylabel("|K_ζφ| / K_φ [1/m]")
+    def norm(ax, vals, labels, ylabel):
+        for v, lab in zip(vals, labels, strict=True):
+            ax.plot(om, v / np.abs(v).max(), label=f"{lab} (max {np.abs(v).max():.3g})")
+        ax.set_ylabel(ylabel)
+        ax.legend(fontsize=8)
+
+    norm(axs[0, 1], [np.hypot(col("F3_re"), col("F3_im")), np.hypot(col("F5_re"), col("F5_im"))],
+         ["|F3| [N/m]", "|F5| [N m/m]"], "excitation / its maximum")
+    norm(axs[1, 0], [col("A33"), col("A44"), col("A55")], ["A33 [kg]", "A44 [kg m²]", "A55 [kg m²]"],
+         "added mass / its maximum")
+    norm(axs[1, 1], [col("B33"), col("B44"), col("B55")], ["B33 [kg/s]", "B44 [kg m²/s]", "B55 [kg m²/s]"],
+         "damping (B44: radiation + Ikeda linear) / its maximum")
+    for a in axs.flat:
+        a.set_xlabel("frequency ω (U = 0: ω_e = ω) [rad/s]")
+        a.grid(True, alpha=0.3)
+    fig.suptitle(f"{name}: hull-wave, excitation, added mass and damping against frequency")
+    fig.savefig(d / "coefficients.png", dpi=100, bbox_inches="tight")
+    plt.close(fig)
+    s.figures.append((d / "coefficients.png", "coefficients against frequency at zero speed"))
+    spec = ChartSpec(sweep="omega", fixed=float(cfg.get("chart_U", 3.0)), tuning_min=float(cfg.get("tuning_min", 1.6)),
+                     tuning_max=float(cfg.get("tuning_max", 2.4)), n_tuning=int(cfg.get("n_tuning", 17)), A_min=0.0,
+                     A_max=float(cfg.get("A_max", 3.0)), n_amp=int(cfg.get("n_amp", 7)))
+    summ = write_chart(spec, d / "chart", model=model, amplitude=False, resume=False)
+    s.text.append(f"Floquet chart at U = {spec.fixed:g} m/s: {summ['n_unstable']} of {summ['n_points']} points "
+                  f"unstable, lowest onset A_w = {_fmt(summ['min_onset_A_w'])} m"
+                  + (" (EXTRAPOLATED)" if summ["extrapolated"] else " (no clamping)") + ".")
+    s.figures.append((d / "chart" / "chart.png", "max |μ| over tuning and wave amplitude"))
+    ex = ExceedanceSpec(Hs=float(cfg.get("Hs", 6.0)), Tp=float(cfg.get("Tp", 10.6)), U=float(cfg.get("U", 3.0)),
+                        hours=float(cfg.get("hours", 0.5)), realisations=int(cfg.get("realisations", 20)),
+                        n_components=int(cfg.get("components", 30)), band="truncate")
+    r = exceedance(model, ex).row()
+    s.text.append(f"JONSWAP Hs {ex.Hs:g} m, Tp {ex.Tp:g} s, U {ex.U:g} m/s, {ex.realisations} x {ex.hours:g} h: "
+                  f"{100 * float(r['band_energy_fraction']):.1f} % of the energy inside the coefficients' grid; "
+                  f"P(>10°) = {float(r['p_exceed_10deg']):.3f} [{float(r['p_low_10deg']):.3f}, "
+                  f"{float(r['p_high_10deg']):.3f}], median max roll {float(r['max_roll_median_deg']):.2f}°.")
+    s.numbers = {"info": {k: info[k] for k in keys}, "gm_waves": gmw, "chart": summ, "exceedance": r}
+    return s
+
+
+_BUILDERS = {"hull": _hull_section, "seas": _seas_section, "detection": _detection_section, "nonlinear": _nonlinear_section,
              "model": _model_section, "validation": _validation_section, "chart": _chart_section, "mpc": _mpc_section}
 
 

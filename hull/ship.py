@@ -189,8 +189,14 @@ class HullShip:
     def restoring(self) -> dict:
         """The body-motion restoring coefficients (Table 12 for this hull; calm water only)."""
         if "_restoring" not in self.__dict__:
-            eq = self.equilibrium
-            self._restoring = compute_coefficients(self.hydrostatics, eq.zG, eq.theta, None, g=self.g).restoring
+            omega = self.omega_grid()  # the full set's cache entry has them (same method), else calm water only
+            cached = self.__dict__.get("_coef_memo", {}).get(self._cache_key(omega, True)) or _read_cached(
+                hull_cache_dir() / f"{self.ship.name}-{self._cache_key(omega, True)}.nc")
+            if cached is not None:
+                self._restoring = dict(cached.restoring)
+            else:
+                eq = self.equilibrium
+                self._restoring = compute_coefficients(self.hydrostatics, eq.zG, eq.theta, None, g=self.g).restoring
         return self._restoring
 
     def cubic_roll_range(self, tol: float = 0.05, max_deg: float = 60.0, step_deg: float = 0.25) -> dict:
