@@ -444,7 +444,8 @@ def _hull_section(cfg, out: Path) -> Section:
             "x_f_m", "KB_m", "GM_t_m", "GM_L_m", "C33_N_m", "C44_N_m_rad", "C55_N_m_rad", "C35_N")
     s.tables.append(Table(["quantity", "value"], [[k, _fmt(float(info[k]))] for k in keys]
                           + [[f"natural period {k} [s]", _fmt(v)] for k, v in info["natural_periods_s"].items()],
-                          f"particulars and hydrostatics at the calm-water equilibrium ({info['natural_periods_source']})"))
+                          "particulars and hydrostatics at the calm-water equilibrium "
+                          f"({info['natural_periods_source']})"))
     gmw = json.loads((d / "summary.json").read_text())
     s.text.append(f"GM in the IMO level-1 wave: {gmw['GM_mean_m']:.3f} ± {gmw['dGM_m']:.3f} m, ΔGM/GM = "
                   f"{gmw['dGM_over_GM']:.3f} (balanced in sinkage and trim; a physical quantity, not a verdict).")
@@ -501,8 +502,9 @@ def _hull_section(cfg, out: Path) -> Section:
     return s
 
 
-_BUILDERS = {"hull": _hull_section, "seas": _seas_section, "detection": _detection_section, "nonlinear": _nonlinear_section,
-             "model": _model_section, "validation": _validation_section, "chart": _chart_section, "mpc": _mpc_section}
+_BUILDERS = {"hull": _hull_section, "seas": _seas_section, "detection": _detection_section,
+             "nonlinear": _nonlinear_section, "model": _model_section, "validation": _validation_section,
+             "chart": _chart_section, "mpc": _mpc_section}
 
 
 # ----------------------------------------------------------------------------------------------- rendering
