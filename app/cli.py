@@ -18,9 +18,10 @@ from pathlib import Path
 import numpy as np
 
 from prctl import __version__
+from prctl.conditions import resolve_condition
 from prctl.errors import PrctlError
 from prctl.linear import natural_modes
-from prctl.model import Condition, ShipModel
+from prctl.model import ShipModel
 from prctl.simulate import simulate
 from prctl.waves import BREAKING_STEEPNESS, HEAD_SEA_RANGE, TESTED_A_W_MAX, heading_offset, steepness
 
@@ -174,28 +175,29 @@ def _check_breaking(A_w: float, omega: float) -> None:
                          f"{st:.3f} > {BREAKING_STEEPNESS} (it breaks): outside any wave model")
 
 
+def _condition_options(args) -> None:
+    """--exp or all of --omega, --U, --A-w (messages name the options)."""
+    given = [v is not None for v in (args.omega, args.U, args.A_w)]
+    if args.exp is not None and any(given):
+        raise PrctlError("give either --exp or --omega/--U/--A-w, not both")
+    if args.exp is None and not all(given):
+        missing = [n for n, g in zip(("--omega", "--U", "--A-w"), given, strict=True) if not g]
+        raise PrctlError(f"give --exp ID, or all of --omega, --U, --A-w (missing {', '.join(missing)})")
+
+
 def _condition(args, model):
-    """The run's Condition from --exp or --omega/--U/--A-w, checked against the model's validity."""
-    if args.exp is not None:
-        if any(v is not None for v in (args.omega, args.U, args.A_w)):
-            raise PrctlError("give either --exp or --omega/--U/--A-w, not both")
-        c = model.condition(args.exp)
-        z0 = c.z0 if args.z0 is None else args.z0
-        phi0 = c.phi0 if args.phi0_deg is None else np.radians(args.phi0_deg)
-        cond = Condition(c.omega, c.U, c.A_w, np.radians(args.chi_deg), z0, phi0, label=c.label)
-    else:
-        missing = [n for n, v in (("--omega", args.omega), ("--U", args.U), ("--A-w", args.A_w)) if v is None]
-        if missing:
-            raise PrctlError(f"give --exp ID, or all of --omega, --U, --A-w (missing {', '.join(missing)})")
+    """The run's Condition from --exp or --omega/--U/--A-w (:func:`prctl.conditions.resolve_condition`); the CLI's
+    own checks first, so that their messages name the options."""
+    _condition_options(args)
+    if args.exp is None and args.omega is not None and args.A_w is not None:
         if len(args.omega) != 1 or len(args.A_w) != 1:
             raise PrctlError("a regular wave has one --omega and one --A-w; several components need --sea components")
-        phi0_deg = DEFAULT_PHI0_DEG if args.phi0_deg is None else args.phi0_deg
-        cond = Condition(args.omega[0], args.U, args.A_w[0], np.radians(args.chi_deg), args.z0 or 0.0,
-                         np.radians(phi0_deg), label="custom")
+        _check_breaking(args.A_w[0], args.omega[0])
     _check_heading(args.chi_deg, args.extrapolate)
-    _check_breaking(cond.A_w, cond.omega)
-    model.coefficients.check(cond.omega, cond.U, extrapolate=args.extrapolate)
-    return cond
+    return resolve_condition(model, exp=args.exp, omega=None if args.omega is None else args.omega[0], U=args.U,
+                             A_w=None if args.A_w is None else args.A_w[0], chi=np.radians(args.chi_deg),
+                             z0=args.z0, phi0=None if args.phi0_deg is None else np.radians(args.phi0_deg),
+                             extrapolate=args.extrapolate)
 
 
 _SEA_ONLY = ("Hs", "Tp", "gamma", "components", "seed", "band", "phase_deg")
@@ -398,17 +400,11 @@ def _cmd_basin(args) -> int:
     from prctl.analysis.bifurcation import basin
 
     model = _model(args)
-    if args.exp is not None and any(v is not None for v in (args.omega, args.U, args.A_w)):
-        raise PrctlError("give either --exp or --omega/--U/--A-w, not both")
-    if args.exp is not None:
-        cond = model.condition(args.exp)
-    else:
-        missing = [n for n, v in (("--omega", args.omega), ("--U", args.U), ("--A-w", args.A_w)) if v is None]
-        if missing:
-            raise PrctlError(f"give --exp ID, or all of --omega, --U, --A-w (missing {', '.join(missing)})")
-        cond = Condition(args.omega, args.U, args.A_w, z0=0.05, label="custom")
-        model.coefficients.check(cond.omega, cond.U, extrapolate=args.extrapolate)
-        _check_breaking(cond.A_w, cond.omega)
+    _condition_options(args)
+    if args.exp is None:
+        _check_breaking(args.A_w, args.omega)
+    cond = resolve_condition(model, exp=args.exp, omega=args.omega, U=args.U, A_w=args.A_w,
+                             extrapolate=args.extrapolate)
     _whole_steps("--t-final", args.t_final, 1.0)
     if not args.phi0_max_deg > 0 or not args.phidot0_max_deg_s > 0:
         raise PrctlError("--phi0-max-deg and --phidot0-max-deg-s must be positive")
@@ -604,21 +600,11 @@ def _cmd_mpc(args) -> int:
     from .closed_loops import run_scenario
 
     model = _model(args)
-    if args.exp is not None:
-        if any(v is not None for v in (args.omega, args.U, args.A_w)):
-            raise PrctlError("give either --exp or --omega/--U/--A-w, not both")
-        scenario = args.exp
-        model.condition(args.exp)
-    else:
-        missing = [n for n, v in (("--omega", args.omega), ("--U", args.U), ("--A-w", args.A_w)) if v is None]
-        if missing:
-            raise PrctlError(f"give --exp ID (the paper's ship), or all of --omega, --U, --A-w (missing "
-                             f"{', '.join(missing)})")
+    _condition_options(args)
+    if args.exp is None:
         _check_breaking(args.A_w, args.omega)
-        scenario = Condition(args.omega, args.U, args.A_w, z0=args.z0 or 0.0,
-                             phi0=np.radians(DEFAULT_PHI0_DEG if args.phi0_deg is None else args.phi0_deg),
-                             label="custom")
-        model.coefficients.check(scenario.omega, scenario.U, extrapolate=False)
+    scenario = resolve_condition(model, exp=args.exp, omega=args.omega, U=args.U, A_w=args.A_w, z0=args.z0,
+                                 phi0=None if args.phi0_deg is None else np.radians(args.phi0_deg))
     if args.controller == "lqr" and args.actuator not in ("tank", "utank"):
         raise PrctlError(f"the LQR baseline is for the tank actuators, not {args.actuator!r}")
     if args.controller == "rule" and "speed" not in args.actuator:

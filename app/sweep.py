@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from prctl.conditions import resolve_condition
 from prctl.errors import PrctlError
 from prctl.formats import csv_cell
 from prctl.model import Condition, ShipModel
@@ -39,8 +40,9 @@ _RESULT_COLS = {
     "closed_loop": ["max_roll_deg", "final_roll_amplitude_deg", "speed_loss_m_s", "failures", "plant_status"],
 }
 #: sweep-file parameter -> output column (units in the name)
-_PARAMS = {"omega": "omega_rad_s", "U": "U_m_s", "A_w": "A_w_m", "phi0_deg": "phi0_deg", "z0": "z0_m",
-           "t_final": "t_final_s", "exp": "exp", "actuator": "actuator", "controller": "controller", "mode": "mode"}
+_PARAMS = {"ship": "ship", "omega": "omega_rad_s", "U": "U_m_s", "A_w": "A_w_m", "phi0_deg": "phi0_deg",
+           "z0": "z0_m", "t_final": "t_final_s", "exp": "exp", "actuator": "actuator", "controller": "controller",
+           "mode": "mode"}
 
 
 @dataclass(frozen=True)
@@ -91,8 +93,8 @@ class SweepSpec:
             from .exceedance import exceedance_points
 
             return exceedance_points({"_": [0]}, None, extrapolate=self.extrapolate, points=pts)
-        m = worker_model()
         for p in pts:
+            m = worker_model(p.get("ship"))
             try:
                 _resolve(m, self.evaluation, p, self.extrapolate)
             except PrctlError as exc:
@@ -138,23 +140,12 @@ def _positive_duration(v, h: float = 1.0) -> float:
 
 def _resolve(m: ShipModel, evaluation: str, params: dict, extrapolate: bool) -> tuple[Condition, dict]:
     """The point's condition (checked against the tables) and its other settings."""
-    if "exp" in params:
-        if isinstance(params["exp"], bool) or not isinstance(params["exp"], int | str):
-            raise PrctlError(f"exp must be an experiment id, got {params['exp']!r}")
-        c = m.condition(params["exp"])
-        cond = Condition(c.omega, c.U, c.A_w, z0=c.z0, phi0=c.phi0, label=c.label)
-        if any(k in params for k in ("omega", "U", "A_w")):
-            raise PrctlError("give exp or omega/U/A_w, not both")
-    else:
-        missing = [k for k in ("omega", "U", "A_w") if k not in params]
-        if missing and evaluation != "closed_loop":
-            raise PrctlError(f"needs exp or omega, U, A_w (missing {', '.join(missing)})")
-        if missing:
-            c = m.condition(1172)
-            cond = Condition(c.omega, c.U, c.A_w, z0=c.z0, phi0=c.phi0, label=c.label)
-        else:
-            cond = Condition(float(params["omega"]), float(params["U"]), float(params["A_w"]),
-                             z0=float(params.get("z0", 0.05)), phi0=np.radians(float(params.get("phi0_deg", 0.5))))
+    if "exp" in params and (isinstance(params["exp"], bool) or not isinstance(params["exp"], int | str)):
+        raise PrctlError(f"exp must be an experiment id, got {params['exp']!r}")
+    num = {k: (None if k not in params else float(params[k])) for k in ("omega", "U", "A_w", "z0", "phi0_deg")}
+    cond = resolve_condition(m, exp=params.get("exp"), omega=num["omega"], U=num["U"], A_w=num["A_w"], z0=num["z0"],
+                             phi0=None if num["phi0_deg"] is None else np.radians(num["phi0_deg"]),
+                             extrapolate=extrapolate, check_range=evaluation != "closed_loop")
     settings = {}
     if evaluation == "closed_loop":
         from .closed_loops import ACTUATORS, CONTROLLERS
@@ -168,7 +159,6 @@ def _resolve(m: ShipModel, evaluation: str, params: dict, extrapolate: bool) -> 
             raise PrctlError(f"mode must be prevention or recovery, got {params.get('mode')!r}")
         settings["t_final"] = _positive_duration(params.get("t_final", 600.0), 10.0)
     else:
-        m.coefficients.check(cond.omega, cond.U, extrapolate=extrapolate)
         if evaluation == "simulate":
             settings["t_final"] = _positive_duration(params.get("t_final", 1000.0))
     return cond, settings
@@ -180,13 +170,15 @@ def evaluate_point(evaluation: str, params: dict, extrapolate: bool = False) -> 
     t0 = time.perf_counter()
     res = {k: None for k in _RESULT_COLS[evaluation]}
     try:
-        m = worker_model()
+        m = worker_model(params.get("ship"))
         cond, settings = _resolve(m, evaluation, params, extrapolate)
-        res.update(omega_rad_s=cond.omega, U_m_s=cond.U, A_w_m=cond.A_w)
+        # the row carries the condition that ran (not the options echoed)
+        res.update(ship=m.ship, omega_rad_s=cond.omega, U_m_s=cond.U, A_w_m=cond.A_w, z0_m=cond.z0,
+                   phi0_deg=float(np.degrees(cond.phi0)), exp=cond.label if cond.label.isdigit() else "")
         if evaluation == "closed_loop":
             from .closed_loops import run_scenario
 
-            s = run_scenario(int(params.get("exp", 1172)), params.get("actuator", "tank"),
+            s = run_scenario(cond, params.get("actuator", "tank"),
                              mode=params.get("mode", "prevention"), controller=params.get("controller", "lqr"),
                              t_final=settings["t_final"], model=m, compiled=False)
             res.update({k: s.get(k) for k in _RESULT_COLS["closed_loop"]}, extrapolated=bool(s["extrapolated"]))

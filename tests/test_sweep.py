@@ -6,6 +6,7 @@ import signal
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from prctl.app.sweep import SweepSpec, run_sweep
@@ -132,3 +133,42 @@ def test_sweep_file_errors(tmp_path, capsys):
         rc = main(["sweep", str(bad), "--out", str(tmp_path / "o")])
         err = capsys.readouterr().err
         assert rc == 2 and needle in err and len(err.strip().splitlines()) == 1
+
+
+def test_closed_loop_rows_are_the_conditions_that_ran(tmp_path):
+    """Each closed-loop row is its own condition: an (omega, U, A_w) point runs that wave (experiment 1173's
+    Floquet-stable one, so its roll stays small) and an experiment point with phi0_deg runs from that roll; before,
+    all three ran experiment 1172 and printed the same maximum."""
+    pts = ({"exp": 1172}, {"omega": 0.4425, "U": 5.4806, "A_w": 2.5, "phi0_deg": 0.2}, {"exp": 1172, "phi0_deg": 3.0})
+    spec = SweepSpec("closed_loop", points=pts, fixed={"actuator": "tank", "controller": "none", "t_final": 400.0})
+    rows = sorted(run_sweep(spec, tmp_path, scheduler="serial"), key=lambda r: int(r["point"]))
+    assert [r["status"] for r in rows] == ["ok"] * 3
+    assert float(rows[1]["omega_rad_s"]) == pytest.approx(0.4425) and rows[1]["exp"] == ""
+    assert float(rows[2]["phi0_deg"]) == pytest.approx(3.0)
+    assert float(rows[0]["phi0_deg"]) == pytest.approx(0.2, abs=1e-4)
+    m = [float(r["max_roll_deg"]) for r in rows]
+    assert m[1] < 1.0 < m[0]  # the stable wave decays from 0.2 deg, 1172 grows
+    assert m[2] > m[0]  # a 3-degree start is ahead of a 0.2-degree one after 400 s
+    assert all(r["ship"] == "container-2007" for r in rows)
+
+
+def test_one_condition_resolver():
+    from prctl.conditions import DEFAULT_PHI0, resolve_condition
+    from prctl.errors import ConditionError
+    from prctl.model import ShipModel
+
+    m = ShipModel()
+    c = resolve_condition(m, exp=1172, phi0=np.radians(3.0), z0=0.1)
+    assert (c.omega, c.U, c.A_w, c.z0) == (0.464, 5.4806, 2.5, 0.1) and c.phi0 == pytest.approx(np.radians(3.0))
+    c = resolve_condition(m, omega=0.45, U=5.5, A_w=2.0)
+    assert c.z0 == 0.0 and c.phi0 == DEFAULT_PHI0
+    with pytest.raises(ConditionError, match="not both"):
+        resolve_condition(m, exp=1172, omega=0.45)
+    with pytest.raises(ConditionError, match="missing A_w"):
+        resolve_condition(m, omega=0.45, U=5.5)
+    with pytest.raises(ConditionError, match="off head seas"):
+        resolve_condition(m, omega=0.45, U=5.5, A_w=2.0, chi=np.radians(120.0))
+    with pytest.raises(ConditionError, match="breaks"):
+        resolve_condition(m, omega=1.5, U=5.5, A_w=3.0, extrapolate=True)
+    with pytest.raises(ConditionError, match="outside the tabulated range"):
+        resolve_condition(m, omega=0.6, U=5.5, A_w=2.0)
