@@ -345,11 +345,12 @@ def edge_table(model: ShipModel, *, t_test: float = 1000.0, resonance_deg: float
     experiments were stopped before the final steady-state roll angle could be achieved")."""
     from prctl.simulate import simulate_batch
 
-    conds = [model.condition(e.exp) for e in model.data.experiments]
+    exps = model.require_experiments("the edge-experiment table")
+    conds = [model.condition(e.exp) for e in exps]
     fl = ship_floquet_batch(model, conds, n_steps=n_steps)
     sims = simulate_batch(model, conds, t_final=t_test)
     rows = []
-    for e, c, f, r in zip(model.data.experiments, conds, fl, sims, strict=True):
+    for e, c, f, r in zip(exps, conds, fl, sims, strict=True):
         T = 2 * np.pi / c.omega_e
         sigma = float(np.log(f.max_abs_multiplier) / T)
         phi0 = max(abs(c.phi0), 1e-12)
@@ -448,7 +449,7 @@ def plot_bifurcation(model: ShipModel, results: list[BifurcationResult], path) -
 
     n = len(results)
     fig, axes = plt.subplots(n, 1, figsize=(8, 3.1 * n), squeeze=False, sharex=True)
-    exps = model.data.experiments
+    exps = model.experiments  # the paper's tank tests on the diagram; none for another ship
     w0 = model.roll_natural_frequency()
     for ax, r in zip(axes[:, 0], results, strict=True):
         tu = r.axis(r.upright_lam)

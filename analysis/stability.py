@@ -27,7 +27,7 @@ def floquet_cases(model: ShipModel | None = None, *, resonance_deg: float = 5.0,
                   n_steps: int = 96) -> list[dict]:
     """Floquet verdict, 1000 s ballistic simulation outcome and tank outcome for each experiment."""
     model = model or ShipModel()
-    exps = model.data.experiments
+    exps = model.require_experiments("the Floquet table of the experiments")
     conds = [Condition.from_experiment(e) for e in exps]
     fl = ship_floquet_batch(model, conds, n_steps=n_steps)
     sims = simulate_batch(model, conds, t_final=1000.0, h=1.0)

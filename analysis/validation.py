@@ -114,7 +114,7 @@ def run_validation(
         resonant tank runs, all ≥ 8.9°, from the 9 others, all ≤ 2.1°).
     """
     model = model or ShipModel()
-    exps = model.data.experiments
+    exps = model.require_experiments("validation")
     conds = [Condition.from_experiment(e) for e in exps]
     rk = simulate_batch(model, conds, t_final=t_final, h=h, method="rk4")
     ad = simulate_batch(model, conds, t_final=t_final, h=h, method="cvodes", rtol=rtol, atol=atol) if adaptive else None

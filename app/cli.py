@@ -325,6 +325,9 @@ def _cmd_detect(args) -> int:
 
     from .detect import check_series, run_detect
 
+    if args.ship is not None:
+        raise PrctlError("--ship does not apply to prctl detect: the monitor reads a measured record, not a model")
+
     cfg = replace(MonitorConfig(), p_false_alarm=args.p_false_alarm, reference=args.reference)
     check_series(args.series, cfg)  # every check of the input before any output
     out = _out_dir(args.out)
@@ -339,6 +342,7 @@ def _cmd_detect(args) -> int:
 def _cmd_detect_eval(args) -> int:
     from .detect import evaluate_monitor
 
+    _paper_only(args, "detect-eval (its records are simulated at the experiments' conditions)")
     out = _out_dir(args.out)
     r = evaluate_monitor(out, progress=_progress(args, "detect-eval"))
     row = r["summary"]["table"][-1]
@@ -675,6 +679,8 @@ def _check_scheduler(args):
 def _cmd_report(args) -> int:
     from .report import build_report, load_study
 
+    if args.ship is not None:
+        raise PrctlError("--ship does not apply to prctl report: name the ship in the study file ([hull] ship = ...)")
     load_study(args.study)  # a bad study file is an error before any work
     out = _out_dir(args.out)
     res = build_report(args.study, out, progress=_progress(args, "report"))
@@ -694,10 +700,16 @@ def _cmd_sweep(args) -> int:
 
     _check_scheduler(args)
     spec = SweepSpec.from_toml(args.study)
-    if args.extrapolate:
-        from dataclasses import replace
+    from dataclasses import replace
 
+    if args.extrapolate:
         spec = replace(spec, extrapolate=True)
+    if args.ship is not None:  # every point runs this ship (a point or [fixed] naming another is an error)
+        named = {p.get("ship") for p in (spec.points or ())} | {(spec.fixed or {}).get("ship")} | set(
+            (spec.grid or {}).get("ship", []))
+        if named - {None, args.ship}:
+            raise PrctlError(f"--ship {args.ship} contradicts the sweep file's ship {sorted(named - {None})}")
+        spec = replace(spec, fixed={**(spec.fixed or {}), "ship": args.ship})
     spec.validate()
     out = _out_dir(args.out)
     try:
@@ -990,9 +1002,31 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _finish_builds(wait: bool) -> None:
+    """No process outlives the command: wait for a background compile this command started (it fills the cache
+    for the next run), or stop it."""
+    from prctl.cache import compile_cache
+
+    c = compile_cache()
+    if wait and c.building:
+        print("prctl: waiting for the background compile of the NLP to finish (it fills the cache for the next run;"
+              " Ctrl-C stops it)", file=sys.stderr)
+    try:
+        c.finish_builds(timeout=600.0 if wait else 0.0)
+    except KeyboardInterrupt:
+        c.finish_builds(timeout=0.0)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    try:
+        return _run(args)
+    finally:
+        _finish_builds(wait=not getattr(args, "_interrupted", False))
+
+
+def _run(args) -> int:
     try:
         return args.func(args)
     except PrctlError as exc:
@@ -1002,6 +1036,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"prctl: error: {exc.strerror or exc} ({exc.filename or ''})", file=sys.stderr)
         return EXIT_FAILURE
     except KeyboardInterrupt:
+        args._interrupted = True
         print("prctl: interrupted", file=sys.stderr)
         return 130
     except Exception as exc:  # noqa: BLE001 - a runtime failure is one line, never a traceback

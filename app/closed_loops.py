@@ -189,7 +189,7 @@ def compare_controllers(out: str | Path, *, actuators=("tank", "speed"), exps=No
     """
     model = model or ShipModel()
     if exps is None:
-        exps = [e.exp for e in model.data.experiments if e.max_roll_exp_deg >= 5.0]
+        exps = [e.exp for e in model.require_experiments("the resonant experiments") if e.max_roll_exp_deg >= 5.0]
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     rows = []
@@ -344,7 +344,7 @@ def robust_study(out: str | Path, *, actuators=("tank", "utank", "speed"), exps=
     """
     model = model or ShipModel()
     if exps is None:
-        exps = [e.exp for e in model.data.experiments if e.max_roll_exp_deg >= 5.0]
+        exps = [e.exp for e in model.require_experiments("the resonant experiments") if e.max_roll_exp_deg >= 5.0]
     for a in actuators:
         if a not in ROBUST_VARIANTS:
             raise ConditionError(f"the robustness study covers {', '.join(ROBUST_VARIANTS)}, not {a!r}")

@@ -258,7 +258,7 @@ def _records(model: ShipModel, seed: int, *, h: float = 0.5) -> list[Record]:
     from prctl.irregular import SeaRun, simulate_sea
 
     recs = []
-    exps = [int(e.exp) for e in model.data.experiments]
+    exps = [int(e.exp) for e in model.require_experiments("detect-eval (its records are the experiments')")]
     for k, e in enumerate(exps):
         c = model.condition(e)
         r = simulate(model, c, t_final=1000.0, h=h)

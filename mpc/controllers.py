@@ -160,7 +160,7 @@ class NMPCController(_Base):
 
     def start(self, meas, info):
         super().start(meas, info)
-        self.nmpc.reset()
+        self.nmpc.start_run()
         self._plan, self._age = None, 0
 
     def _sea(self):

@@ -238,9 +238,13 @@ class NMPC:
         self.reset()
 
     def reset(self):
-        """Forget the warm start (before a new closed-loop run); switch to the compiled solver if its
-        background build has finished since."""
+        """Forget the warm start (after a failed solve, or before a new run); never changes the solver."""
         self._w = self._lam_x = self._lam_g = None
+
+    def start_run(self):
+        """Before a new closed-loop run: forget the warm start and switch to the compiled solver if its build
+        has finished since (between runs only, so that one run is solved by one solver throughout)."""
+        self.reset()
         if getattr(self, "_so", None) is not None and self._so.exists():
             try:
                 self.solver = compile_cache().load_nlpsol("nmpc", "ipopt", self._so, self._opts)

@@ -72,6 +72,7 @@ class CompileCache:
     def __init__(self, directory: str | Path | None = None):
         self._dir = Path(directory) if directory is not None else None
         self._compiler: tuple[str, str] | None | bool = False  # False = not probed yet
+        self._builds: list = []  # (Popen, temporary files) of this process's background builds
 
     def _path(self) -> Path:
         return self._dir if self._dir is not None else _default_dir()
@@ -164,9 +165,10 @@ class CompileCache:
 
     def nlpsol_or_build(self, name: str, plugin: str, nlp: dict, opts: dict, flags: tuple[str, ...] = ("-O1",)):
         """``(solver, compiled, so_path)``: the compiled solver when the cache holds it; otherwise the
-        interpreted solver at once, while the C compiler builds the cache entry in a detached background
-        process (it outlives this one), so compiling never makes a run slower than not compiling and the
-        next run starts compiled. :meth:`load_nlpsol` loads ``so_path`` once it exists.
+        interpreted solver at once, while the C compiler builds the cache entry in a background process of
+        this one (niced, tracked: :meth:`finish_builds` waits for it or stops it, and it is stopped when the
+        interpreter exits, so it never outlives its command), so the next run starts compiled.
+        :meth:`load_nlpsol` loads ``so_path`` once it exists.
         """
         plain = ca.nlpsol(name, plugin, nlp, opts)
         source = self._nlp_source(plain)
@@ -212,8 +214,38 @@ class CompileCache:
         # niced, so that it takes the spare core and not the run's
         cmd = (f"nice -n 19 {build} && mv -f {q(str(obj))} {q(str(so))}; "
                f"rm -f {q(str(src))} {q(str(obj))} {q(str(mark))}")
-        subprocess.Popen(["sh", "-c", cmd], stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                         stderr=subprocess.DEVNULL, start_new_session=True)
+        # its own process group, so that stopping it stops the compiler it started too
+        proc = subprocess.Popen(["sh", "-c", cmd], stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL, start_new_session=True)
+        self._builds.append((proc, (src, obj, mark)))
+        _register_exit_hook(self)
+
+    @property
+    def building(self) -> bool:
+        """Whether a background build of this process is still running (timings taken now are perturbed)."""
+        return any(p.poll() is None for p, _ in self._builds)
+
+    def finish_builds(self, timeout: float | None = 600.0) -> int:
+        """Wait up to ``timeout`` s for this process's background builds, then stop what still runs (its whole
+        process group) and remove its temporary files; returns how many were stopped."""
+        import signal
+
+        deadline = None if timeout is None else time.monotonic() + timeout
+        stopped = 0
+        for proc, files in self._builds:
+            try:
+                proc.wait(None if deadline is None else max(0.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                try:
+                    os.killpg(proc.pid, signal.SIGTERM)
+                except ProcessLookupError:
+                    pass
+                proc.wait()
+                stopped += 1
+                for f in files:
+                    f.unlink(missing_ok=True)
+        self._builds.clear()
+        return stopped
 
     # ------------------------------------------------------------------ housekeeping
     def info(self) -> CacheInfo:
@@ -232,6 +264,24 @@ class CompileCache:
                     p.unlink(missing_ok=True)
                     n += p.suffix == ".so"
         return n
+
+
+_WITH_BUILDS: list = []
+
+
+def _stop_all_builds() -> None:
+    for c in _WITH_BUILDS:
+        c.finish_builds(timeout=0.0)
+
+
+def _register_exit_hook(cache: CompileCache) -> None:
+    """Stop (not wait for) background builds when the interpreter exits: a library user's process leaves none."""
+    if not _WITH_BUILDS:
+        import atexit
+
+        atexit.register(_stop_all_builds)
+    if cache not in _WITH_BUILDS:
+        _WITH_BUILDS.append(cache)
 
 
 _DEFAULT = CompileCache()

@@ -1,6 +1,7 @@
 """The persistent compile cache: same results as the interpreter, keyed by the generated source, corrupt entries
 rebuilt, info/clear, and the NLP's cold-cache path (interpreted now, compiled after the background build)."""
 
+import os
 import time
 
 import casadi as ca
@@ -74,3 +75,26 @@ def test_function_cache_builds_once():
     assert fc.get("k", lambda: calls.append(1) or 42) == 42
     assert fc.get("k", lambda: calls.append(1) or 43) == 42
     assert calls == [1] and "k" in fc and len(fc) == 1
+
+
+def test_background_build_never_outlives_its_owner(tmp_path):
+    """The cold-cache compile is a tracked child: finish_builds(0) stops it and its compiler (process group) and
+    removes its temporary files and marker; nothing keeps running after its owner (the CLI waits or stops, the
+    interpreter's exit stops)."""
+    from prctl.cache import jit_available
+
+    if not jit_available():
+        pytest.skip("no C compiler: no background build")
+    x = ca.MX.sym("x", 2)
+    nlp = {"x": x, "f": (x[0] - 2) ** 2 + 5 * (x[1] - x[0] ** 2) ** 2}
+    c = CompileCache(tmp_path)
+    _, compiled, so = c.nlpsol_or_build("probe2", "ipopt", nlp, {"ipopt.print_level": 0, "print_time": False,
+                                                                "ipopt.sb": "yes"})
+    assert not compiled and c.building
+    pids = [p.pid for p, _ in c._builds]
+    c.finish_builds(timeout=0.0)
+    assert not c.building
+    for pid in pids:
+        with pytest.raises(ProcessLookupError):
+            os.killpg(pid, 0)
+    assert not list(tmp_path.glob(".*")) and not list(tmp_path.glob("*.building"))
