@@ -124,3 +124,21 @@ def test_default_study_is_the_paper_study():
     root = Path(__file__).resolve().parents[1]
     assert (root / "app" / "paper.toml").read_text() == (root / "reports" / "paper.toml").read_text()
     assert load_study(None) == load_study(root / "reports" / "paper.toml")
+
+
+def test_hull_ship_section(tmp_path):
+    """A study naming a hull ship gets its section: hydrostatics, GZ, GM in waves, coefficient curves, chart and
+    exceedance, with the numbers of the library (volume and GM_t as `prctl ship info` gives them)."""
+    from prctl.hull.ship import HullShip
+
+    study = tmp_path / "hull.toml"
+    study.write_text('[hull]\nship = "s175"\nn_tuning = 3\nn_amp = 2\nrealisations = 2\nhours = 0.05\n')
+    res = build_report(study, tmp_path / "out")
+    sec = res["sections"]["hull"]
+    assert sec["error"] is None
+    info = HullShip("s175").info()
+    assert sec["numbers"]["info"]["volume_m3"] == pytest.approx(info["volume_m3"], rel=1e-12)
+    assert sec["numbers"]["info"]["GM_t_m"] == pytest.approx(info["GM_t_m"], rel=1e-12)
+    assert not sec["numbers"]["chart"]["extrapolated"]
+    md = (tmp_path / "out" / "report.md").read_text()
+    assert "A ship from its hull: s175" in md and "sides extended" in md
