@@ -436,7 +436,8 @@ def write_bifurcation(model: ShipModel, specs: list[BifurcationSpec], out, *, pr
                              "branch_ends": [b.end for b in r.branches],
                              "extrapolated": bool(any(r.extrapolated(model, v) for v in r.upright_lam))}
                             for r in results],
-               "omega_0_rad_s": model.roll_natural_frequency()}
+               "omega_0_rad_s": model.roll_natural_frequency(), "ship": model.ship,
+               "ship_notes": list(model.source.notes)}
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     return summary
 

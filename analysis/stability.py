@@ -108,7 +108,8 @@ def write_chart(spec: ChartSpec, out: str | Path, *, model: ShipModel | None = N
     if cases:
         write_floquet_cases(cases, out)
     plot_stability_chart(fl, out / "chart.png", cases=cases)
-    summary = {"ship": model.ship, "spec": asdict(fl.spec), "omega_0": model.roll_natural_frequency(),
+    summary = {"ship": model.ship, "ship_notes": list(model.source.notes), "spec": asdict(fl.spec),
+               "omega_0": model.roll_natural_frequency(),
                "extrapolated": fl.extrapolated,
                "n_unstable": int(np.sum(fl.field("max_abs_multiplier") > 1)),
                "n_points": int(fl.field("max_abs_multiplier").size),

@@ -309,6 +309,7 @@ def _cmd_simulate(args) -> int:
         "amplitude_beyond_tests": bool(run is None and cond.A_w > TESTED_A_W_MAX),
         "max_roll_deg": float(np.degrees(res.max_abs("phi"))), "max_heave_m": res.max_abs("z"),
         "max_pitch_deg": float(np.degrees(res.max_abs("theta"))), "notes": notes,
+        "ship_notes": list(model.source.notes),
     }
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     flag = " (coefficients EXTRAPOLATED, clamped to the table edge)" if res.extrapolated else ""
@@ -451,6 +452,7 @@ def _write_basin(b, cond, model, out):
     fig.savefig(out / "basin.png", dpi=110)
     plt.close(fig)
     (out / "summary.json").write_text(json.dumps({
+        "ship": model.ship,
         "condition": {"omega_rad_s": cond.omega, "U_m_s": cond.U, "A_w_m": cond.A_w, "z0_m": cond.z0,
                       "experiment": int(cond.label) if cond.label.isdigit() else None},
         "tuning": tun, "smallest_resonant_phi0_deg": b["smallest_resonant_phi0_deg"],

@@ -146,7 +146,7 @@ def run_scenario(exp, actuator: str, *, mode: str = "prevention", controller: st
                    mismatch=mismatch, seed=seed)
     base = loops.run("none", sc)
     res = loops.run(controller, sc, progress=progress)
-    extra = judge_run(res, model, loops.map)
+    extra = judge_run(res, model, loops.map) | {"ship": model.ship, "ship_notes": list(model.source.notes)}
     if out is not None:
         return write_closed_loop(res, out, baseline=base, extra=extra)
     s = res.summary()
