@@ -19,6 +19,8 @@ from prctl.waves import encounter_frequency
 __all__ = ["write_ship"]
 
 _UNITS = {0: "N", 1: "N m", 2: "N m"}
+#: the BEM of a hull compared with the paper's Tables 10, 11, 16 (covers the experiments' omega and omega_e)
+BEM_COMPARE = {"n_side": 12, "n_x": 61, "omega_min": 0.4, "omega_max": 0.7, "n_omega": 7}
 _VAR_UNITS = {0: "m", 1: "rad", 2: "rad"}
 
 
@@ -225,11 +227,46 @@ def _write_compare_paper(hs: HullShip, out: Path) -> str:
     (out / "tables13_15_ratios.csv").write_text("\n".join(lines) + "\n")
     rp = run_validation(paper, adaptive=False)
     rh = run_validation(hybrid, adaptive=False)
+    # the hull's complete model: its own BEM (radiation at omega_e, excitation at omega) and Ikeda roll damping, on
+    # a grid that covers the experiments (omega 0.44-0.49, omega_e 0.55-0.64 rad/s)
+    from prctl.hull.ship import HullShip as _HS
+
+    full = _HS(hs.ship, bem_settings=BEM_COMPARE)
+    from dataclasses import replace as _replace
+
+    fsrc = full.model_source(hydrodynamics="bem")  # the tank tests' conditions attached, to run them
+    fm = ShipModel(source=_replace(fsrc, ship=f"{hs.ship.name} (complete hull model)",
+                                   experiments=tuple(data.experiments), data=data))
+    rf = run_validation(fm, adaptive=False)
+    b = full.bem()
+    lines = head + [f"# the hull's BEM ({b['mesh']['panels']} panels, omega {BEM_COMPARE['omega_min']}-"
+                    f"{BEM_COMPARE['omega_max']} rad/s) beside Tables 10, 11, 16 at their 17 rows; B44 = radiation + "
+                    "Ikeda linear; excitation phases moved to Table 16's reference",
+                    "omega_e,omega,U_m_s,coefficient,paper,hull,ratio"]
+    seen = set()
+    for e in data.experiments:
+        if (e.omega, e.U) in seen:
+            continue
+        seen.add((e.omega, e.U))
+        cp, ch = paper.coefficients.as_dict(e.omega, e.U), fm.coefficients.as_dict(e.omega, e.U)
+        for n in ("A33", "A35", "A44", "A55", "B33", "B35", "B44", "B44q", "B55"):
+            lines.append(f"{e.omega_e_table:.4f},{e.omega:g},{e.U:g},{n},{cp[n]:.6e},{ch[n]:.6e},{ch[n] / cp[n]:.4g}")
+        kk = e.omega**2 / hs.g
+        for n in ("F3", "F5"):
+            a = cp[n + "_re"] + 1j * cp[n + "_im"]
+            bb = (ch[n + "_re"] + 1j * ch[n + "_im"]) * np.exp(1j * kk * x0)
+            lines.append(f"{e.omega_e_table:.4f},{e.omega:g},{e.U:g},|{n}|,{abs(a):.6e},{abs(bb):.6e},"
+                         f"{abs(bb) / abs(a):.4g}")
+            lines.append(f"{e.omega_e_table:.4f},{e.omega:g},{e.U:g},alpha{n[1]}_minus_paper_deg,0,"
+                         f"{np.degrees(np.angle(bb / a)):.1f},")
+    (out / "tables10_11_16_ratios.csv").write_text("\n".join(lines) + "\n")
     lines = head + ["exp,A_w_m,omega_rad_s,U_m_s,max_roll_tank_deg,max_roll_paper_model_deg,max_roll_hull_deg,"
-                    "resonant_tank,resonant_paper_model,resonant_hull"]
-    for a, b in zip(rp.rows, rh.rows, strict=True):
+                    "max_roll_hull_complete_deg,resonant_tank,resonant_paper_model,resonant_hull,"
+                    "resonant_hull_complete"]
+    for a, h, f in zip(rp.rows, rh.rows, rf.rows, strict=True):
         lines.append(f"{a.exp},{a.A_w:g},{a.omega:g},{a.U:g},{a.max_roll_exp_deg:.4g},{a.max_roll_deg:.4g},"
-                     f"{b.max_roll_deg:.4g},{a.resonance_exp},{a.resonance},{b.resonance}")
+                     f"{h.max_roll_deg:.4g},{f.max_roll_deg:.4g},{a.resonance_exp},{a.resonance},{h.resonance},"
+                     f"{f.resonance}")
     (out / "validation_22.csv").write_text("\n".join(lines) + "\n")
 
     def err(r):
@@ -238,11 +275,18 @@ def _write_compare_paper(hs: HullShip, out: Path) -> str:
 
     summary = {"ship": hs.ship.name, "model": hybrid.ship, "phase_reference_x0_m": x0,
                "paper_model": {"confusion": rp.confusion, "mean_abs_error_resonant_pct": err(rp)},
-               "hull_model": {"confusion": rh.confusion, "mean_abs_error_resonant_pct": err(rh)},
+               "hull_model": {"confusion": rh.confusion, "mean_abs_error_resonant_pct": err(rh),
+                              "what": "the hull's Tables 12-15, the paper's Tables 9-11 and 16"},
+               "hull_complete_model": {"confusion": rf.confusion, "mean_abs_error_resonant_pct": err(rf),
+                                       "what": "the hull's Tables 12-15, its BEM added mass, damping and excitation, "
+                                               "Ikeda roll damping; inertia of ship.toml (Table 9)",
+                                       "ship_notes": list(fm.source.notes), "bem_panels": b["mesh"]["panels"]},
                "roll_restoring_polynomial_range_deg": hs.cubic_roll_range(),
                "notes": list(hybrid.source.notes) + ["the hull is not the paper's; Tables 9-11 and 16 are the paper's"]}
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=_json_default))
-    c = rh.confusion
+    c, cf = rh.confusion, rf.confusion
     return (f"{hs.ship.name}: with its Tables 12-15 the 22 experiments give {c['true_positive']} TP, "
-            f"{c['false_positive']} FP, {c['true_negative']} TN, {c['false_negative']} FN (the paper's model: "
-            f"{rp.confusion['true_positive']} TP, {rp.confusion['false_positive']} FP) -> {out}")
+            f"{c['false_positive']} FP, {c['true_negative']} TN, {c['false_negative']} FN; with its complete model "
+            f"(BEM, Ikeda) {cf['true_positive']} TP, {cf['false_positive']} FP, {cf['true_negative']} TN, "
+            f"{cf['false_negative']} FN (the paper's model: {rp.confusion['true_positive']} TP, "
+            f"{rp.confusion['false_positive']} FP) -> {out}")

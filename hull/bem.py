@@ -40,10 +40,10 @@ def wetted_half_mesh(H: Hydrostatics, pose: Pose):
     import capytaine as cpt
 
     W = clip_below(H.earth_triangles(pose), H.earth_triangles(pose)[:, :, 2])
-    keep = np.all(W[:, :, 1] >= -1e-9, axis=1)
+    keep = np.all(W[:, :, 1] >= -1e-9, axis=1) & ~np.all(np.abs(W[:, :, 1]) <= 1e-9, axis=1)  # none in y = 0
     tri = W[keep]
     area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
-    tri = tri[area > 1e-10]
+    tri = tri[area > 1e-6 * np.median(area)]  # slivers of clipping and zero-breadth ends carry no pressure
     tri[:, :, 2] = np.minimum(tri[:, :, 2], 0.0)
     V = tri.reshape(-1, 3)
     F = np.arange(len(V)).reshape(-1, 3)
@@ -77,7 +77,10 @@ def check_mesh(body, omega_max: float, g: float = 9.81) -> dict:
         raise ConditionError(f"the BEM mesh is too coarse for omega = {omega_max:g} rad/s: its largest panel has "
                              f"radius {r:.2f} m > lambda/8 = {lam / 8:.2f} m (capytaine's rule); refine the mesh "
                              "(ship.toml [bem] n_side, n_x) or lower omega_max")
-    w_irr = body.first_irregular_frequency_estimate(g=g)
+    try:
+        w_irr = float(body.first_irregular_frequency_estimate(g=g))
+    except (IndexError, ValueError):  # capytaine's estimate fails on some symmetric meshes; a lid is then required
+        w_irr = 0.0
     if body.lid_mesh is None and w_irr < omega_max:
         raise ConditionError(f"irregular frequencies from about {w_irr:.2f} rad/s lie inside the grid (up to "
                              f"{omega_max:g} rad/s) and the body has no lid")
@@ -96,18 +99,17 @@ def solve_bem(H: Hydrostatics, pose: Pose, omega, *, rho: float = 1025.0, g: flo
     omega = np.asarray(omega, dtype=float)
     body = floating_body(H, pose, lid=lid)
     info = check_mesh(body, float(omega.max()), g)
-    solver = cpt.BEMSolver()
-    problems = []
-    for w in omega:
-        problems += [cpt.RadiationProblem(body=body, radiating_dof=d, omega=float(w), rho=rho, g=g) for d in BEM_DOFS]
-        problems.append(cpt.DiffractionProblem(body=body, wave_direction=np.pi, omega=float(w), rho=rho, g=g))
     import logging
 
     log = logging.getLogger("capytaine")
     level = log.level
     log.setLevel(logging.ERROR)  # its mesh/frequency warnings are checked above as errors; restored below
     try:
-        results = solver.solve_all(problems, progress_bar=False, _check_wavelength=False)
+        results = []
+        for w in omega:  # one solver per frequency: its matrices and their factorisation are freed after it
+            pbs = [cpt.RadiationProblem(body=body, radiating_dof=d, omega=float(w), rho=rho, g=g) for d in BEM_DOFS]
+            pbs.append(cpt.DiffractionProblem(body=body, wave_direction=np.pi, omega=float(w), rho=rho, g=g))
+            results += cpt.BEMSolver().solve_all(pbs, progress_bar=False, _check_wavelength=False)
         ds = cpt.assemble_dataset(results)
     finally:
         log.setLevel(level)

@@ -36,7 +36,7 @@ HULL_WAVE_NAMES = tuple(n for n in COEFFICIENT_NAMES if n.startswith(("Z_w", "K_
 #: bump when the coefficient computation changes (invalidates cached coefficient sets)
 COEFFICIENTS_VERSION = "hull-coefficients-5"
 #: bump when the BEM set-up changes (invalidates cached and committed BEM tables)
-BEM_VERSION = "bem-1"
+BEM_VERSION = "bem-2"
 
 
 def hull_cache_dir() -> Path:
@@ -61,8 +61,9 @@ class HullShip:
     ship.toml says), the equilibrium (the hull must carry the mass), GM_t > 0.
     """
 
-    def __init__(self, ship: Ship | str | Path):
+    def __init__(self, ship: Ship | str | Path, *, bem_settings: dict | None = None):
         self.ship = load_ship(ship)
+        self._bem_settings = dict(bem_settings) if bem_settings is not None else None
         if self.ship.kind != "hull":
             raise DataError(f"ship {self.ship.name!r} is defined by the paper's tables, not by a hull")
         self.rho, self.g = self.ship.rho, self.ship.g
@@ -248,6 +249,8 @@ class HullShip:
         return self.ship.hydrodynamics.get("source") == "bem"
 
     def bem_settings(self) -> dict:
+        if self._bem_settings is not None:
+            return dict(self._bem_settings)
         b = self.ship.bem
         return {"n_side": int(b.get("n_side", 12)), "n_x": int(b.get("n_x", 4 * len(self.geometry.sections)
                                                                       if isinstance(self.geometry, Offsets) else 0)),
@@ -274,7 +277,7 @@ class HullShip:
         if key in memo:
             return memo[key]
         tab = self.ship.bem.get("table")
-        paths = ([self.ship.folder / str(tab)] if tab and settings is None else []) + \
+        paths = ([self.ship.folder / str(tab)] if tab and settings is None and self._bem_settings is None else []) + \
             [hull_cache_dir() / f"{self.ship.name}-bem-{key}.nc"]
         res = None
         if cache:
@@ -338,7 +341,7 @@ class HullShip:
         gr, hy = self.ship.grid, self.ship.hydrodynamics
         U = np.linspace(float(gr.get("U_min_m_s", 0.0)), float(gr.get("U_max_m_s", 12.0)), 7) if U_grid is None \
             else np.asarray(U_grid, dtype=float)
-        if hy.get("roll_damping", "ikeda") == "values":
+        if hy.get("roll_damping", "ikeda") == "values" and self.uses_bem:
             return {"U": U, "B44_viscous": np.full(U.shape, float(hy["B44_viscous"])),
                     "B44q": np.full(U.shape, float(hy["B44q"])), "source": str(hy["roll_damping_source"]),
                     "outside_limits": []}
@@ -351,8 +354,10 @@ class HullShip:
                           f"lift) at omega_0 = {w0:.4f} rad/s, equivalently linearised over 2-20 deg; radiation: BEM",
                 "fit_residual": max(f["fit_residual"] for f in fits), "outside_limits": fits[0]["outside_limits"]}
 
-    def model_source(self) -> ModelSource:
-        if self.uses_bem:
+    def model_source(self, *, hydrodynamics: str | None = None) -> ModelSource:
+        """The coefficient source of this ship; ``hydrodynamics="bem"`` forces the BEM + Ikeda path for a ship whose
+        ship.toml gives values (e.g. to compare both)."""
+        if self.uses_bem or hydrodynamics == "bem":
             return self._bem_model_source()
         hc = self.coefficients()
         hy = self.ship.hydrodynamics
