@@ -611,9 +611,11 @@ def _cmd_mpc(args) -> int:
         _check_breaking(args.A_w, args.omega)
     scenario = resolve_condition(model, exp=args.exp, omega=args.omega, U=args.U, A_w=args.A_w, z0=args.z0,
                                  phi0=None if args.phi0_deg is None else np.radians(args.phi0_deg))
-    if args.controller == "lqr" and args.actuator not in ("tank", "utank"):
+    from prctl.mpc.plant import ACTUATOR_KINDS
+
+    if args.controller == "lqr" and not ACTUATOR_KINDS[args.actuator].tank:
         raise PrctlError(f"the LQR baseline is for the tank actuators, not {args.actuator!r}")
-    if args.controller == "rule" and "speed" not in args.actuator:
+    if args.controller == "rule" and not ACTUATOR_KINDS[args.actuator].speed:
         raise PrctlError(f"the speed-change rule needs a speed actuator, not {args.actuator!r}")
     t_engage = _mpc_checks(args, [args.actuator], model)
     out = _out_dir(args.out)

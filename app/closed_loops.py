@@ -87,7 +87,7 @@ class Loops:
         if name == "nmpc":
             return NMPCController(self.nmpc(), obs, stability_map=self.map)
         if name == "lqr":
-            if self.actuator not in ("tank", "utank"):
+            if not self.ctl_model.actuator.tank:
                 raise ConditionError(f"the LQR baseline is for the tank actuators, not {self.actuator!r}")
             return LQRTank(self.ctl_model, obs, Ts=self.Ts)
         if name == "rule":

@@ -26,7 +26,7 @@ from prctl.waves import encounter_frequency
 
 from .controllers import RunInfo
 from .mismatch import Mismatch
-from .plant import ControlledShip
+from .plant import ACTUATOR_KINDS, ControlledShip
 from .sensors import Measurement, SensorSuite
 
 __all__ = ["Scenario", "ClosedLoopResult", "run_closed_loop", "write_closed_loop", "FEEDBACKS"]
@@ -205,7 +205,7 @@ class ClosedLoopResult:
             out["max_tank_angle_deg"] = float(deg(np.abs(self.state("tau")).max()))
             out["tank_angle_limit_deg"] = float(deg(self.tank_angle_limit))
         eng_in = self.inputs[engaged]
-        if self.kind in ("tank", "utank", "none") and eng_in.size:
+        if not ACTUATOR_KINDS[self.kind].guided and eng_in.size:
             out["actuator_rms_fraction"] = float(np.sqrt(np.mean((eng_in[:, 0] / self.input_scale[0]) ** 2)))
             out["actuator_max_fraction"] = float(np.abs(eng_in[:, 0] / self.input_scale[0]).max())
         if solves.size:
@@ -242,7 +242,7 @@ def run_closed_loop(plant: ControlledShip, controller, scenario: Scenario, *, se
     p = plant.parameters(cond, extrapolate=True)
     F = plant.step_function(sc.dt_sensor, sc.h_plant)
     locked = None
-    if plant.kind == "utank" and sc.t_engage > 0:
+    if plant.actuator.u_tank and sc.t_engage > 0:
         locked = ControlledShip(plant.model, "none")
         Fl = locked.step_function(sc.dt_sensor, sc.h_plant)
         pl = locked.parameters(cond, extrapolate=True)
@@ -302,7 +302,7 @@ def run_closed_loop(plant: ControlledShip, controller, scenario: Scenario, *, se
         status=tuple(sts), state_labels=plant.state_labels, input_labels=plant.input_labels,
         controller=controller.name, kind=plant.kind, scenario=sc, plant_status=plant_status, t_event=t_event,
         extrapolated=extrap, input_scale=plant.input_scale(), estimates=est,
-        tank_angle_limit=plant.utank.tau_max if plant.kind == "utank" else None,
+        tank_angle_limit=plant.utank.tau_max if plant.actuator.u_tank else None,
     )  # fmt: skip
 
 

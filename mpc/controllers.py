@@ -216,7 +216,7 @@ class LQRTank(_Base):
     name = "lqr"
 
     def __init__(self, model: ControlledShip, observer, *, Ts: float = 2.0, rho: float = 10.0):
-        if model.kind not in ("tank", "utank"):
+        if not model.actuator.tank:
             raise ValueError("LQRTank needs the tank or utank actuator")
         super().__init__(model, observer, Ts=Ts)
         self.rho = rho
@@ -228,7 +228,7 @@ class LQRTank(_Base):
         # calm water (A_w = 0) at the ordered speed; the wave frequency enters only through the added mass
         # and damping, taken at the table centre (0.464 rad/s)
         p = m.parameters(Condition(0.4640, info.U_ord, 0.0), extrapolate=True)
-        idx = [1, 4] + ([7, 8] if m.kind == "utank" else [])
+        idx = [1, 4] + ([7, 8] if m.actuator.u_tank else [])
         x0 = np.zeros(m.nx)
         A = np.array(ca.Function("A", [m._x, m._u, m._p], [ca.jacobian(m.xdot_expr, m._x)])(
             x0, np.zeros(m.nu), p))[np.ix_(idx, idx)]
@@ -236,7 +236,7 @@ class LQRTank(_Base):
             x0, np.zeros(m.nu), p))[idx, :]
         w0 = m.model.roll_natural_frequency()
         s = np.radians(1.0)
-        q = [1 / s**2, 1 / (w0 * s) ** 2] + ([1 / 0.1**2, 1 / (0.1 * w0) ** 2] if m.kind == "utank" else [])
+        q = [1 / s**2, 1 / (w0 * s) ** 2] + ([1 / 0.1**2, 1 / (0.1 * w0) ** 2] if m.actuator.u_tank else [])
         umax = m.input_scale()[0]
         self.K, _, _ = control.lqr(control.ss(A, B, np.eye(len(idx)), 0), np.diag(q),
                                    np.array([[self.rho / umax**2]]))

@@ -66,7 +66,9 @@ class NMPCConfig:
 
     @classmethod
     def for_kind(cls, kind: str, **kw) -> NMPCConfig:
-        if kind in ("speed", "heading", "speed+heading"):
+        from .plant import ACTUATOR_KINDS
+
+        if ACTUATOR_KINDS[kind].guided:
             # 60 s: the Floquet constraint guides the speed out of the tongue, the horizon need not see the exit;
             # N = 12 and at most 40 IPOPT iterations keep the median solve below 50 ms on 2 cores
             base = dict(Ts=5.0, N=12, max_iter=40)
@@ -119,7 +121,7 @@ class NMPC:
         # slacks S >= 0: [tongue (speed/heading) | heading bound (heading) | tank limits (U-tank)], N each
         i_tongue, i_head = 0, (N if guided else 0)
         i_tank = i_head + (N if model.has_chi else 0)
-        n_slack = i_tank + (N if model.kind == "utank" else 0)
+        n_slack = i_tank + (N if model.actuator.u_tank else 0)
         S = ca.MX.sym("S", n_slack) if n_slack else ca.MX.zeros(0)
         P = ca.MX.sym("P", nx + npar + nu + 2 + ng)  # x0, p, u_prev, U_ord, chi_ord, Floquet line
         x0, p = P[:nx], P[nx : nx + npar]
@@ -168,7 +170,7 @@ class NMPC:
                 lbg.append([-np.inf, -model.heading.dchi_max])
                 ubg.append([model.heading.dchi_max, np.inf])
                 J += 0.1 * cfg.w_slack * Sh / np.radians(1.0)  # per degree past the bound
-        if model.kind == "utank":  # the tank angle, duct speed and pump power along every interval
+        if model.actuator.u_tank:  # the tank angle, duct speed and pump power along every interval
             t = model.utank
             sub = Xsub  # nx x (N * n_sub), the states after each RK4 substep
             tau, taud = sub[7, :], sub[8, :]

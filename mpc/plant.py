@@ -35,19 +35,44 @@ from prctl.waves import G
 
 from .actuators import HeadingActuator, IdealTank, SpeedActuator, UTank, default_utank
 
-__all__ = ["ControlledShip", "KINDS", "InputBounds"]
+__all__ = ["ControlledShip", "KINDS", "InputBounds", "ActuatorKind", "ACTUATOR_KINDS"]
 
-KINDS = ("none", "tank", "utank", "speed", "heading", "speed+heading")
 _U, _CHI, _R = ("U", "m/s"), ("chi", "rad"), ("r", "rad/s")
-#: kind -> (extra states, inputs), each as (name, unit)
-_LAYOUT = {
-    "none": ((), (("K_u", "N m"),)),
-    "tank": ((), (("K_u", "N m"),)),
-    "utank": ((("tau", "rad"), ("tau_dot", "rad/s")), (("u_pump", "N m"),)),
-    "speed": ((_U,), (("U_c", "m/s"),)),
-    "heading": ((_CHI, _R), (("delta", "rad"),)),
-    "speed+heading": ((_U, _CHI, _R), (("U_c", "m/s"), ("delta", "rad"))),
-}
+
+
+@dataclass(frozen=True)
+class ActuatorKind:
+    """What an actuator does, as data (no substring tests): its extra states and inputs (name, unit), whether its
+    input is a roll moment on the hull (ideal tank), whether it has the U-tank's fluid states, whether it changes
+    the speed or the heading (then the coefficients follow the speed and a Floquet map guides it)."""
+
+    name: str
+    states: tuple
+    inputs: tuple
+    roll_moment: bool = False
+    u_tank: bool = False
+    speed: bool = False
+    heading: bool = False
+
+    @property
+    def guided(self) -> bool:
+        return self.speed or self.heading
+
+    @property
+    def tank(self) -> bool:
+        """A roll-moment tank (ideal or U-tank): what the LQR baseline drives."""
+        return (self.roll_moment or self.u_tank) and self.name != "none"
+
+
+ACTUATOR_KINDS = {k.name: k for k in (
+    ActuatorKind("none", (), (("K_u", "N m"),), roll_moment=True),
+    ActuatorKind("tank", (), (("K_u", "N m"),), roll_moment=True),
+    ActuatorKind("utank", (("tau", "rad"), ("tau_dot", "rad/s")), (("u_pump", "N m"),), u_tank=True),
+    ActuatorKind("speed", (_U,), (("U_c", "m/s"),), speed=True),
+    ActuatorKind("heading", (_CHI, _R), (("delta", "rad"),), heading=True),
+    ActuatorKind("speed+heading", (_U, _CHI, _R), (("U_c", "m/s"), ("delta", "rad")), speed=True, heading=True),
+)}
+KINDS = tuple(ACTUATOR_KINDS)
 
 
 @dataclass(frozen=True)
@@ -80,16 +105,17 @@ class ControlledShip:
             raise ConditionError(f"unknown actuator {kind!r}; choose one of {', '.join(KINDS)}")
         self.model = model
         self.kind = kind
+        self.actuator = ACTUATOR_KINDS[kind]
         w0 = model.roll_natural_frequency()
         self.utank = utank or default_utank(w0)
         self.tank = tank or IdealTank(self.utank.max_moment, np.pi / self.utank.omega_t)
         self.speed = speed or SpeedActuator()
         self.heading = heading or HeadingActuator()
         self.end_stop = bool(end_stop)
-        self.has_U = "speed" in kind
-        self.has_chi = "heading" in kind
-        self.fixed_coefficients = not (self.has_U or self.has_chi)
-        extra, inputs = _LAYOUT[kind]
+        self.has_U = self.actuator.speed
+        self.has_chi = self.actuator.heading
+        self.fixed_coefficients = not self.actuator.guided
+        extra, inputs = self.actuator.states, self.actuator.inputs
         self.state_labels = (*STATE_LABELS, *(n for n, _ in extra))
         self.state_units = (*STATE_UNITS, *(u for _, u in extra))
         self.input_labels = tuple(n for n, _ in inputs)
@@ -125,7 +151,7 @@ class ControlledShip:
             w_e = ca.fabs(omega - omega**2 * U * ca.cos(chi) / G)
             c = m.coefficients.casadi_at_speed(p[:nc], omega, ca.fabs(U * ca.cos(chi)))
         xs = x[:7]
-        if self.kind == "utank":
+        if self.actuator.u_tank:
             t = self.utank
             tau, taud = x[7], x[8]
             cs = m.scale_coefficients(c)
@@ -145,7 +171,7 @@ class ControlledShip:
             taudd = (-t.a_t4 * r1 + I44 * r2) / det
             base = m.rhs_expr(xs, ca.DM.zeros(1), c, A_w, w_e)
             return ca.vertcat(base[0:4], phdd, base[5], base[6], taud, taudd)
-        K = u[0] if self.kind in ("none", "tank") else 0.0
+        K = u[0] if self.actuator.roll_moment else 0.0
         base = m.rhs_expr(xs, ca.vertcat(K), c, A_w, w_e)
         extra = []
         if self.has_U:
