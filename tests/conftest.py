@@ -5,7 +5,13 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
 
+from hypothesis import settings  # noqa: E402
+
 from prctl.model import ShipModel  # noqa: E402
+
+# deterministic property tests: the same examples on every run and machine (a failure reproduces)
+settings.register_profile("prctl", derandomize=True, deadline=None)
+settings.load_profile("prctl")
 
 
 @pytest.fixture(scope="session")
@@ -29,15 +35,17 @@ def run_cli(capsys):
 
 
 @pytest.fixture(scope="session", autouse=True)
-def _hull_cache(tmp_path_factory):
-    """Computed hull coefficients go to a per-session folder, never the user's cache."""
+def _isolated_caches(tmp_path_factory):
+    """Compiled functions and computed hull coefficients go to per-session folders, never the user's caches."""
     import os
 
-    d = tmp_path_factory.mktemp("hull-cache")
-    old = os.environ.get("PRCTL_HULL_CACHE_DIR")
-    os.environ["PRCTL_HULL_CACHE_DIR"] = str(d)
-    yield d
-    if old is None:
-        os.environ.pop("PRCTL_HULL_CACHE_DIR", None)
-    else:
-        os.environ["PRCTL_HULL_CACHE_DIR"] = old
+    names = ("PRCTL_CACHE_DIR", "PRCTL_HULL_CACHE_DIR")
+    old = {n: os.environ.get(n) for n in names}
+    for n in names:
+        os.environ[n] = str(tmp_path_factory.mktemp(n.lower()))
+    yield
+    for n, v in old.items():
+        if v is None:
+            os.environ.pop(n, None)
+        else:
+            os.environ[n] = v

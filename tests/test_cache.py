@@ -2,7 +2,6 @@
 rebuilt, info/clear, and the NLP's cold-cache path (interpreted now, compiled after the background build)."""
 
 import os
-import time
 
 import casadi as ca
 import numpy as np
@@ -60,9 +59,8 @@ def test_nlp_cold_cache_builds_in_the_background(tmp_path):
     s1, compiled, so = c.nlpsol_or_build("probe", "ipopt", nlp, opts)
     assert not compiled
     r1 = s1(x0=[0, 0], lbg=-2, ubg=2)
-    t0 = time.monotonic()
-    while not so.exists() and time.monotonic() - t0 < 120:  # the detached build finishes by itself
-        time.sleep(0.2)
+    c.finish_builds(timeout=None)  # the tracked build, waited for (no polling)
+    assert so.exists()
     s2, compiled, _ = c.nlpsol_or_build("probe", "ipopt", nlp, opts)
     assert compiled
     r2 = s2(x0=[0, 0], lbg=-2, ubg=2)
