@@ -111,12 +111,13 @@ class Offsets:
                             f"the deck edge D = {depth:g} m ({len(low)} stations); give extend_sides_to_m in "
                             "ship.toml to continue the sides vertically (stated in every result)")
 
-    def mesh(self, *, n_side: int = 24, n_x: int | None = None) -> Mesh:
+    def mesh(self, *, n_side: int = 24, n_x: int | None = None, caps: str = "fan") -> Mesh:
         """A closed triangulated surface: each station resampled to ``n_side`` points per side (by arc length,
         keeping the station's own points), linear between stations (the offsets define nothing more; a smoother
         interpolation changes the S175's GM by +0.6 %) at about ``n_x`` sections (default four times the
         stations; the given stations are kept, for the wave's resolution along the hull), closed by the deck and
-        flat end caps."""
+        flat end caps (``caps="fan"``: from the section's mean point; ``"ladder"``: strips between port and
+        starboard points of equal height, smaller panels, used for the BEM)."""
         secs = list(self.sections)
         rings = np.array([_resample(s, n_side) for s in secs])  # (n_st, n_side + 1, 2): (y, z) bottom -> top
         xs = self.x
@@ -127,7 +128,7 @@ class Offsets:
             w = ((xq - xs[j]) / (xs[j + 1] - xs[j]))[:, None, None]
             rings = (1 - w) * rings[j] + w * rings[j + 1]  # linear between stations: the offsets define no more
             xs = xq
-        return _tube_mesh(xs, rings, name=self.name)
+        return _tube_mesh(xs, rings, name=self.name, caps=caps)
 
     def digest(self) -> str:
         h = hashlib.sha256()
@@ -157,7 +158,7 @@ def _resample(s: Section, n: int) -> np.ndarray:
     return np.stack([np.interp(t, s_arc, y), np.interp(t, s_arc, z)], axis=-1)
 
 
-def _tube_mesh(xs: np.ndarray, rings: np.ndarray, name: str = "") -> Mesh:
+def _tube_mesh(xs: np.ndarray, rings: np.ndarray, name: str = "", caps: str = "fan") -> Mesh:
     """Triangulate stations (rings of half-sections, (n_st, m, 2)) into a closed surface: starboard side,
     deck, port side, and a fan cap at each end."""
     n_st, m, _ = rings.shape
@@ -181,9 +182,16 @@ def _tube_mesh(xs: np.ndarray, rings: np.ndarray, name: str = "") -> Mesh:
             else:
                 faces.append((a + j, b + j, a + j2))
                 faces.append((b + j, b + j2, a + j2))
-    # end caps: fan from the ring's mean point
     extra = []
     for i, sign in ((0, 1), (n_st - 1, -1)):
+        if caps == "ladder":  # strips between port and starboard points of equal height: small panels
+            o = i * k
+            tris = [(0, 1, k - 1)] + [t for j in range(1, m - 1)
+                                      for t in ((j, j + 1, k - j - 1), (j, k - j - 1, k - j))]
+            for a, b, cc in tris:
+                faces.append((o + a, o + b, o + cc) if sign > 0 else (o + cc, o + b, o + a))
+            continue
+        # fan from the ring's mean point
         c = V[i * k:(i + 1) * k].mean(axis=0)
         ci = len(V) + len(extra)
         extra.append(c)
@@ -193,7 +201,8 @@ def _tube_mesh(xs: np.ndarray, rings: np.ndarray, name: str = "") -> Mesh:
                 faces.append((ci, i * k + j2, i * k + j))
             else:
                 faces.append((ci, i * k + j, i * k + j2))
-    V = np.vstack([V, np.array(extra)])
+    if extra:
+        V = np.vstack([V, np.array(extra)])
     mesh = Mesh(V, np.array(faces, dtype=np.int64), name=name)
     if mesh.volume() < 0:
         mesh = Mesh(V, mesh.faces[:, ::-1].copy(), name=name)

@@ -36,7 +36,7 @@ HULL_WAVE_NAMES = tuple(n for n in COEFFICIENT_NAMES if n.startswith(("Z_w", "K_
 #: bump when the coefficient computation changes (invalidates cached coefficient sets)
 COEFFICIENTS_VERSION = "hull-coefficients-5"
 #: bump when the BEM set-up changes (invalidates cached and committed BEM tables)
-BEM_VERSION = "bem-2"
+BEM_VERSION = "bem-3"
 
 
 def hull_cache_dir() -> Path:
@@ -289,7 +289,8 @@ class HullShip:
             from .bem import solve_bem
 
             geo = self.geometry
-            mesh = geo.mesh(n_side=s["n_side"], n_x=s["n_x"] or None) if isinstance(geo, Offsets) else self.mesh
+            mesh = geo.mesh(n_side=s["n_side"], n_x=s["n_x"] or None, caps="ladder") if isinstance(geo, Offsets) \
+                else self.mesh
             lo = self.loading
             H = Hydrostatics(mesh, mass=lo.mass, xG=lo.LCG, KG=lo.KG, rho=self.rho, g=self.g)
             eq = self.equilibrium

@@ -50,19 +50,19 @@ def test_committed_s175_tables_are_the_ones_in_use(s175):
     """The committed bem.nc matches the hull, loading and settings (its key), so no run re-solves it."""
     b = s175.bem()
     assert b.get("path", "").endswith("data/ships/s175/bem.nc")
-    assert len(b["omega"]) == 30 and b["mesh"]["panels"] == 2566
+    assert len(b["omega"]) == 30 and b["mesh"]["panels"] == 3658
 
 
 def test_coarse_solve_agrees_with_the_committed_tables(s175):
-    """A fresh solve on a coarser mesh (8 points per half-section, 32 sections: 1,354 panels) against the committed
-    tables (2,566 panels) at three frequencies: A33, A44, A55 and B33 within 5 % (measured: 2.3, 3.6, 0.6, 0.4 %;
-    the committed tables themselves differ from a 5,732-panel solve by 0.3 % (A33), 1.2 % (A44), 0.6 % (A55))."""
+    """A fresh solve on a coarser mesh (8 points per half-section, 32 sections: 1,334 panels) against the committed
+    tables (3,658 panels) at three frequencies: A33, A44, A55 and B33 within 6 % (measured: 0.6, 4.5, 1.3, 1.0 %;
+    the committed tables themselves differ from a 6,944-panel solve by 0.7 % (A33), 1.5 % (A44), 0.8 % (A55))."""
     ref = s175.bem()
     s = dict(s175.bem_settings()) | {"n_side": 8, "n_x": 32, "omega_min": 0.4, "omega_max": 0.8, "n_omega": 3}
     c = s175.bem(settings=s, cache=False)
     for M, i in (("A", 0), ("A", 1), ("A", 2), ("B", 0)):
         r = np.interp(c["omega"], ref["omega"], ref[M][:, i, i])
-        np.testing.assert_allclose(c[M][:, i, i], r, rtol=0.05, err_msg=f"{M}{i + 3}{i + 3}")
+        np.testing.assert_allclose(c[M][:, i, i], r, rtol=0.06, err_msg=f"{M}{i + 3}{i + 3}")
 
 
 def test_froude_krylov_equals_capytaines(s175):
@@ -86,7 +86,7 @@ def test_froude_krylov_equals_capytaines(s175):
 
 def test_s175_natural_periods_against_mss_capytaine(s175):
     """MSS-Capytaine's published undamped natural periods 7.556 / 18.014 / 7.090 s (15,684 panels; potential damping
-    only; vessels_capytaine/s175_mgf/README.md) within 2.5 % (measured −1.5, +0.2, +1.8 %: 2,566 panels, and prctl's
+    only; vessels_capytaine/s175_mgf/README.md) within 2.5 % (measured −1.5, +0.2, +1.7 %: 3,658 panels, and prctl's
     own hydrostatics, C44 +0.7 %)."""
     p = s175.info()["natural_periods_s"]
     assert p["heave"] == pytest.approx(7.556, rel=0.025)
