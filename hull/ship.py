@@ -482,16 +482,25 @@ def _write_cached(path: Path, hc: HullCoefficients, hs: HullShip) -> None:
     os.replace(tmp, path)
 
 
-def _read_cached(path: Path) -> HullCoefficients | None:
+def _load_netcdf(path: Path, *, remove_unreadable: bool):
+    """The dataset at ``path`` loaded into memory, or None if there is none or it cannot be read (a cache entry
+    that cannot be read is removed and recomputed; a committed table is left alone)."""
     if not path.is_file():
         return None
     import xarray as xr
 
     try:
         with xr.open_dataset(path, engine="h5netcdf") as ds:
-            ds = ds.load()
-    except Exception:  # noqa: BLE001 - a corrupt entry is recomputed
-        path.unlink(missing_ok=True)
+            return ds.load()
+    except Exception:  # noqa: BLE001 - any unreadable file is treated as absent
+        if remove_unreadable:
+            path.unlink(missing_ok=True)
+        return None
+
+
+def _read_cached(path: Path) -> HullCoefficients | None:
+    ds = _load_netcdf(path, remove_unreadable=True)
+    if ds is None:
         return None
     terms = [str(t) for t in ds["term"].values]
     wave = {n: ds[n].values for n in ds.data_vars if not n.startswith(("error_", "extra_", "restoring"))}
@@ -530,16 +539,8 @@ def _write_bem(path: Path, res: dict) -> None:
 
 
 def _read_bem(path: Path, key: str) -> dict | None:
-    if not path.is_file():
-        return None
-    import xarray as xr
-
-    try:
-        with xr.open_dataset(path, engine="h5netcdf") as ds:
-            ds = ds.load()
-    except Exception:  # noqa: BLE001 - an unreadable entry is recomputed
-        return None
-    if ds.attrs.get("key") != key:
+    ds = _load_netcdf(path, remove_unreadable=False)
+    if ds is None or ds.attrs.get("key") != key:
         return None
     A = np.transpose(ds["added_mass"].values, (0, 2, 1))
     B = np.transpose(ds["radiation_damping"].values, (0, 2, 1))
