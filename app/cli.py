@@ -746,6 +746,20 @@ def _cmd_ship(args) -> int:
     return EXIT_OK
 
 
+def _cmd_export_fmu(args) -> int:
+    from prctl.fmu import export_fmu, fmi3_headers
+
+    if not str(args.out).endswith(".fmu"):
+        raise PrctlError(f"--out must name the .fmu file to write, got {args.out!r}")
+    fmi3_headers()  # fmpy's FMI 3 headers present: checked before any work
+    model = _model(args)
+    p = export_fmu(model, args.out, fmi=args.fmi, kind=args.kind)
+    r = model.coefficients.range
+    print(f"{model.ship}: FMI 3.0 model-exchange FMU (omega in [{r.omega_min:g}, {r.omega_max:g}] rad/s, U in "
+          f"[{r.U_min:g}, {r.U_max:g}] m/s) -> {p}")
+    return EXIT_OK
+
+
 def _cmd_cache(args) -> int:
     from prctl.cache import compile_cache
 
@@ -983,6 +997,13 @@ def build_parser() -> argparse.ArgumentParser:
     ca_ = sub.add_parser("cache", help="the persistent compile cache: info or clear")
     ca_.add_argument("action", choices=["info", "clear"])
     ca_.set_defaults(func=_cmd_cache)
+
+    fm = sub.add_parser("export-fmu", help="the ship as an FMI 3.0 model-exchange FMU (fmpy, OpenModelica, Simulink)")
+    fm.add_argument("--out", required=True, help="the .fmu file to write")
+    fm.add_argument("--fmi", type=int, choices=[2, 3], default=3, help="FMI version (3; CasADi exports no FMI 2)")
+    fm.add_argument("--kind", choices=["model-exchange", "co-simulation"], default="model-exchange",
+                    help="FMU kind (model-exchange; CasADi exports no co-simulation FMU)")
+    fm.set_defaults(func=_cmd_export_fmu)
 
     sh = sub.add_parser("ship", help="a ship's hull: particulars and hydrostatics, coefficients (Tables 12-16), GZ, "
                         "GM in waves")

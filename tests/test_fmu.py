@@ -1,0 +1,57 @@
+"""The ship as an FMU: fmpy (its own CVODE) against prctl's CVODES on the experiments, the model description
+validated by fmpy, the data's range as the parameters' min/max, and the refused options."""
+
+import numpy as np
+import pytest
+
+fmpy = pytest.importorskip("fmpy")
+
+from prctl.simulate import simulate  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def fmu(tmp_path_factory):
+    from prctl.app.cli import main
+
+    p = tmp_path_factory.mktemp("fmu") / "ship.fmu"
+    assert main(["export-fmu", "--out", str(p)]) == 0
+    return p
+
+
+def test_fmu_validates_and_declares_units_and_range(fmu, model):
+    from fmpy import read_model_description
+    from fmpy.validation import validate_fmu
+
+    assert validate_fmu(str(fmu)) == []
+    md = read_model_description(str(fmu))
+    v = {x.name: x for x in md.modelVariables}
+    r = model.coefficients.range
+    assert (float(v["omega"].min), float(v["omega"].max)) == (r.omega_min, r.omega_max)
+    assert (float(v["U"].min), float(v["U"].max)) == (r.U_min, r.U_max)
+    for n, u in (("z", "m"), ("phi", "rad"), ("theta", "rad"), ("z_dot", "m/s"), ("phi_dot", "rad/s"),
+                 ("omega", "rad/s"), ("U", "m/s"), ("A_w", "m"), ("chi", "rad"), ("K_u", "N.m")):
+        assert v[n].unit == u, n
+    assert v["K_u"].causality == "input" and v["phi"].causality == "output"
+
+
+@pytest.mark.parametrize("exp", [1172, 1174, 1173])
+def test_fmu_equals_prctl(fmu, model, exp):
+    """The roll series of fmpy's CVODE on the FMU against prctl's CVODES, both at rtol 1e-10, within 1e-3 of its
+    peak over 1000 s (the interface of the issue: start values omega, U, A_w, z, phi)."""
+    c = model.condition(exp)
+    res = fmpy.simulate_fmu(str(fmu), start_values={"omega": c.omega, "U": c.U, "A_w": c.A_w, "z": c.z0,
+                                                    "phi": c.phi0}, stop_time=1000.0, output=["phi", "extrapolated"],
+                            relative_tolerance=1e-10, output_interval=1.0)
+    ref = simulate(model, c, t_final=1000.0, h=1.0, method="cvodes", rtol=1e-10, atol=1e-12)
+    phi = np.interp(ref.time, res["time"], res["phi"])
+    assert np.abs(phi - ref.phi).max() <= 1e-3 * np.abs(ref.phi).max()
+    assert np.all(res["extrapolated"] == 0.0)
+
+
+def test_refused_options(tmp_path, run_cli):
+    rc, err = run_cli(["export-fmu", "--fmi", "2", "--out", str(tmp_path / "a.fmu")])
+    assert rc == 2 and "FMI 2 is not available" in err
+    rc, err = run_cli(["export-fmu", "--kind", "co-simulation", "--out", str(tmp_path / "a.fmu")])
+    assert rc == 2 and "model-exchange FMUs only" in err
+    rc, err = run_cli(["export-fmu", "--out", str(tmp_path / "a.zip")])
+    assert rc == 2 and ".fmu" in err
