@@ -753,7 +753,12 @@ def _cmd_export_fmu(args) -> int:
         raise PrctlError(f"--out must name the .fmu file to write, got {args.out!r}")
     fmi3_headers()  # fmpy's FMI 3 headers present: checked before any work
     model = _model(args)
-    p = export_fmu(model, args.out, fmi=args.fmi, kind=args.kind)
+    plant = None
+    if args.actuator != "none":
+        from prctl.mpc.plant import ControlledShip
+
+        plant = ControlledShip(model, args.actuator)
+    p = export_fmu(model, args.out, fmi=args.fmi, kind=args.kind, plant=plant)
     r = model.coefficients.range
     print(f"{model.ship}: FMI 3.0 model-exchange FMU (omega in [{r.omega_min:g}, {r.omega_max:g}] rad/s, U in "
           f"[{r.U_min:g}, {r.U_max:g}] m/s) -> {p}")
@@ -1003,6 +1008,9 @@ def build_parser() -> argparse.ArgumentParser:
     fm.add_argument("--fmi", type=int, choices=[2, 3], default=3, help="FMI version (3; CasADi exports no FMI 2)")
     fm.add_argument("--kind", choices=["model-exchange", "co-simulation"], default="model-exchange",
                     help="FMU kind (model-exchange; CasADi exports no co-simulation FMU)")
+    fm.add_argument("--actuator", choices=["none", "utank"], default="none",
+                    help="none: the bare ship with a roll-moment input K_u; utank: with the active U-tank (its fluid "
+                         "states tau, tau_dot and the pump moment input u_pump)")
     fm.set_defaults(func=_cmd_export_fmu)
 
     sh = sub.add_parser("ship", help="a ship's hull: particulars and hydrostatics, coefficients (Tables 12-16), GZ, "

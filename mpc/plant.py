@@ -126,7 +126,7 @@ class ControlledShip:
         x = ca.SX.sym("x", self.nx)
         u = ca.SX.sym("u", self.nu)
         p = ca.SX.sym("p", self.np)
-        self.xdot_expr = self._rhs(x, u, p)
+        self.xdot_expr = self.rhs(x, u, p)
         self.f = ca.Function("f", [x, u, p], [self.xdot_expr], ["x", "u", "p"], ["xdot"])
         self._x, self._u, self._p = x, u, p
         self._steps: dict = {}
@@ -139,7 +139,8 @@ class ControlledShip:
         return self.state_labels.index(name)
 
     # ------------------------------------------------------------------ dynamics
-    def _rhs(self, x, u, p):
+    def rhs(self, x, u, p):
+        """ẋ of the ship with its actuator for symbolic (x, u, p); p as :meth:`parameters` gives it."""
         m = self.model
         nc = len(COEFFICIENT_NAMES)
         if self.fixed_coefficients:

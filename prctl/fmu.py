@@ -70,8 +70,14 @@ def _complete_description(path: Path, exact_states: set[str]) -> None:
     path.write_text(md)
 
 
-def export_fmu(model: ShipModel, path: str | Path, *, fmi: int = 3, kind: str = "model-exchange") -> Path:
-    """Write the FMU of ``model`` to ``path`` (``.fmu``); returns the path."""
+def export_fmu(model: ShipModel, path: str | Path, *, fmi: int = 3, kind: str = "model-exchange",
+               plant=None) -> Path:
+    """Write the FMU of ``model`` to ``path`` (``.fmu``); returns the path.
+
+    ``plant``: optionally the ship with an actuator (an object with ``state_labels``, ``state_units``,
+    ``input_labels``, ``input_units``, ``fixed_coefficients`` and ``rhs(x, u, p)`` with p = [coefficients, A_w,
+    ω_e], e.g. :class:`prctl.mpc.plant.ControlledShip` with the U-tank): its states and inputs replace the bare
+    ship's (the U-tank's fluid angle and rate, the pump moment ``u_pump``)."""
     if fmi != 3:
         raise PrctlError(f"FMI {fmi} is not available: CasADi's exporter writes FMI 3.0 only")
     if kind != "model-exchange":
@@ -86,21 +92,29 @@ def export_fmu(model: ShipModel, path: str | Path, *, fmi: int = 3, kind: str = 
     r = model.coefficients.range
     name = "prctl_" + re.sub(r"[^A-Za-z0-9_]", "_", model.ship)
     dae = ca.DaeBuilder(name)
+    if plant is not None and not plant.fixed_coefficients:
+        raise PrctlError("an FMU of a speed- or heading-actuated ship is not available (the speed is a parameter)")
+    labels = plant.state_labels if plant is not None else STATE_LABELS
+    sunits = plant.state_units if plant is not None else STATE_UNITS
     xs = []
-    for n, unit in zip(STATE_LABELS, STATE_UNITS, strict=True):
+    for n, unit in zip(labels, sunits, strict=True):
         caus = "output" if n in ("z", "phi", "theta") else "local"
-        xs.append(dae.add(n, caus, "continuous", {"start": 0.0, "unit": unit, "initial": "exact"}))
+        xs.append(dae.add(n, caus, "continuous", {"start": 0.0, "unit": unit.replace(" ", "."), "initial": "exact"}))
     om0, U0 = model.coefficients.centre
     om = dae.add("omega", "parameter", "tunable", {"start": om0, "unit": "rad/s", "min": r.omega_min,
                                                    "max": r.omega_max})
     U = dae.add("U", "parameter", "tunable", {"start": U0, "unit": "m/s", "min": r.U_min, "max": r.U_max})
     A = dae.add("A_w", "parameter", "tunable", {"start": 0.0, "unit": "m", "min": 0.0})
     chi = dae.add("chi", "parameter", "tunable", {"start": float(np.pi), "unit": "rad"})
-    Ku = dae.add("K_u", "input", "continuous", {"start": 0.0, "unit": "N.m"})
+    ins = list(zip(plant.input_labels, plant.input_units, strict=True)) if plant is not None else [("K_u", "N m")]
+    us = [dae.add(n, "input", "continuous", {"start": 0.0, "unit": unit.replace(" ", ".")}) for n, unit in ins]
     Ueff = ca.fabs(U * ca.cos(chi))
     c = model.coefficients.casadi(om, Ueff, clamp=True)
     we = ca.fabs(om - om**2 * U * ca.cos(chi) / G)
-    xdot = model.rhs_expr(ca.vertcat(*xs), ca.vertcat(Ku), c, A, we)
+    if plant is None:
+        xdot = model.rhs_expr(ca.vertcat(*xs), ca.vertcat(*us), c, A, we)
+    else:
+        xdot = plant.rhs(ca.vertcat(*xs), ca.vertcat(*us), ca.vertcat(c, A, we))
     for i, xi in enumerate(xs):
         dae.eq(dae.der(xi), xdot[i])
     ext = dae.add("extrapolated", "output", "continuous", {"unit": "1"})

@@ -55,3 +55,30 @@ def test_refused_options(tmp_path, run_cli):
     assert rc == 2 and "model-exchange FMUs only" in err
     rc, err = run_cli(["export-fmu", "--out", str(tmp_path / "a.zip")])
     assert rc == 2 and ".fmu" in err
+
+
+def test_utank_fmu_equals_prctls_plant(tmp_path, model):
+    """The ship with the active U-tank (states tau, tau_dot; input u_pump) as an FMU against prctl's plant
+    (ControlledShip 'utank') integrated by CVODES, pump off, from a 5-degree roll at experiment 1172's wave: the roll
+    series within 1e-3 of its peak over 400 s (both rtol 1e-10)."""
+    import casadi as ca
+
+    from prctl.app.cli import main
+    from prctl.mpc.plant import ControlledShip
+
+    p = tmp_path / "utank.fmu"
+    assert main(["export-fmu", "--actuator", "utank", "--out", str(p)]) == 0
+    pl = ControlledShip(model, "utank")
+    c = model.condition(1172)
+    x0 = pl.initial_state(c)
+    x0[1] = np.radians(5.0)
+    xs, ps = ca.MX.sym("x", pl.nx), ca.MX.sym("p", pl.np)
+    integ = ca.integrator("I", "cvodes", {"x": xs, "p": ps, "ode": pl.f(xs, ca.DM.zeros(pl.nu), ps)}, 0.0,
+                          np.arange(1.0, 401.0), {"reltol": 1e-10, "abstol": 1e-12})
+    phi = np.concatenate([[x0[1]], np.array(integ(x0=x0, p=pl.parameters(c))["xf"])[1]])
+    r = fmpy.simulate_fmu(str(p), start_values={"omega": c.omega, "U": c.U, "A_w": c.A_w, "z": c.z0,
+                                                "phi": float(x0[1])}, stop_time=400.0, output=["phi", "tau"],
+                          relative_tolerance=1e-10, output_interval=1.0)
+    fphi = np.interp(np.arange(0.0, 401.0), r["time"], r["phi"])
+    assert np.abs(fphi - phi).max() <= 1e-3 * np.abs(phi).max()
+    assert np.abs(r["tau"]).max() > 0  # the tank fluid moves
