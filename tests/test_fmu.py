@@ -82,3 +82,75 @@ def test_utank_fmu_equals_prctls_plant(tmp_path, model):
     fphi = np.interp(np.arange(0.0, 401.0), r["time"], r["phi"])
     assert np.abs(fphi - phi).max() <= 1e-3 * np.abs(phi).max()
     assert np.abs(r["tau"]).max() > 0  # the tank fluid moves
+
+
+def _rk4(f, x, h):
+    k1 = f(x)
+    k2 = f(x + h / 2 * k1)
+    k3 = f(x + h / 2 * k2)
+    k4 = f(x + h * k3)
+    return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
+def test_closed_loop_through_the_fmu_equals_prctls(fmu, model):
+    """A state-feedback roll-moment controller (ideal tank, u = −K[φ, φ̇] saturated at its maximum, held for
+    Ts = 2 s; labelled state feedback: it reads the state) stepping the FMU in fmpy (FMI 3 calls: set states and
+    input, get derivatives; RK4, h = 0.5 s) against the same loop on prctl's plant ('tank', the same RK4): the roll
+    series equal to 1e-9 of their peak over 600 s of experiment 1172, and the controller keeps the roll small."""
+    from ctypes import POINTER, c_double
+
+    from fmpy import extract, read_model_description
+    from fmpy.fmi3 import FMU3Model
+
+    from prctl.mpc.plant import ControlledShip
+
+    c = model.condition(1172)
+    pl = ControlledShip(model, "tank")
+    umax = pl.input_scale()[0]
+    w0 = model.roll_natural_frequency()
+    K = np.array([0.5, 2.0 / w0]) * umax / np.radians(5.0)  # full moment at 5 deg (or 5 deg/ω0 rad/s)
+
+    def law(x):
+        return float(np.clip(-(K[0] * x[1] + K[1] * x[4]), -umax, umax))
+
+    p = pl.parameters(c)
+    x = pl.initial_state(c)
+    ref = [x[1]]
+    for _ in range(300):
+        u = law(x)
+        for _ in range(4):
+            x = _rk4(lambda s, u=u: np.array(pl.f(s, [u], p)).ravel(), x, 0.5)
+        ref.append(x[1])
+    md = read_model_description(str(fmu))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    m = FMU3Model(guid=md.instantiationToken, unzipDirectory=extract(str(fmu)),
+                  modelIdentifier=md.modelExchange.modelIdentifier, instanceName="loop")
+    m.instantiate()
+    m.setFloat64([vr[k] for k in ("omega", "U", "A_w", "z", "phi")], [c.omega, c.U, c.A_w, c.z0, c.phi0])
+    m.enterInitializationMode()
+    m.exitInitializationMode()
+    m.enterContinuousTimeMode()
+    n = md.numberOfContinuousStates
+    buf = np.zeros(n)
+    m.getContinuousStates(buf.ctypes.data_as(POINTER(c_double)), n)
+
+    def deriv(s, u):
+        s = np.ascontiguousarray(s, dtype=float)
+        m.setContinuousStates(s.ctypes.data_as(POINTER(c_double)), n)
+        m.setFloat64([vr["K_u"]], [u])
+        d = np.zeros(n)
+        m.getContinuousStateDerivatives(d.ctypes.data_as(POINTER(c_double)), n)
+        return d
+
+    x = buf.copy()
+    got = [x[1]]
+    for _ in range(300):
+        u = law(x)
+        for _ in range(4):
+            x = _rk4(lambda s, u=u: deriv(s, u), x, 0.5)
+        got.append(x[1])
+    m.terminate()
+    m.freeInstance()
+    ref, got = np.array(ref), np.array(got)
+    assert np.abs(got - ref).max() <= 1e-9 * np.abs(ref).max()
+    assert np.degrees(np.abs(ref).max()) < 1.0  # controlled (uncontrolled 1172 grows to 15 deg)
