@@ -55,6 +55,9 @@ def test_refused_options(tmp_path, run_cli):
     assert rc == 2 and "model-exchange FMUs only" in err
     rc, err = run_cli(["export-fmu", "--out", str(tmp_path / "a.zip")])
     assert rc == 2 and ".fmu" in err
+    rc, err = run_cli(["export-fmu", "--ship", "nosuchship", "--out", str(tmp_path / "a.fmu")])
+    assert rc == 2 and "unknown ship" in err
+    assert not list(tmp_path.iterdir())  # nothing half-written
 
 
 def test_utank_fmu_equals_prctls_plant(tmp_path, model):
