@@ -1,0 +1,48 @@
+"""Tests of the small modules that had none: the CSV conventions, the progress lines, the Floquet grid of the
+guidance (against single Floquet calls)."""
+
+import csv
+import io
+
+import numpy as np
+import pytest
+
+from prctl.app.progress import Progress
+from prctl.formats import csv_cell, write_csv
+
+
+def test_csv_conventions(tmp_path):
+    assert csv_cell(None) == "" and csv_cell(True) == "true" and csv_cell(np.bool_(False)) == "false"
+    assert csv_cell(0.1234567891, ".4g") == "0.1235" and csv_cell(3) == 3 and csv_cell("a") == "a"
+    p = write_csv(tmp_path / "t.csv", [{"a_m": 1.0 / 3, "ok": True, "x": None}], ["a_m", "ok", "x", "missing"])
+    rows = list(csv.DictReader(p.open()))
+    assert rows == [{"a_m": "0.33333333", "ok": "true", "x": "", "missing": ""}]
+    p = write_csv(tmp_path / "e.csv", [], ["only_header"])
+    assert p.read_text().strip() == "only_header"
+
+
+def test_progress_lines_in_a_log():
+    s = io.StringIO()
+    pr = Progress("stage", stream=s, unit="points")
+    for k in range(0, 101):
+        pr(k, 100)
+    lines = s.getvalue().splitlines()
+    assert 10 <= len(lines) <= 12 and all(ln.startswith("[stage] ") for ln in lines)
+    assert lines[-1].startswith("[stage] 100/100 points")
+
+
+def test_floquet_grid_equals_single_calls(model):
+    """The guidance's batched grid against ship_floquet at the same conditions (the same numbers), and its
+    extrapolation flags against the table's speed range."""
+    from prctl.analysis.growth import floquet_grid
+    from prctl.analysis.ship_floquet import ship_floquet
+    from prctl.model import Condition
+
+    U = np.array([4.0, 5.4806, 7.0])
+    g = floquet_grid(model, U_eff=U, omega=np.array([0.464]), A_w=np.array([0.0, 2.5]), n_steps=48)
+    assert g.log_mu.shape == (3, 1, 2)
+    assert list(g.extrapolated) == [True, False, False]
+    for i, u in enumerate(U):
+        f = ship_floquet(model, Condition(0.464, float(u), 2.5), n_steps=48, extrapolate=True)
+        assert g.log_mu[i, 0, 1] == pytest.approx(np.log(f.verdict.max_abs), abs=1e-9)
+    assert np.all(g.log_mu[:, 0, 0] < 0)  # calm water: damped
