@@ -18,12 +18,12 @@ from pathlib import Path
 import numpy as np
 
 from prctl import __version__
-from prctl.conditions import resolve_condition
+from prctl.conditions import check_breaking, check_heading, resolve_condition
 from prctl.errors import PrctlError
 from prctl.linear import natural_modes
 from prctl.model import ShipModel
 from prctl.simulate import simulate
-from prctl.waves import BREAKING_STEEPNESS, HEAD_SEA_RANGE, TESTED_A_W_MAX, heading_offset, steepness
+from prctl.waves import HEAD_SEA_RANGE, TESTED_A_W_MAX, heading_offset
 
 from .progress import Progress
 
@@ -160,19 +160,11 @@ DEFAULT_PHI0_DEG = 0.5
 
 
 def _check_heading(chi_deg: float, extrapolate: bool) -> None:
-    """Headings more than 30° off head seas are outside the head-sea model unless ``--extrapolate``."""
-    off = heading_offset(np.radians(chi_deg))
-    if off > HEAD_SEA_RANGE + 1e-12 and not extrapolate:
-        raise PrctlError(f"--chi-deg {chi_deg:g} is {np.degrees(off):.1f} deg off head seas; the model is for "
-                         f"head seas (within {np.degrees(HEAD_SEA_RANGE):.0f} deg of 180); --extrapolate to run anyway")
+    check_heading(np.radians(chi_deg), extrapolate, name="--chi-deg")
 
 
 def _check_breaking(A_w: float, omega: float) -> None:
-    """A regular wave (or component) steeper than H/λ = 0.142 breaks: outside any wave model."""
-    st = float(steepness(A_w, omega))
-    if st > BREAKING_STEEPNESS:
-        raise PrctlError(f"--A-w {A_w:g} m at omega {omega:g} rad/s is a wave of steepness H/lambda = "
-                         f"{st:.3f} > {BREAKING_STEEPNESS} (it breaks): outside any wave model")
+    check_breaking(A_w, omega, name="--A-w")
 
 
 def _condition_options(args) -> None:

@@ -365,13 +365,9 @@ class HullShip:
         gr = self.ship.grid
         values = {n: np.full(hc.omega.shape, float(hy[n])) for n in COEFFICIENT_NAMES if n in hy}
         values.update(hc.wave)
-        L = float(self.ship.particulars["L_pp_m"])
-        om_ref = float(gr.get("reference_omega", np.sqrt(2 * np.pi * self.g / L)))  # lambda = L_pp
-        U_mid = 0.5 * (float(gr.get("U_min_m_s", 0.0)) + float(gr.get("U_max_m_s", 12.0)))
-        U_ref = float(gr.get("reference_U_m_s", U_mid))
         src = CoefficientModel.from_omega_grid(
             hc.omega, values, U_range=(float(gr.get("U_min_m_s", 0.0)), float(gr.get("U_max_m_s", 12.0))),
-            centre=(om_ref, U_ref),
+            centre=self._reference(),
             source=f"restoring and hull-wave coefficients and Froude-Krylov excitation (no diffraction) computed "
                    f"from the hull {self.ship.geometry['file']}; added mass and damping: {hy['source']}")
         lo = self.loading

@@ -20,20 +20,22 @@ __all__ = ["resolve_condition", "check_heading", "check_breaking", "DEFAULT_PHI0
 DEFAULT_PHI0 = float(np.radians(0.5))
 
 
-def check_heading(chi: float, extrapolate: bool = False) -> None:
-    """Headings more than 30° off head seas are outside the head-sea model unless ``extrapolate``."""
+def check_heading(chi: float, extrapolate: bool = False, *, name: str = "heading") -> None:
+    """Headings more than 30° off head seas are outside the head-sea model unless ``extrapolate``; ``name``
+    labels the value in the message (the CLI: ``--chi-deg``)."""
     off = heading_offset(chi)
     if off > HEAD_SEA_RANGE + 1e-12 and not extrapolate:
-        raise ConditionError(f"heading {np.degrees(chi):g} deg is {np.degrees(off):.1f} deg off head seas; the model "
+        raise ConditionError(f"{name} {np.degrees(chi):g} deg is {np.degrees(off):.1f} deg off head seas; the model "
                              f"is for head seas (within {np.degrees(HEAD_SEA_RANGE):.0f} deg of 180); extrapolate "
                              "(--extrapolate) to run anyway")
 
 
-def check_breaking(A_w: float, omega: float) -> None:
-    """A regular wave (or component) steeper than H/λ = 0.142 breaks: outside any wave model."""
+def check_breaking(A_w: float, omega: float, *, name: str = "A_w") -> None:
+    """A regular wave (or component) steeper than H/λ = 0.142 breaks: outside any wave model; ``name`` labels
+    the amplitude in the message (the CLI: ``--A-w``)."""
     st = float(steepness(A_w, omega))
     if st > BREAKING_STEEPNESS:
-        raise ConditionError(f"A_w {A_w:g} m at omega {omega:g} rad/s is a wave of steepness H/lambda = {st:.3f} > "
+        raise ConditionError(f"{name} {A_w:g} m at omega {omega:g} rad/s is a wave of steepness H/lambda = {st:.3f} > "
                              f"{BREAKING_STEEPNESS} (it breaks): outside any wave model")
 
 

@@ -30,7 +30,7 @@ import numpy as np
 
 from .errors import ConditionError, PrctlError
 from .model import STATE_LABELS, STATE_UNITS, ShipModel
-from .waves import G
+from .waves import encounter_frequency
 
 __all__ = ["export_fmu", "fmi3_headers"]
 
@@ -110,7 +110,7 @@ def export_fmu(model: ShipModel, path: str | Path, *, fmi: int = 3, kind: str = 
     us = [dae.add(n, "input", "continuous", {"start": 0.0, "unit": unit.replace(" ", ".")}) for n, unit in ins]
     Ueff = ca.fabs(U * ca.cos(chi))
     c = model.coefficients.casadi(om, Ueff, clamp=True)
-    we = ca.fabs(om - om**2 * U * ca.cos(chi) / G)
+    we = encounter_frequency(om, U, chi, lib=ca)
     if plant is None:
         xdot = model.rhs_expr(ca.vertcat(*xs), ca.vertcat(*us), c, A, we)
     else:

@@ -32,6 +32,7 @@ from scipy.interpolate import CubicSpline
 
 from .errors import DataError, OutOfTableError
 from .tables import ShipData
+from .waves import encounter_frequency
 
 __all__ = ["Spline1D", "CoefficientModel", "COEFFICIENT_NAMES", "TableRange"]
 
@@ -164,7 +165,7 @@ class _EncounterInterp:
     def __call__(self, omega, U):
         out = 0.0
         if self.s_e is not None:
-            out = out + self.s_e(np.clip(omega + omega**2 * U / self.g, *self.we))
+            out = out + self.s_e(np.clip(encounter_frequency(omega, U, g=self.g), *self.we))
         if self.s_U is not None:
             out = out + self.s_U(np.clip(U, *self.Ug))
         return out
@@ -175,7 +176,7 @@ class _EncounterInterp:
     def casadi(self, omega, U):
         out = 0
         if self.s_e is not None:
-            we = omega + omega**2 * U / self.g
+            we = encounter_frequency(omega, U, g=self.g, lib=ca)
             out = out + self.s_e.casadi(ca.fmin(ca.fmax(we, self.we[0]), self.we[1]))
         if self.s_U is not None:
             out = out + self.s_U.casadi(ca.fmin(ca.fmax(U, self.Ug[0]), self.Ug[1]))
@@ -319,24 +320,19 @@ class CoefficientModel:
         om_hi = min(max(o for o, _ in om_series), data.heave_wave.grid[-1])
         self.range = TableRange(om_lo, om_hi, min(u for u, _ in U_series), max(u for u, _ in U_series))
 
-    def _encounter_inside(self, omega, U):
-        if self.omega_e_range is None:
-            return np.ones(np.shape(omega), dtype=bool)
-        we = np.asarray(omega) + np.asarray(omega) ** 2 * np.asarray(U) / self._g
-        return (we >= self.omega_e_range[0] - 1e-12) & (we <= self.omega_e_range[1] + 1e-12)
-
     def check(self, omega: float, U: float, *, extrapolate: bool = False) -> bool:
         """Return True if (ω, U) needs extrapolation; raise unless ``extrapolate``."""
         inside = self.range.contains(omega, U)
-        if inside and not bool(self._encounter_inside(omega, U)):
-            if not extrapolate:
-                lo, hi = self.omega_e_range
-                we = omega + omega**2 * U / self._g
+        if inside and self.omega_e_range is not None:
+            lo, hi = self.omega_e_range
+            we = float(encounter_frequency(omega, U, g=self._g))
+            if not lo - 1e-12 <= we <= hi + 1e-12:
+                if extrapolate:
+                    return True
                 raise OutOfTableError(
                     f"(omega={omega:.4f} rad/s, U={U:.4f} m/s) has the encounter frequency {we:.4f} rad/s outside "
                     f"the radiation coefficients' grid [{lo}, {hi}] rad/s; pass extrapolate=True (CLI: "
                     "--extrapolate) to clamp them to its edge")
-            return True
         if not inside and not extrapolate:
             r = self.range
             raise OutOfTableError(
