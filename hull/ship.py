@@ -144,13 +144,7 @@ class HullShip:
         hy = self.ship.hydrodynamics
         if self.uses_bem:
             b, rd = self.bem(), self.roll_damping()
-            periods = {}
-            for name, i, m0, C in (("heave", 0, lo.mass, c["Z_z"]), ("roll", 1, lo.I_x, c["K_ph"]),
-                                   ("pitch", 2, lo.I_y, c["M_th"])):
-                w = float(np.sqrt(C / m0))
-                for _ in range(60):  # ω = sqrt(C / (m + A(ω))), the added mass at the natural frequency
-                    w = float(np.sqrt(C / (m0 + np.interp(w, b["omega"], b["A"][:, i, i]))))
-                periods[name] = 2 * np.pi / w
+            periods = {k: 2 * np.pi / w for k, w in self.natural_frequencies().items()}
             w0 = 2 * np.pi / periods["roll"]
             damping = {"B44_radiation": float(np.interp(w0, b["omega"], b["B"][:, 1, 1])),
                        "B44_viscous": float(rd["B44_viscous"][0]), "B44q": float(rd["B44q"][0]),
@@ -325,14 +319,22 @@ class HullShip:
         y = np.interp(z, s.z, s.y)
         return float(2 * np.trapezoid(y, z) / (B * d))
 
+    def natural_frequencies(self) -> dict:
+        """Undamped, uncoupled natural frequencies [rad/s] of heave, roll and pitch with the BEM's added mass at the
+        natural frequency: ω = sqrt(C / (m + A(ω))) by fixed-point iteration."""
+        b, c, lo = self.bem(), self.restoring(), self.loading
+        out = {}
+        for name, i, m0, C in (("heave", 0, lo.mass, c["Z_z"]), ("roll", 1, lo.I_x, c["K_ph"]),
+                               ("pitch", 2, lo.I_y, c["M_th"])):
+            w = float(np.sqrt(C / m0))
+            for _ in range(60):
+                w = float(np.sqrt(C / (m0 + np.interp(w, b["omega"], b["A"][:, i, i]))))
+            out[name] = w
+        return out
+
     def roll_natural_frequency(self) -> float:
-        """ω_0 = sqrt(K_φ / (I_x + A44(ω_0))) with the BEM's A44, by fixed-point iteration [rad/s]."""
-        b = self.bem()
-        K, Ix = self.restoring()["K_ph"], self.loading.I_x
-        w = np.sqrt(K / Ix)
-        for _ in range(50):
-            w = float(np.sqrt(K / (Ix + np.interp(w, b["omega"], b["A"][:, 1, 1]))))
-        return w
+        """ω_0 = sqrt(K_φ / (I_x + A44(ω_0))) with the BEM's A44 [rad/s]."""
+        return self.natural_frequencies()["roll"]
 
     def roll_damping(self, U_grid=None) -> dict:
         """Viscous roll damping of eq. (6) on a speed grid: measured values from ship.toml (which win), or Ikeda's
