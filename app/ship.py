@@ -204,8 +204,8 @@ def _write_compare_paper(hs: HullShip, out: Path) -> str:
 
     data = load_ship_data()
     paper = ShipModel()
-    hybrid = paper_hybrid_model(hs, data=data)
     x0 = table16_phase_reference(hs, data)
+    hybrid = paper_hybrid_model(hs, data=data, x0=x0)
     head = _header(hs, "comparison with the paper's tables") + [
         "# the hull is NOT the paper's (whose lines are not published): a hull with its particulars"]
     lines = head + ["symbol,paper,hull,ratio"]

@@ -569,16 +569,16 @@ def table16_phase_reference(hull: HullShip, data=None) -> float:
     return float(xs[int(np.argmin(cost))])
 
 
-def paper_hybrid_model(hull: HullShip, *, data=None) -> ShipModel:
+def paper_hybrid_model(hull: HullShip, *, data=None, x0: float | None = None) -> ShipModel:
     """The paper's model with a hull's restoring (Table 12) and hull-wave (Tables 13-15) coefficients, and the
     paper's inertia, added mass, damping and excitation (Tables 9-11, 16) kept: the honest comparison of a hull's
     Section 3 coefficients on the paper's 22 experiments (the hull is not the paper's). The hull-wave terms are
     moved to the phase reference of Table 16 (:func:`table16_phase_reference`), so that they keep their phase
-    relative to the excitation."""
+    relative to the excitation (``x0`` [m from G]: that reference when already computed)."""
     data = data if data is not None else load_ship_data()
     paper = ModelSource.paper(data)
     hc = hull.coefficients()
-    x0 = table16_phase_reference(hull, data)
+    x0 = table16_phase_reference(hull, data) if x0 is None else float(x0)
     shift = np.exp(1j * hc.omega**2 / hull.g * x0)
     vals = {}
     for n in {m[:-2] for m in HULL_WAVE_NAMES}:

@@ -29,7 +29,7 @@ def _hemisphere_hull(a=1.0):
 def test_floating_hemisphere_against_hulme():
     """Heave added mass and damping of a floating hemisphere against Hulme (1982), J. Fluid Mech. 121, 443-463
     (Table 1; normalised by ρ 2/3 π a³ and ρ 2/3 π a³ ω): through prctl's mesh, clipping, symmetry, lid and sign
-    conventions. 2,012 panels: within 3 % (measured 1.2 % on A, 0.7 % on B; the mesh's volume is 0.5 % low)."""
+    conventions. 2,012 panels: within 3 % (measured 1.5 % on A, 0.7 % on B; the mesh's volume is 0.5 % low)."""
     H, V = _hemisphere_hull()
     ka = np.array([0.5, 1.0, 2.0])
     om = np.sqrt(ka * 9.81)
