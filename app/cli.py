@@ -723,12 +723,15 @@ def _cmd_ship(args) -> int:
     from prctl.hull.ship import HullShip
     from prctl.ships import load_ship
 
-    from .ship import write_ship
+    from .ship import check_ship_options, write_ship
 
     s = load_ship(args.ship)
     if s.is_paper:
         raise PrctlError(f"ship {s.name!r} is the paper's tables; 'prctl ship' computes a hull (try --ship s175)")
     hs = HullShip(s)
+    check_ship_options(hs, args.action, omega=args.omega, U=args.U, heel_max_deg=args.heel_max_deg,
+                       heel_step_deg=args.heel_step_deg, wavelength_m=args.wavelength_m, height_m=args.height_m,
+                       extrapolate=args.extrapolate)
     _ = hs.equilibrium  # the hull, the loading condition and GM_t > 0 are checked before any output
     out = _out_dir(args.out)
     msg = write_ship(hs, args.action, out, omega=args.omega, U=args.U, heel_max_deg=args.heel_max_deg,
@@ -744,6 +747,7 @@ def _cmd_export_fmu(args) -> int:
     if not str(args.out).endswith(".fmu"):
         raise PrctlError(f"--out must name the .fmu file to write, got {args.out!r}")
     fmi3_headers()  # fmpy's FMI 3 headers present: checked before any work
+    _out_dir(str(Path(args.out).parent))  # the folder of the .fmu exists and is writable
     model = _model(args)
     plant = None
     if args.actuator != "none":

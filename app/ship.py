@@ -16,7 +16,7 @@ from prctl.hull.coefficients import EXTRA_WAVE_TERMS, RESTORING_TERMS
 from prctl.hull.ship import HullShip
 from prctl.waves import encounter_frequency
 
-__all__ = ["write_ship"]
+__all__ = ["write_ship", "check_ship_options"]
 
 _UNITS = {0: "N", 1: "N m", 2: "N m"}
 #: the BEM of a hull compared with the paper's Tables 10, 11, 16 (covers the experiments' omega and omega_e)
@@ -45,10 +45,33 @@ def _json_default(o):
     raise TypeError(type(o))
 
 
+def check_ship_options(hs: HullShip, action: str, *, omega=None, U=None, heel_max_deg: float = 60.0,
+                       heel_step_deg: float = 1.0, wavelength_m=None, height_m=None, extrapolate: bool = False) -> None:
+    """Every option of a ``prctl ship`` action checked, before any output or computation (:class:`PrctlError`)."""
+    if action == "gz" and (heel_step_deg > heel_max_deg or heel_max_deg > 89.0):
+        raise PrctlError("--heel-step-deg must not exceed --heel-max-deg, and --heel-max-deg must be < 90")
+    if action == "gm-waves":
+        hs.gm_wave(wavelength_m, height_m)
+    if action == "bem" and not hs.uses_bem:
+        raise PrctlError(f"ship {hs.ship.name!r} takes its added mass and damping from ship.toml, not a BEM")
+    if action == "coefficients":
+        if omega is not None and np.any(np.asarray(omega, dtype=float) <= 0):
+            raise PrctlError("--omega must be positive")
+        gr = hs.ship.grid
+        U0, U1 = float(gr.get("U_min_m_s", 0.0)), float(gr.get("U_max_m_s", 12.0))
+        bad = [u for u in (U or []) if not U0 - 1e-12 <= u <= U1 + 1e-12]
+        if bad and not extrapolate:
+            raise PrctlError(f"--U {bad[0]:g} m/s is outside the speeds the ship's added mass and damping are "
+                             f"declared for [{U0:g}, {U1:g}] m/s; --extrapolate to write them anyway (flagged)")
+
+
 def write_ship(hs: HullShip, action: str, out: Path, *, omega=None, U=None, heel_max_deg: float = 60.0,
                heel_step_deg: float = 1.0, wavelength_m=None, height_m=None, n_crest: int = 21,
                extrapolate: bool = False) -> str:
-    """Write one ``prctl ship`` action into ``out``; returns the one-line summary."""
+    """Write one ``prctl ship`` action into ``out``; returns the one-line summary (options checked first,
+    :func:`check_ship_options`)."""
+    check_ship_options(hs, action, omega=omega, U=U, heel_max_deg=heel_max_deg, heel_step_deg=heel_step_deg,
+                       wavelength_m=wavelength_m, height_m=height_m, extrapolate=extrapolate)
     import matplotlib
 
     matplotlib.use("Agg")
@@ -61,8 +84,6 @@ def write_ship(hs: HullShip, action: str, out: Path, *, omega=None, U=None, heel
                 f"{info['GM_t_m']:.3f} m, roll period {info['natural_periods_s']['roll']:.2f} s -> "
                 f"{out / 'hydrostatics.json'}")
     if action == "gz":
-        if heel_step_deg > heel_max_deg or heel_max_deg > 89.0:
-            raise PrctlError("--heel-step-deg must not exceed --heel-max-deg, and --heel-max-deg must be < 90")
         heel = np.arange(0.0, heel_max_deg + 1e-9, heel_step_deg)
         gz = hs.gz(heel)
         lines = _header(hs, "GZ curve (constant displacement, free sinkage and trim)")
@@ -110,8 +131,6 @@ def write_ship(hs: HullShip, action: str, out: Path, *, omega=None, U=None, heel
     if action == "compare-paper":
         return _write_compare_paper(hs, out)
     if action == "bem":
-        if not hs.uses_bem:
-            raise PrctlError(f"ship {hs.ship.name!r} takes its added mass and damping from ship.toml, not a BEM")
         from prctl.hull.ship import _write_bem
 
         res = hs.bem()
@@ -129,13 +148,7 @@ def _write_coefficients(hs: HullShip, out: Path, omega, U, extrapolate: bool) ->
     lo, hi = float(gr.get("omega_min", 0.2)), float(gr.get("omega_max", 1.6))
     U0, U1 = float(gr.get("U_min_m_s", 0.0)), float(gr.get("U_max_m_s", 12.0))
     omega = hs.omega_grid() if omega is None else np.asarray(omega, dtype=float)
-    if np.any(omega <= 0):
-        raise PrctlError("--omega must be positive")
     U = np.array([float(gr.get("reference_U_m_s", 0.5 * (U0 + U1)))] if U is None else U, dtype=float)
-    bad = U[(U < U0 - 1e-12) | (U > U1 + 1e-12)]
-    if bad.size and not extrapolate:
-        raise PrctlError(f"--U {bad[0]:g} m/s is outside the speeds the ship's added mass and damping are declared "
-                         f"for [{U0:g}, {U1:g}] m/s; --extrapolate to write them anyway (flagged)")
     hc = hs.coefficients(omega if not np.array_equal(omega, hs.omega_grid()) else None)
     head = _header(hs, "coefficients")
     outside = [o for o in omega if o < lo or o > hi]

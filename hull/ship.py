@@ -420,12 +420,9 @@ class HullShip:
         """GZ [m] at constant displacement with free sinkage and trim."""
         return self.hydrostatics.gz_curve(self.equilibrium, np.asarray(heel_deg, dtype=float))
 
-    def gm_in_waves(self, *, wavelength_m: float | None = None, height_m: float | None = None, n: int = 21,
-                    balance: bool = True, smith: bool = False) -> dict:
-        """GM_t as the crest moves along the hull (one wavelength, ``n`` positions), the ship balanced in sinkage
-        and trim at each (``balance``); default wave λ = L_pp, H = 0.0167 L_pp (the wave of the IMO
-        second-generation intact-stability level-1 check; not a regulatory verdict). The pressure is hydrostatic
-        under the wave profile unless ``smith``."""
+    def gm_wave(self, wavelength_m: float | None = None, height_m: float | None = None) -> tuple[float, float]:
+        """(λ, H) [m] of the GM-in-waves wave (default λ = L_pp, H = 0.0167 L_pp), checked: positive, finite and not
+        breaking (:class:`ConditionError` otherwise)."""
         L = float(self.ship.particulars["L_pp_m"])
         lam = L if wavelength_m is None else float(wavelength_m)
         Hh = 0.0167 * L if height_m is None else float(height_m)
@@ -434,6 +431,15 @@ class HullShip:
         if Hh / lam > BREAKING_STEEPNESS:
             raise ConditionError(f"a wave of H/lambda = {Hh / lam:.3f} > {BREAKING_STEEPNESS} breaks: outside any "
                                  "wave model")
+        return lam, Hh
+
+    def gm_in_waves(self, *, wavelength_m: float | None = None, height_m: float | None = None, n: int = 21,
+                    balance: bool = True, smith: bool = False) -> dict:
+        """GM_t as the crest moves along the hull (one wavelength, ``n`` positions), the ship balanced in sinkage
+        and trim at each (``balance``); default wave λ = L_pp, H = 0.0167 L_pp (the wave of the IMO
+        second-generation intact-stability level-1 check; not a regulatory verdict). The pressure is hydrostatic
+        under the wave profile unless ``smith``."""
+        lam, Hh = self.gm_wave(wavelength_m, height_m)
         H, eq, lo = self.hydrostatics, self.equilibrium, self.loading
         k = 2 * np.pi / lam
         gm0 = H.gm(Pose(eq.zG, 0.0, eq.theta))
