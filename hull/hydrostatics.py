@@ -230,19 +230,11 @@ class Hydrostatics:
         if vmax < W:
             raise DataError(f"the hull cannot float at the given displacement: {W:.1f} m3 of water is needed, "
                             f"the hull displaces {vmax:.1f} m3 with the deck edge at the water level")
-        zG, th = self.KG - self.z_keel - draught_guess, 0.0
-        for _ in range(50):
-            Q = self.generalized_forces(Pose(zG, 0.0, th))
-            if abs(Q[0]) < 1e-9 * self.mass * self.g and abs(Q[2]) < 1e-9 * self.mass * self.g * self.depth:
-                break
-            dz, dt = 1e-3, 1e-5
-            Qz = self.generalized_forces(Pose(zG + dz, 0.0, th))
-            Qt = self.generalized_forces(Pose(zG, 0.0, th + dt))
-            J = np.array([[(Qz[0] - Q[0]) / dz, (Qt[0] - Q[0]) / dt], [(Qz[2] - Q[2]) / dz, (Qt[2] - Q[2]) / dt]])
-            step = np.linalg.solve(J, -Q[[0, 2]])
-            zG, th = zG + float(np.clip(step[0], -1.0, 1.0)), th + float(np.clip(step[1], -0.05, 0.05))
-        else:
-            raise DataError("no calm-water equilibrium found for the loading condition (trim or sinkage diverge)")
+        try:  # the upright balance in heave and trim, from the given draught
+            zG, th = self.balance(0.0, (self.KG - self.z_keel - draught_guess, 0.0))
+        except DataError:
+            raise DataError("no calm-water equilibrium found for the loading condition (trim or sinkage diverge)") \
+                from None
         Q = self.generalized_forces(Pose(zG, 0.0, th))
         vol, _ = self.volume_and_centre(Pose(zG, 0.0, th))
         d = self.draughts(Pose(zG, 0.0, th))
