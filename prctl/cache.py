@@ -227,20 +227,15 @@ class CompileCache:
 
     def finish_builds(self, timeout: float | None = 600.0) -> int:
         """Wait up to ``timeout`` s for this process's background builds, then stop what still runs (its whole
-        process group) and remove its temporary files; returns how many were stopped."""
-        import signal
-
+        process group, waiting until none of it is left) and remove its temporary files; returns how many were
+        stopped."""
         deadline = None if timeout is None else time.monotonic() + timeout
         stopped = 0
         for proc, files in self._builds:
             try:
                 proc.wait(None if deadline is None else max(0.0, deadline - time.monotonic()))
             except subprocess.TimeoutExpired:
-                try:
-                    os.killpg(proc.pid, signal.SIGTERM)
-                except ProcessLookupError:
-                    pass
-                proc.wait()
+                _stop_group(proc)
                 stopped += 1
                 for f in files:
                     f.unlink(missing_ok=True)
@@ -264,6 +259,34 @@ class CompileCache:
                     p.unlink(missing_ok=True)
                     n += p.suffix == ".so"
         return n
+
+
+def _group_alive(pgid: int) -> bool:
+    try:
+        os.killpg(pgid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def _stop_group(proc: subprocess.Popen) -> None:
+    """Stop a build's whole process group (the shell and the compiler it started) and return only when none of
+    it is left: SIGTERM, then SIGKILL after 5 s."""
+    import signal
+
+    for sig, grace in ((signal.SIGTERM, 5.0), (signal.SIGKILL, 5.0)):
+        try:
+            os.killpg(proc.pid, sig)
+        except ProcessLookupError:
+            pass
+        proc.wait()
+        deadline = time.monotonic() + grace
+        while _group_alive(proc.pid) and time.monotonic() < deadline:
+            time.sleep(0.01)
+        if not _group_alive(proc.pid):
+            return
 
 
 _WITH_BUILDS: list = []
