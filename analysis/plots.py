@@ -10,7 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-__all__ = ["plot_time_series", "plot_figure24"]
+__all__ = ["plot_time_series", "plot_figure24", "plot_calibration_figure24"]
 
 
 def plot_time_series(res, path, *, other=None, title="") -> Path:
@@ -50,6 +50,38 @@ def plot_figure24(result, path) -> Path:
     ax.set_ylabel("max |φ| [deg]")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return Path(path)
+
+
+def plot_calibration_figure24(result, path) -> Path:
+    """Figure 24 redrawn: measured maxima, the paper's model and the calibrated one (leave-one-out predictions
+    with their 90 % intervals) against ω_e/ω_0; the A_w = 2.5 m, ω = 0.464 rad/s line and all other tests."""
+    rows = sorted(result.rows, key=lambda r: r["tuning"])
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), sharey=True)
+    for ax, sel, title in ((axes[0], lambda r: r["A_w_m"] == 2.5 and abs(r["omega_rad_s"] - 0.464) < 1e-9,
+                            "A_w = 2.5 m, ω = 0.464 rad/s (paper Fig. 24)"),
+                           (axes[1], lambda r: not (r["A_w_m"] == 2.5 and abs(r["omega_rad_s"] - 0.464) < 1e-9),
+                            "other A_w / ω")):
+        rr = [r for r in rows if sel(r)]
+        t = [r["tuning"] for r in rr]
+        ax.plot(t, [r["max_roll_exp_deg"] for r in rr], "ks", label="tank (Table 8)")
+        ax.plot(t, [r["paper_max_roll_deg"] for r in rr], "b^", label="paper's model")
+        lo = np.array([r["interval_lo_deg"] for r in rr])
+        hi = np.array([r["interval_hi_deg"] for r in rr])
+        y = np.array([r["loo_max_roll_deg"] for r in rr])
+        ok = np.isfinite(lo) & np.isfinite(hi) & np.isfinite(y)
+        if ok.any():
+            ax.errorbar(np.array(t)[ok], y[ok], yerr=[np.maximum(y[ok] - lo[ok], 0), np.maximum(hi[ok] - y[ok], 0)],
+                        fmt="ro", ms=5, capsize=3, label="calibrated, leave-one-out (90 % interval)")
+        ax.axhline(5.0, color="grey", lw=0.8, ls=":")
+        ax.set_xlabel("ω_e / ω_0 (paper's ω_0)")
+        ax.set_title(title, fontsize=9)
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("max |φ| [deg]")
+    axes[0].legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)

@@ -20,6 +20,7 @@ import numpy as np
 from prctl import __version__
 from prctl.conditions import check_breaking, check_heading, resolve_condition
 from prctl.errors import PrctlError
+from prctl.factors import DEFAULT_CALIBRATION_FACTORS, FACTOR_GROUPS
 from prctl.linear import natural_modes
 from prctl.model import ShipModel
 from prctl.simulate import simulate
@@ -145,12 +146,43 @@ def _cmd_validate(args) -> int:
     _paper_only(args, "validate")
     _whole_steps("--t-final", args.t_final, args.h)
     out = _out_dir(args.out)
-    res = run_validation(t_final=args.t_final, h=args.h, adaptive=not args.no_adaptive,
+    res = run_validation(_model(args), t_final=args.t_final, h=args.h, adaptive=not args.no_adaptive,
                          resonance_deg=args.resonance_deg)
     write_validation(res, out, figures=not args.no_figures)
     c = res.confusion
     print(f"validated 22 experiments: {c['true_positive']} TP, {c['false_positive']} FP, "
           f"{c['true_negative']} TN, {c['false_negative']} FN -> {out / 'validation.csv'}")
+    return EXIT_OK
+
+
+def _cmd_calibrate(args) -> int:
+    from prctl.analysis.calibration import DEFAULT_BOUNDS, CalibrationSettings, calibrate, write_calibration
+
+    _paper_only(args, "calibrate")
+    bounds = dict(DEFAULT_BOUNDS)
+    for item in args.bound or ():
+        name, _, rng = item.partition("=")
+        lo, _, hi = rng.partition(":")
+        try:
+            bounds[name] = (float(lo), float(hi))
+        except ValueError:
+            raise PrctlError(f"--bound {item!r}: expected NAME=LOWER:UPPER, e.g. B44=0.2:2") from None
+        if name not in args.factors:
+            raise PrctlError(f"--bound {name}: {name} is not one of the fitted --factors ({', '.join(args.factors)})")
+    settings = CalibrationSettings(factors=tuple(args.factors), bounds=bounds, margin=args.margin,
+                                   samples=args.samples, starts=args.starts, bootstrap=args.bootstrap, seed=args.seed)
+    model = _model(args)
+    if not model.is_nominal:
+        raise PrctlError(f"ship {model.ship!r} is already calibrated; calibrate the paper's tables (container-2007)")
+    out = _out_dir(args.out)
+    progress = None if args.quiet else (lambda text: print(f"calibrate: {text}", file=sys.stderr, flush=True))
+    res = calibrate(model, settings, progress=progress)
+    write_calibration(res, out, ship_name=args.name, figures=not args.no_figures)
+    sc = res.scores
+    line = "; ".join(f"{k}: {v['mean_abs_error_pct']:.1f} % mean |error|, {v['false_positives']} FP, "
+                     f"{v['false_negatives']} FN" for k, v in sc.items())
+    print(f"calibrated {', '.join(f'{k} x {v:.3f}' for k, v in res.fit.factors.items())} ({line}) -> "
+          f"{out / 'summary.json'}")
     return EXIT_OK
 
 
@@ -790,6 +822,27 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--resonance-deg", type=_pos, default=5.0, help="resonance threshold [deg] (default 5)")
     v.set_defaults(func=_cmd_validate)
 
+    cb = sub.add_parser("calibrate", help="fit correction factors of the model to the 22 tank tests, with "
+                        "leave-one-out and held-out-series cross-validation and a bootstrap")
+    cb.add_argument("--out", required=True, help="output directory (summary.json, loo.csv, ship/ship.toml)")
+    cb.add_argument("--factors", type=_list_of(tuple(FACTOR_GROUPS), "factor groups"),
+                    default=list(DEFAULT_CALIBRATION_FACTORS),
+                    help=f"factor groups to fit, comma-separated (default {','.join(DEFAULT_CALIBRATION_FACTORS)}; "
+                         f"known: {','.join(FACTOR_GROUPS)})")
+    cb.add_argument("--bound", action="append", help="NAME=LOWER:UPPER, replaces a factor's physical bounds")
+    cb.add_argument("--margin", type=_pos, default=1.3, help="outcome margin of the objective (ratio, > 1)")
+    cb.add_argument("--samples", type=_number(int, lambda v: v >= 1, "a positive integer"), default=1024,
+                    help="Sobol sample of the factor box per fit (default 1024)")
+    cb.add_argument("--starts", type=_number(int, lambda v: v >= 1, "a positive integer"), default=4,
+                    help="Nelder-Mead starts from the best sampled points (default 4)")
+    cb.add_argument("--bootstrap", type=_number(int, lambda v: v >= 0, "a non-negative integer"), default=40,
+                    help="bootstrap replicates over tests (default 40; 0 = none)")
+    cb.add_argument("--seed", type=_number(int, lambda v: v >= 0, "a non-negative integer"), default=1)
+    cb.add_argument("--name", help="name of the written ship definition (default <ship>-calibrated)")
+    cb.add_argument("--no-figures", action="store_true", help="write tables only")
+    cb.add_argument("--quiet", action="store_true", help="no progress lines")
+    cb.set_defaults(func=_cmd_calibrate)
+
     s = sub.add_parser("simulate", help="simulate one condition (an experiment or U, omega, A_w)")
     s.add_argument("--out", required=True, help="output directory")
     s.add_argument("--exp", help="experiment id of Table 6 (e.g. 1172)")
@@ -934,7 +987,7 @@ def build_parser() -> argparse.ArgumentParser:
     mp.add_argument("--feedback", choices=["output", "state"], default="output",
                     help="output: sensors + estimator (default); state: the plant's exact state and wave (labelled)")
     mp.add_argument("--noise", choices=["imu", "none"], default="imu", help="sensor noise model (default imu)")
-    mp.add_argument("--mismatch", choices=["none", "tank-test"], default="none",
+    mp.add_argument("--mismatch", choices=["none", "tank-test", "calibrated"], default="none",
                     help="plant vs controller model: none, or factors drawn from the tank-test profile")
     mp.add_argument("--seed", type=_number(int, lambda v: v >= 0, "a non-negative integer"), default=0,
                     help="seeds the noise, the mismatch draw and the prior's error signs")

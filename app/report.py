@@ -23,10 +23,11 @@ from prctl.tables import read_toml
 
 __all__ = ["build_report", "load_study", "SECTIONS"]
 
-SECTIONS = ("model", "validation", "chart", "seas", "detection", "nonlinear", "mpc", "hull")
+SECTIONS = ("model", "validation", "calibration", "chart", "seas", "detection", "nonlinear", "mpc", "hull")
 _ALLOWED = {
     "model": {"omega", "U"},
     "validation": {"t_final", "h", "adaptive", "figures"},
+    "calibration": {"factors", "samples", "starts", "bootstrap", "seed", "margin"},
     "chart": {"sweep", "fixed", "tuning_min", "tuning_max", "n_tuning", "A_min", "A_max", "n_amp", "extrapolate",
               "amplitude", "t_final", "n_steps"},
     "mpc": {"closed_loops", "compare_actuators", "compare_exps", "mode", "t_final", "t_engage", "compiled"},
@@ -117,6 +118,8 @@ def _check_values(data: dict) -> None:
         s = load_ship(data["hull"].get("ship", "s175"))
         if s.is_paper:
             raise PrctlError("[hull] ship must be a hull ship (e.g. s175), not the paper's tables")
+    if "calibration" in data:
+        _calibration_settings(data["calibration"])
     if "detection" in data:
         for k in ("train_seed", "test_seed"):
             v = data["detection"].get(k, 1)
@@ -238,6 +241,69 @@ def _validation_section(cfg, out: Path) -> Section:
     s.numbers = {"rows": {str(x.exp): {"max_roll_deg": x.max_roll_deg, "resonance": x.resonance,
                                        "tuning": x.tuning} for x in r.rows}, "confusion": c}
     return s
+
+
+def _calibration_settings(cfg):
+    from prctl.analysis.calibration import CalibrationSettings
+
+    keys = ("samples", "starts", "bootstrap", "seed", "margin")
+    return CalibrationSettings(**{k: cfg[k] for k in keys if k in cfg},
+                               **({"factors": tuple(cfg["factors"])} if "factors" in cfg else {}))
+
+
+def _calibration_section(cfg, out: Path) -> Section:
+    from prctl.analysis.calibration import calibrate, write_calibration
+
+    st = _calibration_settings(cfg)
+    s = Section("calibration", "Calibration to the 22 tank tests, cross-validated",
+                command=f"prctl calibrate --factors {','.join(st.factors)} --samples {st.samples} --starts "
+                        f"{st.starts} --bootstrap {st.bootstrap} --seed {st.seed} --margin {st.margin:g} --out DIR")
+    r = calibrate(None, st)
+    cdir = out / "calibration"
+    write_calibration(r, cdir)
+    s.text.append("Correction factors on the paper's coefficients fitted to Table 8 (the measured maxima of the 13 "
+                  "resonant tests and the outcome of all 22), each test simulated as in the validation. The objective "
+                  "was fixed before any held-out error was computed: " + _OBJ + " Leave-one-out: each test predicted "
+                  "by a fit that never saw it; series: all tests of one wave amplitude held out together.")
+    hdr = ["model", "mean |error|, 13 resonant [%]", "TP", "FP", "TN", "FN"]
+    rows = []
+    for key, label in (("paper_model", "paper's model"), ("in_sample", "calibrated, in sample"),
+                       ("loo", "calibrated, leave-one-out")):
+        if key in r.scores:
+            m = r.scores[key]
+            rows.append([label, f"{m['mean_abs_error_pct']:.1f}", m["true_positives"], m["false_positives"],
+                         m["true_negatives"], m["false_negatives"]])
+    for name, h in r.holdout.items():
+        rows.append([f"series {name} held out ({len(h['tests'])} tests)", f"{h['mean_abs_error_pct']:.1f}",
+                     h["true_positives"], h["false_positives"], h["true_negatives"], h["false_negatives"]])
+    s.tables.append(Table(hdr, rows, "prediction of the tank tests: the paper's model against the calibrated one"))
+    fh = ["factor", "bounds", "fit (all 22)", "bootstrap median", "5 %", "95 %"]
+    s.tables.append(Table(fh, [[k, f"{st.bounds[k][0]:g}-{st.bounds[k][1]:g}", f"{r.fit.factors[k]:.3f}",
+                                *(f"{r.spread.get(k, {}).get(q, float('nan')):.3f}" for q in ("median", "p05", "p95"))]
+                               for k in st.factors], f"fitted factors; {len(r.bootstrap)} bootstrap replicates"))
+    if r.correlation:
+        s.tables.append(Table(["", *st.factors], [[a, *(f"{r.correlation[a][b]:.2f}" for b in st.factors)]
+                                                  for a in st.factors],
+                              "correlation of the log factors over the bootstrap (|r| near 1: not separately "
+                              "identifiable from these tests)"))
+    lh = ["exp", "A_w [m]", "ω_e/ω_0", "tank [°]", "paper [°]", "LOO [°]", "LOO error [%]", "90 % interval [°]",
+          "tank / paper / LOO"]
+    yn = {True: "R", False: "-", None: "?"}
+    s.tables.append(Table(lh, [[x["exp"], f"{x['A_w_m']:.1f}", f"{x['tuning']:.3f}", f"{x['max_roll_exp_deg']:.1f}",
+                                f"{x['paper_max_roll_deg']:.1f}", f"{x['loo_max_roll_deg']:.1f}",
+                                f"{x['loo_error_pct']:.0f}", f"{x['interval_lo_deg']:.1f}-{x['interval_hi_deg']:.1f}",
+                                f"{yn[x['resonance_exp']]} / {yn[x['paper_resonance']]} / {yn[x['loo_resonance']]}"]
+                               for x in sorted(r.rows, key=lambda x: (x["A_w_m"], x["tuning"]))],
+                          "per test (R = resonant: max |φ| over the last 200 s ≥ 5°)"))
+    if (cdir / "figure24_calibrated.png").exists():
+        s.figures.append((cdir / "figure24_calibrated.png", "Figure 24 redrawn: tank, paper's model, calibrated "
+                          "(leave-one-out) with 90 % intervals"))
+    s.numbers = {"scores": r.scores, "factors": r.fit.factors, "spread": r.spread}
+    return s
+
+
+_OBJ = ("J = Σ over resonant tests of ln²(simulated max / measured max) + Σ over all tests of a squared hinge on "
+        "ln(max over the last 200 s / 5°) with margin ln 1.3.")
 
 
 def _chart_section(cfg, out: Path) -> Section:
@@ -502,9 +568,9 @@ def _hull_section(cfg, out: Path) -> Section:
     return s
 
 
-_BUILDERS = {"hull": _hull_section, "seas": _seas_section, "detection": _detection_section,
-             "nonlinear": _nonlinear_section, "model": _model_section, "validation": _validation_section,
-             "chart": _chart_section, "mpc": _mpc_section}
+_BUILDERS = {"calibration": _calibration_section, "hull": _hull_section, "seas": _seas_section,
+             "detection": _detection_section, "nonlinear": _nonlinear_section, "model": _model_section,
+             "validation": _validation_section, "chart": _chart_section, "mpc": _mpc_section}
 
 
 # ----------------------------------------------------------------------------------------------- rendering

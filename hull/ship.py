@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import json
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
 from pathlib import Path
 
@@ -17,6 +17,7 @@ import numpy as np
 
 from prctl.cache import cache_folder
 from prctl.errors import ConditionError, DataError
+from prctl.factors import apply_factors
 from prctl.interp import COEFFICIENT_NAMES, CoefficientModel
 from prctl.model import ModelSource, ShipModel
 from prctl.ships import Ship, load_ship
@@ -606,5 +607,11 @@ def load_model(ship: str | Path | Ship | None = None) -> ShipModel:
     s = load_ship(ship)
     if s.kind == "tables":
         data = load_ship_data(s.tables if s.tables and (s.tables / "table06_conditions.csv").is_file() else None)
-        return ShipModel(source=ModelSource.paper(data, name=s.name))
+        src = ModelSource.paper(data, name=s.name)
+        if not s.factors:
+            return ShipModel(source=src)
+        note = ("the paper's coefficients times factors fitted to the 22 tank tests (prctl calibrate): "
+                + ", ".join(f"{k} x {v:.4g}" for k, v in s.factors.items())
+                + "; fitted within omega 0.4425-0.4893 rad/s, U 4.66-7.67 m/s, A_w 1.5-3.5 m")
+        return apply_factors(ShipModel(source=replace(src, notes=src.notes + (note,))), s.factors)
     return ShipModel(source=HullShip(s).model_source())

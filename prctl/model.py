@@ -324,13 +324,19 @@ class ShipModel:
     def perturbed(self, *, coefficient_factors: dict | None = None, restoring_factors: dict | None = None
                   ) -> ShipModel:
         """A ship whose coefficients differ from this one's by the given factors (e.g. the 'true' plant of a
-        robustness study: ``{"B44": 1.2}``, ``{"K_ph": 0.95}``); the coefficient source is shared."""
-        return ShipModel(source=self.source, coefficient_factors=coefficient_factors,
-                         restoring_factors=restoring_factors)
+        robustness study: ``{"B44": 1.2}``, ``{"K_ph": 0.95}``); the coefficient source is shared and the
+        factors compose with this model's own (a perturbed calibrated ship keeps its calibration)."""
+        coef = {n: float(f) for n, f in zip(COEFFICIENT_NAMES, self.coefficient_factors, strict=True) if f != 1.0}
+        for n, f in (coefficient_factors or {}).items():
+            coef[n] = coef.get(n, 1.0) * float(f)
+        rest = dict(self.restoring_factors)
+        for n, f in (restoring_factors or {}).items():
+            rest[n] = rest.get(n, 1.0) * float(f)
+        return ShipModel(source=self.source, coefficient_factors=coef, restoring_factors=rest)
 
     @property
     def is_nominal(self) -> bool:
-        return bool(np.all(self.coefficient_factors == 1.0) and not self.restoring_factors)
+        return bool(np.all(self.coefficient_factors == 1.0) and all(v == 1.0 for v in self.restoring_factors.values()))
 
     # ------------------------------------------------------------------ numeric helpers
     def parameters(self, cond: Condition, *, extrapolate: bool = False) -> tuple[np.ndarray, bool]:

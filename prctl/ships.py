@@ -24,7 +24,7 @@ from importlib import resources
 from pathlib import Path
 from types import MappingProxyType
 
-from .errors import DataError
+from .errors import DataError, PrctlError
 
 __all__ = ["Ship", "load_ship", "ship_names", "DEFAULT_SHIP", "HYDRO_COEFFICIENTS"]
 
@@ -89,6 +89,18 @@ class Ship:
     description: str = ""
     tables: Path | None = None
     bem: MappingProxyType = field(default_factory=lambda: MappingProxyType({}))
+    calibration: MappingProxyType = field(default_factory=lambda: MappingProxyType({}))
+
+    @property
+    def factors(self) -> dict[str, float]:
+        """The ``[calibration]`` factors of a tables ship (:data:`prctl.factors.FACTOR_GROUPS`; empty if none)."""
+        return dict(self.calibration.get("factors", {}))
+
+    @property
+    def bootstrap_file(self) -> Path | None:
+        """The bootstrap replicates of the calibration (``[calibration] bootstrap``), if any."""
+        b = self.calibration.get("bootstrap")
+        return (self.folder / str(b)).resolve() if b else None
 
     @property
     def is_paper(self) -> bool:
@@ -235,12 +247,28 @@ def load_ship(ship: str | Path | Ship | None = None) -> Ship:
     if kind not in ("tables", "hull"):
         raise DataError(f"{folder / 'ship.toml'}: kind must be 'tables' or 'hull', got {kind!r}")
     tables = None
+    calibration = {}
     if kind == "tables":
         tables = (folder / str(doc.get("tables", "../.."))).resolve()
+        calibration = dict(doc.get("calibration") or {})
+        if calibration:
+            from .factors import check_factors
+
+            try:
+                calibration["factors"] = check_factors(calibration.get("factors") or {},
+                                                       where=f"{folder / 'ship.toml'} [calibration]")
+            except PrctlError as exc:
+                raise DataError(str(exc)) from None
+            if not calibration["factors"]:
+                raise DataError(f"{folder / 'ship.toml'}: [calibration] has no factors")
+            b = calibration.get("bootstrap")
+            if b is not None and not (folder / str(b)).is_file():
+                raise DataError(f"{folder / 'ship.toml'}: [calibration] bootstrap file {b!r} not found")
     else:
         _validate_hull(name, doc)
     return Ship(name=name, kind=kind, folder=folder.resolve(), particulars=_freeze(doc.get("particulars")),
                 geometry=_freeze(doc.get("geometry")), loading=_freeze(doc.get("loading")),
                 environment=_freeze(doc.get("environment")), hydrodynamics=_freeze(doc.get("hydrodynamics")),
                 grid=_freeze(doc.get("grid")), provenance=_freeze(doc.get("provenance")), bem=_freeze(doc.get("bem")),
-                description=str(doc.get("description", "")), tables=tables)
+                description=str(doc.get("description", "")), tables=tables,
+                calibration=_freeze(calibration))
