@@ -683,17 +683,45 @@ def _cmd_mpc_robust(args) -> int:
     model = _model(args)
     for e in args.exps or ():
         model.condition(e)
-    args.mode, args.t_engage = "prevention", None
-    _mpc_checks(args, args.actuators, model)
+    t_engage = _mpc_checks(args, args.actuators, model)
     _check_scheduler(args)
+    if args.mismatch == "calibrated":
+        from prctl.mpc.mismatch import calibrated_replicates
+
+        calibrated_replicates()  # the replicates exist and are valid before any run
     out = _out_dir(args.out)
     res = robust_study(out, actuators=args.actuators, exps=args.exps, draws=args.draws, seed=args.seed,
-                       t_final=args.t_final, workers=args.workers, scheduler=args.scheduler,
+                       t_final=args.t_final, mode=args.mode, t_engage=t_engage, mismatch=args.mismatch,
+                       workers=args.workers, scheduler=args.scheduler,
                        compiled=not args.no_compile, model=model, progress=_progress(args, "mpc-robust"))
     print(open(out / "robust.md").read().rstrip())
     n, err = len(res["rows"]), res["errors"]
     print(f"mpc-robust: {n} runs, {err} failed -> {out / 'robust.md'}")
     return EXIT_OK if err == 0 else (EXIT_FAILURE if err == n else EXIT_PARTIAL)
+
+
+def _cmd_supervise(args) -> int:
+    from .supervise import SuperviseSpec, supervise_study
+
+    _check_scheduler(args)
+    spec = SuperviseSpec(Hs=args.Hs, Tp=args.Tp, U=args.U, gamma=args.gamma, band=args.band, actuator=args.actuator,
+                         controller=args.controller, realisations=args.realisations, hours=args.hours, seed=args.seed,
+                         components=args.components, feedback=args.feedback, noise=args.noise, quiet_s=args.quiet_s,
+                         quiet_roll_deg=args.quiet_roll_deg, engage_roll_deg=args.engage_roll_deg,
+                         phi0_deg=args.phi0_deg, compiled=not args.no_compile, ship=args.ship)
+    _model(args).coefficients.check_speed(spec.U, extrapolate=False)
+    out = _out_dir(args.out)
+    s = supervise_study(spec, out, workers=args.workers, scheduler=args.scheduler, resume=not args.restart,
+                        progress=_progress(args, "supervise"))
+    lv = ", ".join(f">{a:g} deg {u:.3f} -> {v:.3f}" for a, u, v in zip(s["levels_deg"], s["p_uncontrolled"],
+                                                                           s["p_supervised"], strict=True))
+    print(f"supervise {spec.actuator}/{spec.controller}, Hs {spec.Hs:g} m, Tp {spec.Tp:g} s, U {spec.U:g} m/s, "
+          f"{s['realisations']} x {spec.hours:g} h: P(max roll) uncontrolled -> supervised: {lv}; "
+          f"{s['engagements_per_hour']:.2f} engagements/h, {s['false_engagements_per_hour']:.2f} false/h "
+          f"-> {out / 'summary.json'}")
+    if s["errors"]:
+        return EXIT_FAILURE if s["errors"] == spec.realisations else EXIT_PARTIAL
+    return EXIT_OK
 
 
 def _check_scheduler(args):
@@ -1010,6 +1038,37 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument("--quiet", action="store_true", help="no progress on stderr")
     mc.set_defaults(func=_cmd_mpc_compare)
 
+    sv = sub.add_parser("supervise", help="supervised roll prevention in a JONSWAP sea: the onset monitor engages "
+                        "the controller; P(max roll) with and without, engagements, false engagements, cost")
+    sv.add_argument("--out", required=True)
+    sv.add_argument("--Hs", type=_pos, required=True, help="significant wave height [m]")
+    sv.add_argument("--Tp", type=_pos, required=True, help="peak period [s]")
+    sv.add_argument("--U", type=_nonneg, required=True, help="ordered ship speed [m/s]")
+    sv.add_argument("--gamma", type=_pos, default=3.3, help="JONSWAP peak enhancement (default 3.3)")
+    sv.add_argument("--band", choices=["extrapolate", "truncate"], default="extrapolate",
+                    help="components outside the coefficient tables: clamp their coefficients (extrapolate, flagged) "
+                         "or leave them out (truncate)")
+    sv.add_argument("--actuator", choices=["tank", "utank", "speed"], default="tank")
+    sv.add_argument("--controller", choices=["nmpc", "lqr", "rule"], default="nmpc")
+    sv.add_argument("--realisations", type=_pos_int, default=20)
+    sv.add_argument("--hours", type=_pos, default=1.0, help="duration of each realisation [h]")
+    sv.add_argument("--seed", type=_number(int, lambda v: v >= 0, "a non-negative integer"), default=1)
+    sv.add_argument("--components", type=_pos_int, default=30, help="sea components (default 30)")
+    sv.add_argument("--feedback", choices=["output", "state"], default="output",
+                    help="output: sensors + estimator (default); state: the plant's exact state and wave (labelled)")
+    sv.add_argument("--noise", choices=["imu", "none"], default="imu")
+    sv.add_argument("--quiet-s", type=_pos, default=300.0, help="disengage after this long quiet [s] (default 300)")
+    sv.add_argument("--quiet-roll-deg", type=_pos, default=3.0, help="quiet: |roll| below this [deg] (default 3)")
+    sv.add_argument("--engage-roll-deg", type=_pos, help="also engage when |roll| exceeds this [deg] (default: "
+                    "alarms only)")
+    sv.add_argument("--phi0-deg", type=_finite, default=0.5, help="initial roll [deg] (default 0.5)")
+    sv.add_argument("--workers", type=_pos_int, help="local worker processes (default: all cores)")
+    sv.add_argument("--scheduler", help="dask.distributed scheduler address (tcp://HOST:PORT), or 'serial'")
+    sv.add_argument("--restart", action="store_true", help="discard the rows of an earlier run in --out")
+    sv.add_argument("--no-compile", action="store_true")
+    sv.add_argument("--quiet", action="store_true")
+    sv.set_defaults(func=_cmd_supervise)
+
     mr = sub.add_parser("mpc-robust", help="robustness study: tank-test plant draws x controllers x feedback")
     mr.add_argument("--out", required=True)
     mr.add_argument("--actuators", type=_list_of(("tank", "utank", "speed"), "actuator"),
@@ -1018,6 +1077,12 @@ def build_parser() -> argparse.ArgumentParser:
     mr.add_argument("--draws", type=_pos_int, default=5, help="plant draws per experiment (default 5)")
     mr.add_argument("--seed", type=_number(int, lambda v: v >= 0, "a non-negative integer"), default=1)
     mr.add_argument("--t-final", type=_pos, default=600.0)
+    mr.add_argument("--mode", choices=["prevention", "recovery"], default="prevention",
+                    help="prevention: control from t = 0 (success: max roll after engagement < 5 deg); recovery: "
+                         "from --t-engage (success: final roll amplitude < 5 deg)")
+    mr.add_argument("--t-engage", type=_pos, help="recovery mode: controller switched on [s] (default t_final/2)")
+    mr.add_argument("--mismatch", choices=["tank-test", "calibrated"], default="tank-test",
+                    help="plant draws: the tank-test ranges, or the calibration's bootstrap replicates")
     mr.add_argument("--workers", type=_pos_int, help="local worker processes (default: all cores)")
     mr.add_argument("--scheduler", help="dask.distributed scheduler address (tcp://HOST:PORT), or 'serial'")
     mr.add_argument("--no-compile", action="store_true")

@@ -32,10 +32,10 @@ from prctl.mpc.nmpc import NMPC, NMPCConfig
 from prctl.mpc.plant import KINDS, ControlledShip
 from prctl.mpc.sensors import SensorSuite
 
-from .sweep import csv_cell, run_tasks, worker_model
+from .engine import csv_cell, run_tasks, worker_model
 
 __all__ = ["run_scenario", "compare_controllers", "robust_study", "CONTROLLERS", "ACTUATORS", "Loops",
-           "judge_run"]
+           "judge_run", "worker_loops"]
 
 CONTROLLERS = ("nmpc", "lqr", "rule", "none")
 ACTUATORS = tuple(k for k in KINDS if k != "none")
@@ -238,10 +238,12 @@ ROBUST_VARIANTS = {
     "utank": (("nmpc", "output"), ("nmpc", "state"), ("lqr", "output"), ("none", "output")),
     "speed": (("nmpc", "output"), ("nmpc", "state"), ("rule", "output"), ("none", "output")),
 }
-ROBUST_COLUMNS = ("exp", "actuator", "controller", "feedback", "draw", "seed", "success", "max_roll_after_engage_deg",
+ROBUST_COLUMNS = ("exp", "actuator", "controller", "feedback", "draw", "seed", "mode", "mismatch", "success",
+                  "max_roll_after_engage_deg",
                   "final_roll_amplitude_deg", "speed_loss_m_s", "max_tank_angle_deg", "solve_median_ms",
                   "solve_p95_ms", "failures", "final_max_abs_multiplier", "crossed_unstable_region",
-                  "f_B44", "f_K_ph", "f_K_zeta_phi", "f_A44", "extrapolated", "plant_status")
+                  "f_B44", "f_B44q", "f_K_ph", "f_K_zeta_phi", "f_A44", "f_K_phphph", "f_K_coupling", "extrapolated",
+                  "plant_status")
 SUCCESS_DEG = 5.0
 
 
@@ -249,7 +251,7 @@ def robust_point(params: dict) -> dict:
     """One run of the robustness study (a sweep point): plant drawn from ``tank-test`` with the point's seed."""
     model = worker_model()
     a, cname, fb = params["actuator"], params["controller"], params["feedback"]
-    loops = _worker_loops(a, params.get("compiled", True))
+    loops = worker_loops(a, params.get("compiled", True))
     sc = _scenario(model, params["exp"], mode=params.get("mode", "prevention"), t_final=params["t_final"],
                    t_engage=params.get("t_engage", 0.0), feedback=fb, noise=params.get("noise", "imu"),
                    mismatch=params.get("mismatch", "tank-test"), seed=int(params["seed"]))
@@ -258,27 +260,34 @@ def robust_point(params: dict) -> dict:
     st = s.get("solve_time_ms", {})
     f = s["mismatch"]["factors"]
     after = s.get("max_roll_after_engage_deg")
-    return {**{k: params.get(k) for k in ("exp", "actuator", "controller", "feedback", "draw", "seed")},
-            "success": bool(s["plant_status"] == "ok" and after is not None and after < SUCCESS_DEG),
+    if params.get("mode", "prevention") == "recovery":
+        ok = s["final_roll_amplitude_deg"] < SUCCESS_DEG
+    else:
+        ok = after is not None and after < SUCCESS_DEG
+    return {**{k: params.get(k) for k in ("exp", "actuator", "controller", "feedback", "draw", "seed", "mode",
+                                          "mismatch")},
+            "success": bool(s["plant_status"] == "ok" and ok),
             **{k: s.get(k) for k in ("max_roll_after_engage_deg", "final_roll_amplitude_deg", "speed_loss_m_s",
                                      "max_tank_angle_deg", "failures", "final_max_abs_multiplier",
                                      "crossed_unstable_region", "extrapolated", "plant_status")},
             "solve_median_ms": st.get("median"), "solve_p95_ms": st.get("p95"),
-            **{f"f_{g}": f.get(g) for g in ("B44", "K_ph", "K_zeta_phi", "A44")}}
+            **{f"f_{g}": f.get(g) for g in ("B44", "B44q", "K_ph", "K_zeta_phi", "A44", "K_phphph", "K_coupling")}}
 
 
 _W: dict = {}
 
 
-def _worker_loops(a: str, compiled: bool) -> Loops:
-    key = ("loops", a, compiled)
+def worker_loops(a: str, compiled: bool, ship: str | None = None) -> Loops:
+    """The :class:`Loops` of an actuator, built once per (worker) process (its compiled NMPC is shared by the
+    points that process evaluates)."""
+    key = ("loops", a, compiled, ship)
     if key not in _W:
-        _W[key] = Loops(worker_model(), a, compiled=compiled)
+        _W[key] = Loops(worker_model(ship), a, compiled=compiled)
     return _W[key]
 
 
 def robust_points(*, actuators, exps, draws: int, seed: int, t_final: float, mode: str = "prevention",
-                  t_engage: float = 0.0) -> list[dict]:
+                  t_engage: float = 0.0, mismatch: str = "tank-test") -> list[dict]:
     pts = []
     for a in actuators:
         for e in exps:
@@ -286,7 +295,7 @@ def robust_points(*, actuators, exps, draws: int, seed: int, t_final: float, mod
                 for cname, fb in ROBUST_VARIANTS[a]:
                     pts.append({"exp": int(e), "actuator": a, "controller": cname, "feedback": fb, "draw": d,
                                 "seed": int(seed * 1000 + d), "t_final": t_final, "mode": mode,
-                                "t_engage": t_engage})
+                                "t_engage": t_engage, "mismatch": mismatch})
     return pts
 
 
@@ -336,7 +345,8 @@ def robust_markdown(summary: list[dict]) -> str:
 
 
 def robust_study(out: str | Path, *, actuators=("tank", "utank", "speed"), exps=None, draws: int = 5, seed: int = 1,
-                 t_final: float = 600.0, workers: int | None = None, scheduler: str | None = None,
+                 t_final: float = 600.0, mode: str = "prevention", t_engage: float = 0.0,
+                 mismatch: str = "tank-test", workers: int | None = None, scheduler: str | None = None,
                  compiled: bool = True, model: ShipModel | None = None, progress=None) -> dict:
     """The robustness study on the sweep engine: every (experiment, draw, controller, feedback) a point.
 
@@ -348,7 +358,8 @@ def robust_study(out: str | Path, *, actuators=("tank", "utank", "speed"), exps=
     for a in actuators:
         if a not in ROBUST_VARIANTS:
             raise ConditionError(f"the robustness study covers {', '.join(ROBUST_VARIANTS)}, not {a!r}")
-    pts = robust_points(actuators=actuators, exps=exps, draws=draws, seed=seed, t_final=t_final)
+    pts = robust_points(actuators=actuators, exps=exps, draws=draws, seed=seed, t_final=t_final, mode=mode,
+                        t_engage=t_engage, mismatch=mismatch)
     for i, p in enumerate(pts):
         p["point"], p["compiled"] = i, compiled
     rows = run_tasks(robust_point, pts, Path(out), "runs.csv", list(ROBUST_COLUMNS),

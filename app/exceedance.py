@@ -19,7 +19,7 @@ from prctl.analysis.exceedance import ExceedanceSpec, exceedance
 from prctl.errors import PrctlError
 from prctl.irregular import DEFAULT_LEVELS_DEG
 
-from .sweep import run_tasks, worker_model
+from .engine import run_tasks, worker_model
 
 __all__ = ["exceedance_points", "exceedance_task", "run_exceedance", "EXCEEDANCE_PARAMS", "result_columns"]
 

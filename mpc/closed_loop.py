@@ -22,6 +22,7 @@ import numpy as np
 
 from prctl.errors import ConditionError
 from prctl.model import Condition
+from prctl.seas import Sea
 from prctl.waves import encounter_frequency
 
 from .controllers import RunInfo
@@ -58,6 +59,10 @@ class Scenario:
     h_plant, dt_sensor : float [s]
         Plant RK4 step (0.25 s) and sensor sample time (1 s, the estimator's step).
     capsize_deg : float
+    sea : Sea, optional
+        The plant's sea of components (a :class:`~prctl.mpc.sea_plant.SeaPlant`); ``condition`` is then its
+        nominal condition (:func:`~prctl.mpc.sea_plant.sea_condition`: peak frequency, Hs/2), which is also
+        what the controller's sea prior is made of.
     """
 
     condition: Condition
@@ -72,6 +77,7 @@ class Scenario:
     h_plant: float = 0.25
     dt_sensor: float = 1.0
     capsize_deg: float = 60.0
+    sea: Sea | None = None
 
     def __post_init__(self):
         if self.mode not in ("prevention", "recovery"):
@@ -82,6 +88,8 @@ class Scenario:
             raise ConditionError("t_engage applies to recovery mode only")
         if self.mode == "recovery" and not 0 < self.t_engage < self.t_final:
             raise ConditionError(f"t_engage={self.t_engage} s must lie in (0, t_final={self.t_final}) s")
+        if self.sea is not None and self.mode == "recovery":
+            raise ConditionError("recovery mode is for regular waves; in a sea, engage by supervision")
         m = round(self.dt_sensor / self.h_plant)
         if m < 1 or abs(m * self.h_plant - self.dt_sensor) > 1e-9:
             raise ConditionError("the sensor sample time must be a whole number of plant steps")
@@ -98,7 +106,9 @@ class Scenario:
 
     def summary(self) -> dict:
         c = self.condition
-        return {"feedback": self.feedback, "noise": self.noise if self.feedback == "output" else "none (state)",
+        sea = None if self.sea is None else self.sea.to_dict()
+        return {"sea": sea, "feedback": self.feedback,
+                "noise": self.noise if self.feedback == "output" else "none (state)",
                 "mismatch": self.mismatch.summary(), "seed": self.seed, "mode": self.mode,
                 "t_final_s": self.t_final, "t_engage_s": self.t_engage,
                 "experiment": int(c.label) if c.label.isdigit() else None,
@@ -166,6 +176,10 @@ class ClosedLoopResult:
         we = encounter_frequency(c.omega, U, chi)
         dpsi = (psi - self.state("psi")[: len(t)] + np.pi) % (2 * np.pi) - np.pi
         last = t >= t[-1] - 200
+        if self.scenario.sea is not None:  # one estimated component against the sea's peak and Hs/2
+            return {"reference": "the sea's peak encounter frequency and Hs/2 (the EKF estimates one component)",
+                    "omega_e_error_pct_median_last_200s": float(100 * np.median(we_hat[last] / we[last] - 1)),
+                    "A_w_error_pct_median_last_200s": float(100 * np.median(A[last] / c.A_w - 1))}
         return {"omega_e_error_pct_final": float(100 * (we_hat[-1] / we[-1] - 1)),
                 "A_w_error_pct_final": float(100 * (A[-1] / c.A_w - 1)) if c.A_w > 0 else None,
                 "phase_error_deg_rms_last_200s": float(np.degrees(np.sqrt(np.mean(dpsi[last] ** 2))))}
@@ -239,6 +253,9 @@ def run_closed_loop(plant: ControlledShip, controller, scenario: Scenario, *, se
         raise ConditionError(f"t_engage={sc.t_engage} s is not a whole number of samples Ts={Ts} s")
     if sensors is None:
         sensors = SensorSuite(plant.state_labels, noise=sc.noise, seed=sc.seed)
+    if (sc.sea is None) != (getattr(plant, "sea", None) is None) or (sc.sea is not None and plant.sea is not sc.sea):
+        raise ConditionError("a run in a sea needs the SeaPlant of that sea, and a run in regular waves a "
+                             "ControlledShip")
     p = plant.parameters(cond, extrapolate=True)
     F = plant.step_function(sc.dt_sensor, sc.h_plant)
     locked = None
@@ -295,7 +312,9 @@ def run_closed_loop(plant: ControlledShip, controller, scenario: Scenario, *, se
         extrap = not all(plant.effective_speed_range_ok(a, b) for a, b in zip(U, chi, strict=True))
     else:
         extrap = not plant.model.coefficients.range.contains(cond.omega, cond.U)
-    est = np.array(controller.observer.history) if hasattr(controller, "observer") else np.zeros((0, 4))
+    extrap = bool(extrap or getattr(plant, "extrapolated", False))
+    hist = getattr(getattr(controller, "observer", None), "history", None)
+    est = np.array(hist).reshape(-1, 4) if hist else np.zeros((0, 4))
     return ClosedLoopResult(
         time=np.arange(len(X)) * sc.dt_sensor, states=X, sample_time=np.arange(len(Uin)) * Ts,
         inputs=np.array(Uin).reshape(-1, plant.nu), solve_time=np.array(ts),

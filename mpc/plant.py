@@ -151,12 +151,20 @@ class ControlledShip:
             chi = x[self.index("chi")] if self.has_chi else p[nc + 3]
             w_e = ca.fabs(omega - omega**2 * U * ca.cos(chi) / G)
             c = m.coefficients.casadi_at_speed(p[:nc], omega, ca.fabs(U * ca.cos(chi)))
+        w = m.wave_signals_expr(ca.cos(x[6]), ca.sin(x[6]), m.scale_coefficients(c), A_w)
+        return self.rhs_signals(x, u, c, w, w_e)
+
+    def rhs_signals(self, x, u, c, w, psi_rate):
+        """ẋ for the nine wave signals ``w`` of any sea (:meth:`ShipModel.wave_signals_expr`, summed over the
+        components, from the scaled coefficients), radiation coefficients ``c`` and ψ̇ = ``psi_rate``; the
+        regular wave of :meth:`rhs` is the one-component case."""
+        m = self.model
         xs = x[:7]
         if self.actuator.u_tank:
             t = self.utank
             tau, taud = x[7], x[8]
             cs = m.scale_coefficients(c)
-            F = m.force_expr(xs, cs, A_w)
+            F = m.force_from_signals(xs[0:6], cs, w)
             M = m.mass_matrix(cs)
             # roll + tank 2x2 block: [I44 a_4t; a_t4 a_tt] [phi''; tau''] = rhs
             I44 = M[1, 1]
@@ -170,10 +178,10 @@ class ControlledShip:
             det = I44 * t.a_tt - t.a_t4 * t.a_t4
             phdd = (t.a_tt * r1 - t.a_t4 * r2) / det
             taudd = (-t.a_t4 * r1 + I44 * r2) / det
-            base = m.rhs_expr(xs, ca.DM.zeros(1), c, A_w, w_e)
-            return ca.vertcat(base[0:4], phdd, base[5], base[6], taud, taudd)
+            base = m.sea_rhs_expr(xs[0:6], ca.DM.zeros(1), c, w)
+            return ca.vertcat(base[0:4], phdd, base[5], psi_rate, taud, taudd)
         K = u[0] if self.actuator.roll_moment else 0.0
-        base = m.rhs_expr(xs, ca.vertcat(K), c, A_w, w_e)
+        base = ca.vertcat(m.sea_rhs_expr(xs[0:6], ca.vertcat(K), c, w), psi_rate)
         extra = []
         if self.has_U:
             s = self.speed

@@ -1,0 +1,295 @@
+"""Supervised roll prevention in an irregular sea: the onset monitor engages the controller (``prctl supervise``).
+
+For one sea state (JONSWAP Hs, Tp, γ; head seas; ordered speed U) and N realisations of H hours each, every
+realisation runs twice with common random numbers (the same sea and the same sensor noise):
+
+* **uncontrolled** — the plant (:class:`~prctl.mpc.sea_plant.SeaPlant`) with the actuator idle (no tank
+  force, pump off, the ordered speed);
+* **supervised** — the same plant; the onset monitor (:class:`prctl.analysis.detection.Monitor`, at the
+  sensors' rate, its Weibull null calibrated for that rate) reads the same sensor samples as the controller
+  and engages it (:class:`~prctl.mpc.supervisor.Supervisor`); quiet disengages it.
+
+The controller sees measurements only (output feedback, its EKF estimating one dominant wave component)
+unless ``feedback="state"`` (labelled). Realisations are points of the sweep engine (local processes, serial
+or dask; resumable). Per sea state: P(max roll > level) with and without supervision and their
+Clopper-Pearson intervals, engagements and false engagements per hour (engagements in realisations whose
+uncontrolled roll stays below 5°), time engaged, speed loss, the speed-order integral (fuel proxy) and the
+actuator's effort.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field, replace
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+from prctl.analysis.detection import Monitor, MonitorConfig, calibrate, null_indicator_samples
+from prctl.analysis.exceedance import clopper_pearson
+from prctl.errors import ConditionError
+from prctl.mpc.closed_loop import FEEDBACKS, Scenario, run_closed_loop
+from prctl.mpc.sea_plant import SeaPlant, sea_condition
+from prctl.mpc.supervisor import ForcedAlarm, Supervisor
+from prctl.seas import Jonswap
+
+from .closed_loops import worker_loops
+from .engine import run_tasks
+
+__all__ = ["SuperviseSpec", "supervise_study", "supervise_realisation", "SUPERVISE_ACTUATORS", "LEVELS_DEG"]
+
+SUPERVISE_ACTUATORS = ("tank", "utank", "speed")
+LEVELS_DEG = (5.0, 10.0, 20.0)
+FALSE_BELOW_DEG = 5.0
+
+COLUMNS = ("realisation", "seed", "max_roll_uncontrolled_deg", "max_roll_supervised_deg", "status_uncontrolled",
+           "status_supervised", "engagements", "false_engagements", "first_engagement_s", "time_engaged_s",
+           "alarms", "speed_loss_m_s", "speed_order_ratio", "actuator_rms_fraction", "solve_median_ms",
+           "failures", "extrapolated", "omega_e_error_pct", "A_w_error_pct")
+
+
+@dataclass(frozen=True, kw_only=True)
+class SuperviseSpec:
+    """One supervised study (every field is in its summary).
+
+    Attributes
+    ----------
+    Hs, Tp, gamma : float
+        JONSWAP significant height [m], peak period [s], peak enhancement.
+    U : float
+        Ordered speed [m/s].
+    band : {"extrapolate", "truncate"}
+        What to do with components outside the coefficient tables (:mod:`prctl.seas`).
+    actuator : {"tank", "utank", "speed"}
+    controller : {"nmpc", "lqr", "rule"}
+    realisations, hours, seed, components : the Monte Carlo (realisation r has seed ``seed·1000 + r``).
+    feedback, noise : output feedback with IMU noise by default.
+    quiet_s, quiet_roll_deg : disengagement rule of the supervisor.
+    detectors, engage_roll_deg : the monitor's detectors that engage, and an optional plain roll-level rule [deg].
+    phi0_deg : initial roll [deg].
+    ship : str, optional
+        Ship name or folder (default the paper's); controller's model and plant (no mismatch).
+    alarm : {"monitor", "on", "off"}
+        ``on``/``off`` force the supervisor (checks: equal to the unsupervised loop / to no control).
+    """
+
+    Hs: float
+    Tp: float
+    U: float
+    gamma: float = 3.3
+    band: str = "extrapolate"
+    actuator: str = "tank"
+    controller: str = "nmpc"
+    realisations: int = 20
+    hours: float = 1.0
+    seed: int = 1
+    components: int = 30
+    feedback: str = "output"
+    noise: str = "imu"
+    quiet_s: float = 300.0
+    quiet_roll_deg: float = 3.0
+    engage_roll_deg: float | None = None
+    detectors: tuple = ("glrt", "spectral", "combined")
+    phi0_deg: float = 0.5
+    alarm: str = "monitor"
+    compiled: bool = True
+    ship: str | None = None
+    levels_deg: tuple = field(default=LEVELS_DEG)
+
+    def __post_init__(self):
+        object.__setattr__(self, "levels_deg", tuple(float(v) for v in self.levels_deg))
+        object.__setattr__(self, "detectors", tuple(self.detectors))
+        if self.actuator not in SUPERVISE_ACTUATORS:
+            raise ConditionError(f"--actuator must be one of {', '.join(SUPERVISE_ACTUATORS)} in a sea (heading "
+                                 f"changes leave the head-sea model), got {self.actuator!r}")
+        if self.controller not in ("nmpc", "lqr", "rule"):
+            raise ConditionError(f"unknown controller {self.controller!r}; choose nmpc, lqr or rule")
+        if self.controller == "lqr" and self.actuator == "speed":
+            raise ConditionError("the LQR baseline is for the tank actuators")
+        if self.controller == "rule" and self.actuator != "speed":
+            raise ConditionError("the speed rule needs --actuator speed")
+        if self.band not in ("extrapolate", "truncate"):
+            raise ConditionError(f"--band must be extrapolate or truncate, got {self.band!r}")
+        if self.feedback not in FEEDBACKS:
+            raise ConditionError(f"--feedback must be one of {', '.join(FEEDBACKS)}")
+        if self.alarm not in ("monitor", "on", "off"):
+            raise ConditionError(f"alarm must be monitor, on or off, got {self.alarm!r}")
+        if int(self.realisations) < 1 or int(self.components) < 1 or int(self.seed) < 0:
+            raise ConditionError("realisations and components must be >= 1 and the seed >= 0")
+        T = self.hours * 3600.0
+        if not (self.hours > 0 and abs(T - round(T)) < 1e-9):
+            raise ConditionError(f"--hours must give a positive whole number of seconds, got {self.hours}")
+        if not (self.quiet_s > 0 and self.quiet_roll_deg > 0 and self.U >= 0):
+            raise ConditionError("quiet_s and quiet_roll_deg must be positive and U non-negative")
+        Jonswap(self.Hs, self.Tp, self.gamma)  # the spectrum's own checks (steepness, gamma)
+        if any(not lv > 0 for lv in self.levels_deg):
+            raise ConditionError("roll levels must be positive")
+
+    @property
+    def t_final(self) -> float:
+        return float(round(self.hours * 3600.0))
+
+    def sea(self, r: int, table):
+        """Realisation ``r`` against the coefficient tables' range ``table`` (its band policy applies there)."""
+        return Jonswap(self.Hs, self.Tp, self.gamma).realise(int(self.components), seed=self.realisation_seed(r),
+                                                           band=self.band, table=table)
+
+    def realisation_seed(self, r: int) -> int:
+        return int(self.seed) * 1000 + int(r)
+
+    def summary(self) -> dict:
+        d = asdict(self)
+        d["levels_deg"] = list(self.levels_deg)
+        d["U_m_s"] = d.pop("U")
+        d["Hs_m"], d["Tp_s"] = d.pop("Hs"), d.pop("Tp")
+        return d
+
+
+@lru_cache(maxsize=4)
+def monitor_config(fs_hz: float) -> MonitorConfig:
+    """The monitor at the sensors' rate, its Weibull null refitted for that rate (400 null windows, seed 1)."""
+    c = MonitorConfig(fs_hz=float(fs_hz))
+    k, lam = calibrate(null_indicator_samples(c, 400, seed=1))
+    return replace(c, weibull_shape=float(k), weibull_scale=float(lam))
+
+
+def _alarm(spec: SuperviseSpec, dt_sensor: float):
+    if spec.alarm == "on":
+        return ForcedAlarm(True)
+    if spec.alarm == "off":
+        return ForcedAlarm(False)
+    return Monitor(monitor_config(1.0 / dt_sensor))
+
+
+def supervise_realisation(spec: SuperviseSpec, r: int, *, keep_series: bool = False) -> dict:
+    """Realisation ``r``: the uncontrolled and the supervised run (common random numbers); a row of
+    :data:`COLUMNS` (plus ``series`` with both roll records [deg] if ``keep_series``)."""
+    loops = worker_loops(spec.actuator, spec.compiled, spec.ship)
+    sea = spec.sea(r, loops.model.coefficients.range)
+    seed = spec.realisation_seed(r)
+    cond = sea_condition(sea, spec.U, phi0=float(np.radians(spec.phi0_deg)), label=f"realisation {r}")
+    sc = Scenario(condition=cond, sea=sea, t_final=spec.t_final, feedback=spec.feedback, noise=spec.noise,
+                  seed=seed)
+    plant = SeaPlant(loops.plant(sc), sea)
+
+    def sensors(ctl):
+        return ctl.observer.ekf.sensors if spec.feedback == "output" else None
+
+    c0 = loops.controller("none", sc, plant)
+    r0 = run_closed_loop(plant, c0, sc, sensors=sensors(c0))
+    inner = loops.controller(spec.controller, sc, plant)
+    sup = Supervisor(inner, _alarm(spec, sc.dt_sensor), detectors=spec.detectors, quiet_s=spec.quiet_s,
+                     quiet_roll_deg=spec.quiet_roll_deg, engage_roll_deg=spec.engage_roll_deg)
+    r1 = run_closed_loop(plant, sup, sc, sensors=sensors(inner))
+    s0, s1 = r0.summary(), r1.summary()
+    sv = sup.summary(float(r1.time[-1]))
+    quiet = s0["max_roll_deg"] < FALSE_BELOW_DEG
+    est = s1.get("estimator") or {}
+    row = {
+        "realisation": int(r), "seed": seed,
+        "max_roll_uncontrolled_deg": s0["max_roll_deg"], "max_roll_supervised_deg": s1["max_roll_deg"],
+        "status_uncontrolled": s0["plant_status"], "status_supervised": s1["plant_status"],
+        "engagements": sv["n_engagements"], "false_engagements": sv["n_engagements"] if quiet else 0,
+        "first_engagement_s": sv["engagements"][0][0] if sv["engagements"] else None,
+        "time_engaged_s": sv["time_engaged_s"], "alarms": sv["alarms"],
+        "speed_loss_m_s": s1.get("speed_loss_m_s", 0.0),
+        "speed_order_ratio": _speed_order_ratio(r1, spec.U),
+        "actuator_rms_fraction": s1.get("actuator_rms_fraction"),
+        "solve_median_ms": (s1.get("solve_time_ms") or {}).get("median"), "failures": s1["failures"],
+        "extrapolated": bool(s0["extrapolated"] or s1["extrapolated"]),
+        "omega_e_error_pct": est.get("omega_e_error_pct_median_last_200s"),
+        "A_w_error_pct": est.get("A_w_error_pct_median_last_200s"),
+    }
+    if keep_series:
+        row["series"] = {"time_s": r0.time.tolist(), "roll_uncontrolled_deg": np.degrees(r0.state("phi")).tolist(),
+                         "roll_supervised_deg": np.degrees(r1.state("phi")).tolist()}
+    return row
+
+
+def _speed_order_ratio(res, U_ord: float) -> float | None:
+    """∫ U_c dt / (U_ord T): the speed-order integral against sailing at the ordered speed (a fuel proxy)."""
+    if "U_c" not in res.input_labels or U_ord <= 0:
+        return None
+    Uc = res.inputs[:, res.input_labels.index("U_c")]
+    return float(np.mean(Uc) / U_ord)
+
+
+def _point(p: dict) -> dict:
+    spec = SuperviseSpec(**p["spec"])
+    return supervise_realisation(spec, int(p["realisation"]))
+
+
+def _num(v):
+    if v is None or v == "":
+        return None
+    try:
+        return float(v)
+    except (TypeError, ValueError):
+        return v
+
+
+def summarise(spec: SuperviseSpec, rows: list[dict]) -> dict:
+    """Probabilities with Clopper-Pearson intervals (95 %) and the supervision's cost, from the per-realisation
+    rows (stored statistics: the maxima of each run)."""
+    ok = [r for r in rows if r.get("status", "ok") == "ok"]
+    n = len(ok)
+    hours = n * spec.hours
+    m0 = np.array([_num(r["max_roll_uncontrolled_deg"]) for r in ok], float)
+    m1 = np.array([_num(r["max_roll_supervised_deg"]) for r in ok], float)
+    out = {"levels_deg": list(spec.levels_deg), "realisations": n, "hours_each": spec.hours,
+           "errors": len(rows) - n}
+    for key, m in (("uncontrolled", m0), ("supervised", m1)):
+        k = [int(np.sum(m > lv)) for lv in spec.levels_deg]
+        out[f"p_{key}"] = [ki / n if n else None for ki in k]
+        out[f"p_{key}_ci"] = [[float(v) for v in clopper_pearson(ki, n)] if n else None for ki in k]
+        out[f"exceedances_{key}"] = k
+
+    def tot(name):
+        return float(sum(_num(r[name]) or 0.0 for r in ok))
+
+    out["engagements_per_hour"] = tot("engagements") / hours if hours else None
+    out["false_engagements_per_hour"] = tot("false_engagements") / hours if hours else None
+    quiet_runs = int(np.sum(m0 < FALSE_BELOW_DEG))
+    out["false_engagement_definition"] = (f"engagements in realisations whose uncontrolled max roll stays below "
+                                          f"{FALSE_BELOW_DEG:g} deg ({quiet_runs} of {n}), per hour of all runs")
+    out["time_engaged_fraction"] = tot("time_engaged_s") / (hours * 3600.0) if hours else None
+    if spec.actuator == "speed":
+        out["mean_speed_loss_m_s"] = tot("speed_loss_m_s") / n if n else None
+        vals = [_num(r["speed_order_ratio"]) for r in ok if _num(r["speed_order_ratio"]) is not None]
+        out["speed_order_ratio_mean"] = float(np.mean(vals)) if vals else None
+    else:
+        vals = [_num(r["actuator_rms_fraction"]) for r in ok if _num(r["actuator_rms_fraction"]) is not None]
+        out["actuator_rms_fraction_mean"] = float(np.mean(vals)) if vals else None
+    sol = [_num(r["solve_median_ms"]) for r in ok if _num(r["solve_median_ms"]) is not None]
+    out["solve_median_ms"] = float(np.median(sol)) if sol else None
+    out["failures"] = int(tot("failures"))
+    out["extrapolated"] = any(str(r["extrapolated"]).lower() in ("true", "1") for r in ok)
+    for k in ("omega_e_error_pct", "A_w_error_pct"):
+        vals = [_num(r[k]) for r in ok if _num(r[k]) is not None]
+        out[f"estimator_{k}_median"] = float(np.median(vals)) if vals else None
+    return out
+
+
+def supervise_study(spec: SuperviseSpec, out: str | Path, *, workers: int | None = None,
+                    scheduler: str | None = None, resume: bool = True, progress=None) -> dict:
+    """Run the study on the sweep engine; writes ``realisations.csv`` (resumable) and ``summary.json``."""
+    out = Path(out)
+    pts = [{"point": r, "realisation": r, "spec": asdict(spec)} for r in range(int(spec.realisations))]
+    rows = run_tasks(_point, pts, out, "realisations.csv", list(COLUMNS),
+                     meta={"kind": "supervise", "spec": spec.summary()}, workers=workers, scheduler=scheduler,
+                     resume=resume, progress=progress)
+    s = {"study": "supervise", "spec": spec.summary(), "feedback": spec.feedback, **summarise(spec, rows),
+         "sea_model": "JONSWAP, long-crested head seas; hull-wave coefficients of each component at (omega_i, U); "
+                      "added mass and damping at the peak (prctl.irregular)",
+         "range": _range_note(spec)}
+    (out / "summary.json").write_text(json.dumps(s, indent=2))
+    return s
+
+
+def _range_note(spec: SuperviseSpec) -> str:
+    r = worker_loops(spec.actuator, spec.compiled, spec.ship).model.coefficients.range
+    sea = spec.sea(0, r)
+    return (f"{100 * sea.band_energy_fraction:.1f} % of the spectrum's energy lies inside the coefficient tables' "
+            f"frequency band [{r.omega_min:g}, {r.omega_max:g}] rad/s; band policy {spec.band!r} (extrapolate: the "
+            f"coefficients of the components outside are clamped to the band's edges, flagged)")

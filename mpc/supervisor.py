@@ -1,0 +1,135 @@
+"""Supervision: an onset alarm engages a roll-prevention controller, quiet disengages it.
+
+:class:`Supervisor` wraps any controller of :mod:`prctl.mpc.controllers` and has the same interface, so the
+closed loop (:func:`~prctl.mpc.closed_loop.run_closed_loop`) runs it unchanged. Every sensor sample goes to
+the wrapped controller's observer (its estimate is converged when it is engaged) and to the alarm, an object
+with ``update(t, roll, pitch, heave) -> list of alarms`` — the onset monitor
+:class:`prctl.analysis.detection.Monitor` fits (the app layer joins the two; this layer does not import
+analysis). While disengaged the supervisor applies the controller's idle input (no tank force or pump, the
+ordered speed); on an alarm of one of ``detectors`` it engages; it disengages when no alarm came for
+``quiet_s`` seconds and the measured roll stayed within ``quiet_roll_deg`` over that time.
+
+:class:`ForcedAlarm` is the alarm always on (the supervised loop is then the unsupervised one, sample for
+sample) or always off (no control).
+"""
+
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+
+from prctl.errors import ConditionError
+
+from .nmpc import ControlStep
+from .sensors import Measurement
+
+__all__ = ["Supervisor", "ForcedAlarm"]
+
+
+class ForcedAlarm:
+    """An alarm that is always on (``on=True``) or never (``on=False``)."""
+
+    def __init__(self, on: bool):
+        self.on = bool(on)
+
+    def update(self, t, roll, pitch, heave=0.0) -> list:
+        return []
+
+
+class Supervisor:
+    """Engage ``controller`` on an alarm of ``alarm``; disengage after ``quiet_s`` of quiet.
+
+    Parameters
+    ----------
+    controller : a controller (``start``, ``observe``, ``control``, ``idle``, ``Ts``, ``name``)
+    alarm : object with ``update(t, roll, pitch, heave)`` returning the alarms that sample raised
+    detectors : tuple of str
+        Alarms of these detectors engage (items without a ``detector`` attribute always do).
+    engage_roll_deg : float, optional
+        A plain rule beside the alarm: engage when the measured |φ| exceeds it [deg].
+    quiet_s : float
+        Disengage after this long without an alarm and with |φ| ≤ ``quiet_roll_deg`` [s].
+    quiet_roll_deg : float
+    """
+
+    def __init__(self, controller, alarm, *, detectors=("glrt", "spectral", "combined"), quiet_s: float = 300.0,
+                 quiet_roll_deg: float = 3.0, engage_roll_deg: float | None = None):
+        if not (quiet_s > 0 and quiet_roll_deg > 0):
+            raise ConditionError("quiet_s and quiet_roll_deg must be positive")
+        if engage_roll_deg is not None and not engage_roll_deg > 0:
+            raise ConditionError("engage_roll_deg must be positive")
+        #: a plain rule beside the alarm: engage once the measured |φ| exceeds this [rad] (None: alarm only)
+        self.engage_roll = None if engage_roll_deg is None else float(np.radians(engage_roll_deg))
+        self.inner = controller
+        self.alarm = alarm
+        self.detectors = tuple(detectors)
+        self.quiet_s = float(quiet_s)
+        self.quiet_roll = float(np.radians(quiet_roll_deg))
+        self.Ts = controller.Ts
+        self.name = f"supervised-{controller.name}"
+        self.forced = alarm.on if isinstance(alarm, ForcedAlarm) else None
+        self.engaged = False
+        self.engagements: list[list] = []
+        self.alarm_times: list[float] = []
+        self._last_alarm = -np.inf
+        self._loud: deque = deque()  # times of samples with |φ| above the quiet level
+
+    @property
+    def observer(self):
+        return self.inner.observer
+
+    @property
+    def model(self):
+        return self.inner.model
+
+    def _engage(self, t: float):
+        if not self.engaged:
+            self.engaged = True
+            self.engagements.append([t, None])
+
+    def start(self, meas: Measurement, info):
+        self.inner.start(meas, info)
+        if self.forced:
+            self._engage(meas.t)
+
+    def observe(self, meas: Measurement, u_applied):
+        self.inner.observe(meas, u_applied)
+        t = meas.t
+        roll = meas.get("phi")
+        pitch = meas.get("theta")
+        heave = meas.get("z") if "z" in meas.labels else 0.0
+        raised = self.alarm.update(t, roll, pitch, heave)
+        if self.engage_roll is not None and abs(roll) > self.engage_roll and self.forced is None:
+            raised = [*raised, "roll-level"]
+        if any(getattr(a, "detector", None) in self.detectors or not hasattr(a, "detector") for a in raised):
+            self.alarm_times.append(t)
+            self._last_alarm = t
+            if self.forced is None:
+                self._engage(t)
+        if abs(roll) > self.quiet_roll:
+            self._loud.append(t)
+        while self._loud and self._loud[0] < t - self.quiet_s:
+            self._loud.popleft()
+        if self.engaged and self.forced is None:
+            since = t - self.engagements[-1][0]
+            if since >= self.quiet_s and t - self._last_alarm >= self.quiet_s and not self._loud:
+                self.engaged = False
+                self.engagements[-1][1] = t
+
+    def control(self, t, u_prev) -> ControlStep:
+        if self.engaged:
+            return self.inner.control(t, u_prev)
+        return ControlStep(self.inner.idle(), "standby", 0.0)
+
+    def idle(self) -> np.ndarray:
+        return self.inner.idle()
+
+    def summary(self, t_end: float) -> dict:
+        """Engagements (on/off times), their count and the time engaged [s]."""
+        spans = [(a, t_end if b is None else b) for a, b in self.engagements]
+        return {"engagements": [[a, b] for a, b in self.engagements], "n_engagements": len(self.engagements),
+                "time_engaged_s": float(sum(b - a for a, b in spans)), "alarms": len(self.alarm_times),
+                "detectors": list(self.detectors), "quiet_s": self.quiet_s,
+                "engage_roll_deg": None if self.engage_roll is None else float(np.degrees(self.engage_roll)),
+                "quiet_roll_deg": float(np.degrees(self.quiet_roll))}
