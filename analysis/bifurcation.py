@@ -443,13 +443,11 @@ def write_bifurcation(model: ShipModel, specs: list[BifurcationSpec], out, *, pr
 
 
 def plot_bifurcation(model: ShipModel, results: list[BifurcationResult], path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     n = len(results)
-    fig, axes = plt.subplots(n, 1, figsize=(8, 3.1 * n), squeeze=False, sharex=True)
+    fig = Figure(figsize=(8, 3.1 * n))
+    axes = fig.subplots(n, 1, squeeze=False, sharex=True)
     exps = model.experiments  # the paper's tank tests on the diagram; none for another ship
     w0 = model.roll_natural_frequency()
     for ax, r in zip(axes[:, 0], results, strict=True):
@@ -510,4 +508,3 @@ def plot_bifurcation(model: ShipModel, results: list[BifurcationResult], path) -
     axes[-1, 0].set_xlabel("A_w [m]" if results[-1].spec.sweep == "A_w" else "tuning omega_e / omega_0")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)

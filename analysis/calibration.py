@@ -332,6 +332,8 @@ class CalibrationResult:
     bootstrap: tuple  # replicate factor dicts
     spread: dict
     correlation: dict
+    loo_factors: dict = field(default_factory=dict)  # test -> the factors of the fold that left it out
+    search: dict = field(default_factory=dict)  # test -> the fold's objective and the search diagnostic
 
 
 LOO_COLUMNS = ("exp", "A_w_m", "U_m_s", "omega_rad_s", "tuning", "max_roll_exp_deg", "resonance_exp",
@@ -390,12 +392,19 @@ def calibrate(model: ShipModel | None = None, settings: CalibrationSettings | No
     loo_max = np.full(n, np.nan)
     loo_late = np.full(n, np.nan)
     loo_factors = {}
+    search = {}
     for k in folds:
-        f = fit_factors(prob, np.delete(every, k), seed=s.seed)
+        others = np.delete(every, k)
+        f = fit_factors(prob, others, seed=s.seed)
         xk = np.array([f.factors[q] for q in s.factors])
         r = prob.simulate(xk, np.array([k]))
         loo_max[k], loo_late[k] = r[0, 0, 0], r[1, 0, 0]
         loo_factors[int(prob.experiments[k].exp)] = f.factors
+        # a diagnostic of the search only (never used for a prediction): fold k's objective at the full fit's
+        # factors; if it is lower than at the fold's own optimum, the fold's search missed a better point
+        j_full = float(prob.objective(x_fit[None, :], others, meas)[0])
+        search[int(prob.experiments[k].exp)] = {"objective": f.objective, "objective_at_full_fit": j_full,
+                                                "missed": bool(j_full < f.objective - 1e-9)}
         say(f"LOO fold {k + 1}/{n} (test {prob.experiments[k].exp}): J = {f.objective:.4g}")
 
     holdout = {}
@@ -456,7 +465,8 @@ def calibrate(model: ShipModel | None = None, settings: CalibrationSettings | No
               "in_sample": _scores(fit_max, fit_res, meas, res)}
     if len(folds) == n:
         scores["loo"] = _scores(loo_max, loo_late >= window_deg, meas, res)
-    return CalibrationResult(model.ship, s, fit, tuple(rows), scores, holdout, tuple(boot), spread, corr)
+    return CalibrationResult(model.ship, s, fit, tuple(rows), scores, holdout, tuple(boot), spread, corr,
+                             loo_factors, search)
 
 
 def _fmt(v) -> str:
@@ -493,6 +503,13 @@ def write_calibration(result: CalibrationResult, out: str | Path, *, ship_name: 
         "in_sample": {**result.scores["in_sample"], "factors": factors},
         "loo": ({**result.scores["loo"], "factors": factors} if "loo" in result.scores else None),
         "holdout_series": result.holdout,
+        "loo_factors": result.loo_factors,
+        "search_diagnostic": {
+            "folds_missed": [k for k, v in result.search.items() if v["missed"]],
+            "note": "per fold, its objective at its own optimum and at the full fit's factors (evaluated on the "
+                    "fold's 21 tests after the fold's prediction was made; not used for any prediction): a lower "
+                    "value at the full fit means the fold's global search missed a better point",
+            "folds": result.search},
         "range": "the 22 tests span omega 0.4425-0.4893 rad/s, U 4.66-7.67 m/s, A_w 1.5-3.5 m (Tables 6-8); "
                  "the factors are fitted there and are not known to hold outside",
     }

@@ -4,18 +4,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.figure import Figure
 
 __all__ = ["plot_time_series", "plot_figure24", "plot_calibration_figure24"]
 
 
 def plot_time_series(res, path, *, other=None, title="") -> Path:
     """Heave [m], roll [deg], pitch [deg] against time, like the paper's Figures 2-23."""
-    fig, ax = plt.subplots(3, 1, figsize=(8, 6.5), sharex=True)
+    fig = Figure(figsize=(8, 6.5))
+    ax = fig.subplots(3, 1, sharex=True)
     conv = [(0, 1.0, "heave z [m]"), (1, 180 / np.pi, "roll φ [deg]"), (2, 180 / np.pi, "pitch θ [deg]")]
     for a, (i, k, lab) in zip(ax, conv, strict=True):
         a.plot(res.time, k * res.states[:, i], "b-", lw=0.8, label=f"sim. {res.method}")
@@ -29,7 +27,6 @@ def plot_time_series(res, path, *, other=None, title="") -> Path:
     fig.suptitle(f"{title}  U={c.U:.4f} m/s, ω={c.omega:.4f} rad/s, A_w={c.A_w:g} m  [{res.status}]")
     fig.tight_layout()
     fig.savefig(path, dpi=70)
-    plt.close(fig)
     return Path(path)
 
 
@@ -37,7 +34,8 @@ def plot_figure24(result, path) -> Path:
     """Max roll against ω_e/ω_0 for A_w = 2.5 m, ω = 0.4640 rad/s (paper Figure 24), and all 22 cases."""
     rows = [r for r in result.rows if abs(r.A_w - 2.5) < 1e-9 and abs(r.omega - 0.464) < 1e-9]
     rows.sort(key=lambda r: r.tuning)
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig = Figure(figsize=(7, 4.5))
+    ax = fig.subplots()
     ax.plot([r.tuning for r in rows], [r.max_roll_deg for r in rows], "b-o", label="sim. (A_w=2.5 m, ω=0.464)")
     ax.plot([r.tuning_table for r in rows], [r.max_roll_exp_deg for r in rows], "r--s",
             label="exp. (Table 8 tuning)")
@@ -52,7 +50,6 @@ def plot_figure24(result, path) -> Path:
     ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
-    plt.close(fig)
     return Path(path)
 
 
@@ -60,7 +57,8 @@ def plot_calibration_figure24(result, path) -> Path:
     """Figure 24 redrawn: measured maxima, the paper's model and the calibrated one (leave-one-out predictions
     with their 90 % intervals) against ω_e/ω_0; the A_w = 2.5 m, ω = 0.464 rad/s line and all other tests."""
     rows = sorted(result.rows, key=lambda r: r["tuning"])
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), sharey=True)
+    fig = Figure(figsize=(11, 4.5))
+    axes = fig.subplots(1, 2, sharey=True)
     for ax, sel, title in ((axes[0], lambda r: r["A_w_m"] == 2.5 and abs(r["omega_rad_s"] - 0.464) < 1e-9,
                             "A_w = 2.5 m, ω = 0.464 rad/s (paper Fig. 24)"),
                            (axes[1], lambda r: not (r["A_w_m"] == 2.5 and abs(r["omega_rad_s"] - 0.464) < 1e-9),
@@ -84,7 +82,6 @@ def plot_calibration_figure24(result, path) -> Path:
     axes[0].legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
-    plt.close(fig)
     return Path(path)
 
 
@@ -120,7 +117,8 @@ def _sweep_text(chart):
 def plot_stability_chart(chart, path, *, cases=None) -> Path:
     """Filled contours of max |μ| with the |μ| = 1 boundary and the experiments."""
     F = chart.field("max_abs_multiplier")
-    fig, ax = plt.subplots(figsize=(8, 5))
+    fig = Figure(figsize=(8, 5))
+    ax = fig.subplots()
     levels = np.linspace(min(0.85, np.nanmin(F)), max(1.4, np.nanmax(F)), 23)
     cs = ax.contourf(chart.tuning, chart.A_w, F, levels=levels, cmap="RdBu_r")
     fig.colorbar(cs, ax=ax, label="max |μ| (Floquet multiplier)")
@@ -134,14 +132,14 @@ def plot_stability_chart(chart, path, *, cases=None) -> Path:
     ax.set_xlim(chart.tuning[0], chart.tuning[-1])
     fig.tight_layout()
     fig.savefig(path, dpi=100)
-    plt.close(fig)
     return Path(path)
 
 
 def plot_amplitude_map(amp, path, *, floquet=None, cases=None, title=None) -> Path:
     """Steady roll amplitude [deg] over the grid, with the Floquet boundary |μ| = 1 drawn on it."""
     A = amp.field("steady_roll_deg")
-    fig, ax = plt.subplots(figsize=(8, 5))
+    fig = Figure(figsize=(8, 5))
+    ax = fig.subplots()
     cs = ax.contourf(amp.tuning, amp.A_w, A, levels=np.linspace(0, max(5.0, np.nanmax(A)), 21), cmap="viridis")
     fig.colorbar(cs, ax=ax, label="steady roll amplitude [deg]")
     if floquet is not None:
@@ -157,5 +155,4 @@ def plot_amplitude_map(amp, path, *, floquet=None, cases=None, title=None) -> Pa
                  fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
-    plt.close(fig)
     return Path(path)

@@ -451,10 +451,7 @@ def _cmd_basin(args) -> int:
 def _write_basin(b, cond, model, out):
     import csv as _csv
 
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     with (out / "basin.csv").open("w", newline="") as fh:
         w = _csv.writer(fh)
@@ -463,7 +460,8 @@ def _write_basin(b, cond, model, out):
             for i, a in enumerate(b["phi0_deg"]):
                 v = b["steady_roll_deg"][j, i]
                 w.writerow([f"{a:.6g}", f"{d:.6g}", f"{v:.6g}", "true" if v > 1.0 else "false", b["status"][j, i]])
-    fig, ax = plt.subplots(figsize=(6, 4.5))
+    fig = Figure(figsize=(6, 4.5))
+    ax = fig.subplots()
     im = ax.pcolormesh(b["phi0_deg"], b["phidot0_deg_s"], b["steady_roll_deg"], shading="nearest", cmap="viridis")
     fig.colorbar(im, ax=ax, label="steady roll amplitude [deg]")
     ax.contour(b["phi0_deg"], b["phidot0_deg_s"], b["steady_roll_deg"], levels=[1.0], colors="w", linewidths=1)
@@ -474,7 +472,6 @@ def _write_basin(b, cond, model, out):
                  f"(tuning {tun:.3f})", fontsize=8)
     fig.tight_layout()
     fig.savefig(out / "basin.png", dpi=110)
-    plt.close(fig)
     (out / "summary.json").write_text(json.dumps({
         "ship": model.ship,
         "condition": {"omega_rad_s": cond.omega, "U_m_s": cond.U, "A_w_m": cond.A_w, "z0_m": cond.z0,
@@ -626,9 +623,46 @@ def _mpc_checks(args, actuators, model):
     return t_engage
 
 
+def _cmd_mpc_sea(args) -> int:
+    """``prctl mpc --sea jonswap --supervised``: one realisation, uncontrolled and supervised."""
+    from .supervise import SuperviseSpec, supervise_realisation
+
+    bad = [o for o, v in (("--exp", args.exp), ("--omega", args.omega), ("--A-w", args.A_w), ("--z0", args.z0),
+                          ("--t-engage", args.t_engage)) if v is not None]
+    if bad or args.mode != "prevention" or args.mismatch != "none":
+        raise PrctlError(f"--sea jonswap takes --Hs, --Tp, --U (not {', '.join(bad) or '--mode/--mismatch'}); the "
+                         "supervisor engages the controller, so no --mode recovery")
+    if not args.supervised:
+        raise PrctlError("--sea jonswap runs supervised (--supervised); an unsupervised closed loop in a sea is "
+                         "'prctl supervise' with the alarm forced on")
+    if args.Hs is None or args.Tp is None or args.U is None:
+        raise PrctlError("--sea jonswap needs --Hs, --Tp and --U")
+    if args.controller == "none":
+        raise PrctlError("--supervised needs a controller to engage (nmpc, lqr or rule)")
+    _whole_steps("--t-final", args.t_final, 1.0)
+    spec = SuperviseSpec(Hs=args.Hs, Tp=args.Tp, U=args.U, gamma=args.gamma, band=args.band or "extrapolate",
+                         actuator=args.actuator, controller=args.controller, realisations=1,
+                         hours=args.t_final / 3600.0, seed=args.seed, components=args.components,
+                         feedback=args.feedback, noise=args.noise,
+                         phi0_deg=DEFAULT_PHI0_DEG if args.phi0_deg is None else args.phi0_deg,
+                         compiled=not args.no_compile, ship=args.ship)
+    _model(args).coefficients.check_speed(spec.U, extrapolate=False)
+    out = _out_dir(args.out)
+    row = supervise_realisation(spec, 0, out=out, progress=_progress(args, "mpc"))
+    print(f"supervised {spec.controller} {spec.actuator} in JONSWAP Hs {spec.Hs:g} m, Tp {spec.Tp:g} s "
+          f"[output feedback unless --feedback state: {spec.feedback}]: max roll {row['max_roll_supervised_deg']:.2f} "
+          f"deg (uncontrolled {row['max_roll_uncontrolled_deg']:.2f}), {row['engagements']} engagement(s), "
+          f"{row['time_engaged_s']:.0f} s engaged -> {out}")
+    return EXIT_OK
+
+
 def _cmd_mpc(args) -> int:
     from .closed_loops import run_scenario
 
+    if args.sea == "jonswap":
+        return _cmd_mpc_sea(args)
+    if args.supervised or any(v is not None for v in (args.Hs, args.Tp)):
+        raise PrctlError("--supervised, --Hs and --Tp need --sea jonswap")
     model = _model(args)
     _condition_options(args)
     if args.exp is None:
@@ -708,7 +742,7 @@ def _cmd_supervise(args) -> int:
                          controller=args.controller, realisations=args.realisations, hours=args.hours, seed=args.seed,
                          components=args.components, feedback=args.feedback, noise=args.noise, quiet_s=args.quiet_s,
                          quiet_roll_deg=args.quiet_roll_deg, engage_roll_deg=args.engage_roll_deg,
-                         phi0_deg=args.phi0_deg, compiled=not args.no_compile, ship=args.ship)
+                         phi0_deg=args.phi0_deg, compiled=not args.no_compile, ship=args.ship, alarm=args.alarm)
     _model(args).coefficients.check_speed(spec.U, extrapolate=False)
     out = _out_dir(args.out)
     s = supervise_study(spec, out, workers=args.workers, scheduler=args.scheduler, resume=not args.restart,
@@ -1019,6 +1053,15 @@ def build_parser() -> argparse.ArgumentParser:
                     help="plant vs controller model: none, or factors drawn from the tank-test profile")
     mp.add_argument("--seed", type=_number(int, lambda v: v >= 0, "a non-negative integer"), default=0,
                     help="seeds the noise, the mismatch draw and the prior's error signs")
+    mp.add_argument("--sea", choices=["regular", "jonswap"], default="regular",
+                    help="regular wave (default) or a JONSWAP sea (--Hs, --Tp, --U; with --supervised)")
+    mp.add_argument("--Hs", type=_pos, help="--sea jonswap: significant wave height [m]")
+    mp.add_argument("--Tp", type=_pos, help="--sea jonswap: peak period [s]")
+    mp.add_argument("--gamma", type=_pos, default=3.3, help="--sea jonswap: peak enhancement (default 3.3)")
+    mp.add_argument("--components", type=_pos_int, default=30, help="--sea jonswap: components (default 30)")
+    mp.add_argument("--band", choices=["extrapolate", "truncate"], help="--sea jonswap: band policy")
+    mp.add_argument("--supervised", action="store_true",
+                    help="the onset monitor engages the controller (and quiet disengages it)")
     mp.add_argument("--no-compile", action="store_true", help="do not compile the NLP (slower solves)")
     mp.add_argument("--quiet", action="store_true", help="no progress on stderr")
     mp.set_defaults(func=_cmd_mpc)
@@ -1062,6 +1105,9 @@ def build_parser() -> argparse.ArgumentParser:
     sv.add_argument("--engage-roll-deg", type=_pos, help="also engage when |roll| exceeds this [deg] (default: "
                     "alarms only)")
     sv.add_argument("--phi0-deg", type=_finite, default=0.5, help="initial roll [deg] (default 0.5)")
+    sv.add_argument("--alarm", choices=["monitor", "on", "off"], default="monitor",
+                    help="monitor: the onset monitor engages (default); on: engaged from t = 0 (the unsupervised "
+                         "loop); off: never (no control)")
     sv.add_argument("--workers", type=_pos_int, help="local worker processes (default: all cores)")
     sv.add_argument("--scheduler", help="dask.distributed scheduler address (tcp://HOST:PORT), or 'serial'")
     sv.add_argument("--restart", action="store_true", help="discard the rows of an earlier run in --out")

@@ -155,12 +155,11 @@ def run_detect(path: str | Path, out: Path, *, config: MonitorConfig | None = No
 
 
 def plot_detection(rec: dict, res, path: Path, title: str = "") -> None:
-    import matplotlib
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    fig = Figure(figsize=(9, 7))
 
-    fig, (a1, a2, a3) = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
+    (a1, a2, a3) = fig.subplots(3, 1, sharex=True)
     a1.plot(rec["time_s"], np.degrees(rec["roll"]), lw=0.7, label="roll")
     a1.plot(rec["time_s"], np.degrees(rec["pitch"]), lw=0.7, label="pitch")
     colors = {"spectral": "tab:green", "glrt": "tab:orange", "combined": "tab:red"}
@@ -184,7 +183,6 @@ def plot_detection(rec: dict, res, path: Path, title: str = "") -> None:
         a1.set_title(title, fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
-    plt.close(fig)
 
 
 # ------------------------------------------------------------------------------------ evaluation records
@@ -407,12 +405,11 @@ def _roc(results, cfg) -> list[dict]:
 
 
 def _plot_eval(results, roc, cfg, out: Path):
-    import matplotlib
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    fig = Figure(figsize=(5, 4))
 
-    fig, ax = plt.subplots(figsize=(5, 4))
+    ax = fig.subplots()
     fa = np.array([r["false_alarms_per_hour"] for r in roc])
     pd = np.array([r["detection_before_5deg"] for r in roc])
     ax.plot(fa, pd, "o-", ms=3)
@@ -427,8 +424,8 @@ def _plot_eval(results, roc, cfg, out: Path):
     ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(out / "roc.png", dpi=110)
-    plt.close(fig)
-    fig, ax = plt.subplots(figsize=(8, 4.5))
+    fig = Figure(figsize=(8, 4.5))
+    ax = fig.subplots()
     res = [(r, d) for r, d in results if r.resonant]
     for i, (r, d) in enumerate(res):
         if r.t5_s is not None:
@@ -445,7 +442,6 @@ def _plot_eval(results, roc, cfg, out: Path):
     ax.grid(alpha=0.3)
     fig.tight_layout()
     fig.savefig(out / "lead_times.png", dpi=110)
-    plt.close(fig)
     # one example record of each kind
     for kind in ("experiment", "wave-group", "forced", "decay"):
         ex = [(r, d) for r, d in results if r.kind == kind]

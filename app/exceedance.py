@@ -158,15 +158,13 @@ def to_dataset(rows: list[dict], levels=DEFAULT_LEVELS_DEG):
 
 def plot_exceedance(rows: list[dict], path: Path, levels=DEFAULT_LEVELS_DEG) -> None:
     """P(exceed) vs Hs with intervals, one panel per (Tp, U)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     keys = sorted({(_f(r["Tp_s"]), _f(r["U_m_s"])) for r in rows})
     ncol = min(3, len(keys))
     nrow = int(np.ceil(len(keys) / ncol))
-    fig, axes = plt.subplots(nrow, ncol, figsize=(4.2 * ncol, 3.2 * nrow), squeeze=False, sharey=True)
+    fig = Figure(figsize=(4.2 * ncol, 3.2 * nrow))
+    axes = fig.subplots(nrow, ncol, squeeze=False, sharey=True)
     for ax, (tp, u) in zip(axes.flat, keys, strict=False):
         sel = sorted((r for r in rows if (_f(r["Tp_s"]), _f(r["U_m_s"])) == (tp, u)), key=lambda r: _f(r["Hs_m"]))
         hs = [_f(r["Hs_m"]) for r in sel]
@@ -187,17 +185,15 @@ def plot_exceedance(rows: list[dict], path: Path, levels=DEFAULT_LEVELS_DEG) -> 
     axes.flat[0].legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
 
 
 def plot_exceedance_map(ds, path: Path, levels=(10.0, 20.0)) -> None:
     """Maps of P(max |roll| > level) over (U, Hs), one panel per level (first Tp of the study)."""
-    import matplotlib
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    fig = Figure(figsize=(5.2 * len(levels), 4))
 
-    fig, axes = plt.subplots(1, len(levels), figsize=(5.2 * len(levels), 4), squeeze=False)
+    axes = fig.subplots(1, len(levels), squeeze=False)
     tp = float(ds.Tp_s.values[0])
     for ax, a in zip(axes[0], levels, strict=True):
         P = ds.p_exceed.sel(Tp_s=tp, level_deg=a).values  # (Hs, U)
@@ -212,17 +208,13 @@ def plot_exceedance_map(ds, path: Path, levels=(10.0, 20.0)) -> None:
     fig.suptitle(f"band energy fraction {100 * bf:.1f} %, band policy {ds.attrs.get('band_policy', '')}", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
 
 
 def write_convergence(spec: ExceedanceSpec, out: Path, *, extrapolate: bool = False) -> dict:
     """P(exceed) and its interval from the first n of the realisations: convergence.csv and .png."""
     import csv
 
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     r = exceedance(worker_model(), spec, extrapolate=extrapolate)
     R = spec.realisations
@@ -235,7 +227,8 @@ def write_convergence(spec: ExceedanceSpec, out: Path, *, extrapolate: bool = Fa
             for k, a in enumerate(spec.levels_deg):
                 w.writerow([int(n), a, f"{c['p'][i, k]:.6g}", f"{c['low'][i, k]:.6g}", f"{c['high'][i, k]:.6g}",
                             f"{(c['high'][i, k] - c['low'][i, k]) / 2:.6g}"])
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.4))
+    fig = Figure(figsize=(9, 3.4))
+    (a1, a2) = fig.subplots(1, 2)
     for k, a in enumerate(spec.levels_deg):
         a1.fill_between(c["n"], c["low"][:, k], c["high"][:, k], alpha=0.2)
         a1.plot(c["n"], c["p"][:, k], marker="o", ms=3, label=f"> {a:g} deg")
@@ -252,6 +245,5 @@ def write_convergence(spec: ExceedanceSpec, out: Path, *, extrapolate: bool = Fa
     fig.suptitle(f"convergence: Hs={spec.Hs:g} m, Tp={spec.Tp:.2f} s, U={spec.U:g} m/s, {spec.hours:g} h", fontsize=9)
     fig.tight_layout()
     fig.savefig(out / "convergence.png", dpi=110)
-    plt.close(fig)
     (out / "convergence.json").write_text(json.dumps({"spec": asdict(spec), "sizes": c["n"].tolist()}, indent=1))
     return c

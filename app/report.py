@@ -56,6 +56,8 @@ class Section:
     figures: list[tuple[Path, str]] = field(default_factory=list)
     numbers: dict = field(default_factory=dict)
     error: str | None = None
+    #: one-line verdicts for the report's summary at the top
+    summary: list[str] = field(default_factory=list)
 
 
 def load_study(path: str | Path | None) -> dict:
@@ -229,6 +231,10 @@ def _validation_section(cfg, out: Path) -> Section:
     c = r.confusion
     s.text.append(f"Outcome: {c['true_positive']} true positives, {c['false_positive']} false positives, "
                   f"{c['true_negative']} true negatives, {c['false_negative']} false negatives.")
+    err = [abs(x.error_pct) for x in r.rows if x.resonance_exp]
+    s.summary.append(f"the model against the 22 tank tests: {c['true_positive']} TP, {c['false_positive']} FP, "
+                     f"{c['true_negative']} TN, {c['false_negative']} FN; mean |error| of the maximum roll over the "
+                     f"{len(err)} resonant tests {np.mean(err):.1f} %")
     fig = vdir / "figures"
     paper_fig = {1172: 2, 1173: 3, 1174: 4, 1175: 5, 1176: 6, 1177: 7, 1180: 8, 1178: 9, 1181: 10, 1179: 11,
                  1182: 12, 1183: 13, 1186: 14, 1184: 15, 1187: 16, 1185: 17, 1188: 18, 1189: 19, 1192: 20,
@@ -299,6 +305,11 @@ def _calibration_section(cfg, out: Path) -> Section:
         s.figures.append((cdir / "figure24_calibrated.png", "Figure 24 redrawn: tank, paper's model, calibrated "
                           "(leave-one-out) with 90 % intervals"))
     s.numbers = {"scores": r.scores, "factors": r.fit.factors, "spread": r.spread}
+    for key, label in (("paper_model", "paper's model"), ("loo", "calibrated, out of sample (LOO)")):
+        if key in r.scores:
+            m = r.scores[key]
+            s.summary.append(f"{label}: mean |error| {m['mean_abs_error_pct']:.1f} % on the 13 resonant tests, "
+                             f"{m['false_positives']} FP, {m['false_negatives']} FN")
     return s
 
 
@@ -484,10 +495,7 @@ def _mpc_section(cfg, out: Path) -> Section:
 def _hull_section(cfg, out: Path) -> Section:
     """A hull ship: particulars and hydrostatics, GZ, GM in waves, coefficient curves against frequency, the Floquet
     chart and exceedance in a JONSWAP sea."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     from prctl.analysis.charts import ChartSpec
     from prctl.analysis.exceedance import ExceedanceSpec, exceedance
@@ -526,7 +534,9 @@ def _hull_section(cfg, out: Path) -> Section:
     def col(n):
         return C[CN.index(n)]
 
-    fig, axs = plt.subplots(2, 2, figsize=(10, 7))
+    fig = Figure(figsize=(10, 7))
+
+    axs = fig.subplots(2, 2)
     axs[0, 0].plot(om, np.hypot(col("K_wph_c"), col("K_wph_s")) / model.restoring["K_ph"])
     axs[0, 0].set_ylabel("|K_ζφ| / K_φ [1/m]")
     def norm(ax, vals, labels, ylabel):
@@ -546,7 +556,6 @@ def _hull_section(cfg, out: Path) -> Section:
         a.grid(True, alpha=0.3)
     fig.suptitle(f"{name}: hull-wave, excitation, added mass and damping against frequency")
     fig.savefig(d / "coefficients.png", dpi=100, bbox_inches="tight")
-    plt.close(fig)
     s.figures.append((d / "coefficients.png", "coefficients against frequency at zero speed"))
     spec = ChartSpec(sweep="omega", fixed=float(cfg.get("chart_U", 3.0)), tuning_min=float(cfg.get("tuning_min", 1.6)),
                      tuning_max=float(cfg.get("tuning_max", 2.4)), n_tuning=int(cfg.get("n_tuning", 17)), A_min=0.0,
@@ -592,7 +601,10 @@ def _html_table(t: Table) -> str:
 _CSS = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto;line-height:1.4}"
         "table{border-collapse:collapse;margin:1em 0;font-size:0.85em}td,th{border:1px solid #bbb;padding:2px 6px}"
         "caption{font-style:italic;text-align:left}code{background:#f3f3f3;padding:1px 4px}.err{color:#b00}"
-        "img{max-width:100%}")
+        "img{max-width:100%}th{background:#eef2f6}tr:nth-child(even) td{background:#fafafa}"
+        "td{text-align:right}td:first-child{text-align:left}"
+        ".summary{background:#f6f8fa;border:1px solid #d0d7de;padding:0.5em 1.2em;margin:1em 0}"
+        "nav ol{columns:2}h2{border-bottom:1px solid #ddd;padding-bottom:0.2em}")
 
 
 def compress_png(data: bytes, colors: int = 64) -> bytes:
@@ -609,6 +621,12 @@ def compress_png(data: bytes, colors: int = 64) -> bytes:
         q.save(buf, format="PNG", optimize=True)
     out = buf.getvalue()
     return out if len(out) < len(data) else data
+
+
+def _md_anchor(title: str) -> str:
+    """GitHub's anchor of a Markdown heading."""
+    keep = "".join(ch for ch in title.lower() if ch.isalnum() or ch in " -_")
+    return keep.strip().replace(" ", "-")
 
 
 def build_report(study: str | Path | None, out: str | Path, *, progress=None) -> dict:
@@ -639,9 +657,31 @@ def build_report(study: str | Path | None, out: str | Path, *, progress=None) ->
     hb = [f"<h1>{html.escape(meta['title'])}</h1><p>Study file <code>{html.escape(meta['study'])}</code>, "
           f"git revision <code>{meta['git_revision']}</code>, "
           + html.escape(", ".join(f"{k} {v}" for k, v in meta["versions"].items())) + "</p>"]
+    # the summary (the verdicts and the key figure) and a table of contents come first
+    md += ["## Summary", ""]
+    hb.append("<section class='summary'><h2 id='summary'>Summary</h2><ul>")
+    for sec in sections:
+        lines = [f"{sec.title}: this section FAILED ({sec.error.strip().splitlines()[0][:160]})"] if sec.error else (
+            sec.summary)
+        for line in lines:
+            md.append(f"- {line}")
+            hb.append(f"<li><a href='#sec-{sec.key}'>{html.escape(sec.title)}</a>: {html.escape(line)}</li>"
+                      if not sec.error else f"<li class='err'>{html.escape(line)}</li>")
+    hb.append("</ul>")
+    key_fig = next(((sec, p, cap) for sec in sections if not sec.error for p, cap in sec.figures[:1]
+                    if Path(p).exists()), None)
+    if key_fig is not None:
+        _, p, cap = key_fig
+        b64 = base64.b64encode(compress_png(Path(p).read_bytes())).decode()
+        hb.append(f"<figure><img src='data:image/png;base64,{b64}' alt='{html.escape(cap)}'>"
+                  f"<figcaption>{html.escape(cap)}</figcaption></figure>")
+    hb.append("</section><nav><h2>Contents</h2><ol>"
+              + "".join(f"<li><a href='#sec-{sec.key}'>{html.escape(sec.title)}</a></li>" for sec in sections)
+              + "</ol></nav>")
+    md += ["", "Contents: " + " · ".join(f"[{sec.title}](#{_md_anchor(sec.title)})" for sec in sections), ""]
     for sec in sections:
         md += [f"## {sec.title}", ""]
-        hb.append(f"<h2>{html.escape(sec.title)}</h2>")
+        hb.append(f"<h2 id='sec-{sec.key}'>{html.escape(sec.title)}</h2>")
         if sec.error:
             md += ["**This section failed:**", "", "```", sec.error.strip(), "```", ""]
             hb.append(f"<pre class='err'>{html.escape(sec.error)}</pre>")

@@ -72,10 +72,7 @@ def write_ship(hs: HullShip, action: str, out: Path, *, omega=None, U=None, heel
     :func:`check_ship_options`)."""
     check_ship_options(hs, action, omega=omega, U=U, heel_max_deg=heel_max_deg, heel_step_deg=heel_step_deg,
                        wavelength_m=wavelength_m, height_m=height_m, extrapolate=extrapolate)
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     if action == "info":
         info = hs.info()
@@ -89,14 +86,14 @@ def write_ship(hs: HullShip, action: str, out: Path, *, omega=None, U=None, heel
         lines = _header(hs, "GZ curve (constant displacement, free sinkage and trim)")
         lines += ["heel_deg,GZ_m"] + [f"{h:.6g},{v:.6g}" for h, v in zip(heel, gz, strict=True)]
         (out / "gz.csv").write_text("\n".join(lines) + "\n")
-        fig, ax = plt.subplots(figsize=(6, 4))
+        fig = Figure(figsize=(6, 4))
+        ax = fig.subplots()
         ax.plot(heel, gz, "b-")
         ax.set_xlabel("heel [deg]")
         ax.set_ylabel("GZ [m]")
         ax.set_title(f"{hs.ship.name}: GZ")
         ax.grid(True, alpha=0.3)
         fig.savefig(out / "gz.png", dpi=110, bbox_inches="tight")
-        plt.close(fig)
         i = int(np.argmax(gz))
         return f"{hs.ship.name}: GZ max {gz[i]:.3f} m at {heel[i]:g} deg -> {out / 'gz.csv'}"
     if action == "gm-waves":
@@ -114,7 +111,8 @@ def write_ship(hs: HullShip, action: str, out: Path, *, omega=None, U=None, heel
         summary["ship"] = hs.ship.name
         summary["notes"] = list(hs.notes) + ["a physical quantity, not a regulatory verdict"]
         (out / "summary.json").write_text(json.dumps(summary, indent=2, default=_json_default))
-        fig, ax = plt.subplots(figsize=(6, 4))
+        fig = Figure(figsize=(6, 4))
+        ax = fig.subplots()
         ax.plot(r["crest_x_m"], r["GM_m"], "b-o", ms=3)
         ax.axhline(r["GM_calm_m"], color="k", lw=0.8, ls="--", label="calm water")
         ax.set_xlabel("crest position x [m]")
@@ -123,7 +121,6 @@ def write_ship(hs: HullShip, action: str, out: Path, *, omega=None, U=None, heel
         ax.legend()
         ax.grid(True, alpha=0.3)
         fig.savefig(out / "gm_waves.png", dpi=110, bbox_inches="tight")
-        plt.close(fig)
         return (f"{hs.ship.name}: GM in waves {r['GM_mean_m']:.3f} +- {r['dGM_m']:.3f} m (dGM/GM = "
                 f"{r['dGM_over_GM']:.3f}) -> {out / 'gm_waves.csv'}")
     if action == "coefficients":

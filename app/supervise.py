@@ -29,7 +29,7 @@ import numpy as np
 from prctl.analysis.detection import Monitor, MonitorConfig, calibrate, null_indicator_samples
 from prctl.analysis.exceedance import clopper_pearson
 from prctl.errors import ConditionError
-from prctl.mpc.closed_loop import FEEDBACKS, Scenario, run_closed_loop
+from prctl.mpc.closed_loop import FEEDBACKS, Scenario, run_closed_loop, write_closed_loop
 from prctl.mpc.sea_plant import SeaPlant, sea_condition
 from prctl.mpc.supervisor import ForcedAlarm, Supervisor
 from prctl.seas import Jonswap
@@ -162,9 +162,12 @@ def _alarm(spec: SuperviseSpec, dt_sensor: float):
     return Monitor(monitor_config(1.0 / dt_sensor))
 
 
-def supervise_realisation(spec: SuperviseSpec, r: int, *, keep_series: bool = False) -> dict:
+def supervise_realisation(spec: SuperviseSpec, r: int, *, keep_series: bool = False, out: str | Path | None = None,
+                          progress=None) -> dict:
     """Realisation ``r``: the uncontrolled and the supervised run (common random numbers); a row of
-    :data:`COLUMNS` (plus ``series`` with both roll records [deg] if ``keep_series``)."""
+    :data:`COLUMNS` (plus ``series`` with both roll records [deg] if ``keep_series``). With ``out``, the
+    supervised run's time series, summary and figure are written there (``prctl mpc --sea jonswap
+    --supervised``)."""
     loops = worker_loops(spec.actuator, spec.compiled, spec.ship)
     sea = spec.sea(r, loops.model.coefficients.range)
     seed = spec.realisation_seed(r)
@@ -181,7 +184,10 @@ def supervise_realisation(spec: SuperviseSpec, r: int, *, keep_series: bool = Fa
     inner = loops.controller(spec.controller, sc, plant)
     sup = Supervisor(inner, _alarm(spec, sc.dt_sensor), detectors=spec.detectors, quiet_s=spec.quiet_s,
                      quiet_roll_deg=spec.quiet_roll_deg, engage_roll_deg=spec.engage_roll_deg)
-    r1 = run_closed_loop(plant, sup, sc, sensors=sensors(inner))
+    r1 = run_closed_loop(plant, sup, sc, sensors=sensors(inner), progress=progress)
+    if out is not None:
+        write_closed_loop(r1, out, baseline=r0, extra={"ship": loops.model.ship, "supervision": sup.summary(
+            float(r1.time[-1])), "study": spec.summary(), "realisation": int(r), "range": _range_note(spec)})
     s0, s1 = r0.summary(), r1.summary()
     sv = sup.summary(float(r1.time[-1]))
     quiet = s0["max_roll_deg"] < FALSE_BELOW_DEG

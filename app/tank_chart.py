@@ -78,11 +78,8 @@ def tank_chart(model: ShipModel, spec: ChartSpec, *, n_steps: int = 96, progress
 
 def write_tank_chart(model: ShipModel, spec: ChartSpec, out: Path, *, n_steps: int = 96, progress=None) -> dict:
     """chart_tank.csv, chart_tank.nc, chart_tank.png and chart_tank.json into ``out``."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     import xarray as xr
+    from matplotlib.figure import Figure
 
     r = tank_chart(model, spec, n_steps=n_steps, progress=progress)
     sp = r["spec"]
@@ -101,7 +98,8 @@ def write_tank_chart(model: ShipModel, spec: ChartSpec, out: Path, *, n_steps: i
                attrs={"title": "Floquet chart with a passive U-tank (pump off)", "sweep": sp.sweep,
                       "fixed": sp.fixed}).to_netcdf(out / "chart_tank.nc", engine="h5netcdf")
     modes = tank_modes(model)
-    fig, ax = plt.subplots(figsize=(8, 5))
+    fig = Figure(figsize=(8, 5))
+    ax = fig.subplots()
     F = r["tank"]
     levels = np.linspace(min(0.85, np.nanmin(F)), max(1.4, np.nanmax(F)), 23)
     cs = ax.contourf(r["tuning"], r["A_w"], F, levels=levels, cmap="RdBu_r", extend="both")
@@ -122,7 +120,6 @@ def write_tank_chart(model: ShipModel, spec: ChartSpec, out: Path, *, n_steps: i
                  "extrapolated", fontsize=8)
     fig.tight_layout()
     fig.savefig(out / "chart_tank.png", dpi=100)
-    plt.close(fig)
     s = {"spec": asdict(sp), "modes_rad_s": modes, "n_unstable_tank": int(np.sum(F > 1)),
          "n_unstable_bare": int(np.sum(r["bare"] > 1)), "n_points": int(F.size),
          "extrapolated_points": int(r["extrapolated"].sum())}

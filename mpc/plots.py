@@ -4,17 +4,15 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.figure import Figure
 
 
 def plot_closed_loop(res, path, *, baseline=None) -> Path:
     extra = [s for s in ("U", "chi", "tau") if s in res.state_labels]
     n = 2 + len(extra)
-    fig, ax = plt.subplots(n, 1, figsize=(8, 2.2 * n + 0.5), sharex=True)
+    fig = Figure(figsize=(8, 2.2 * n + 0.5))
+    ax = fig.subplots(n, 1, sharex=True)
     if baseline is not None:
         ax[0].plot(baseline.time, np.degrees(baseline.state("phi")), color="0.6", lw=0.8, label=baseline.controller)
     ax[0].plot(res.time, np.degrees(res.state("phi")), "b", lw=0.9, label=res.controller)
@@ -44,5 +42,4 @@ def plot_closed_loop(res, path, *, baseline=None) -> Path:
     fig.suptitle(f"exp {res.condition.label}: {res.kind}, {res.controller}, {res.mode}{flag}", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=90)
-    plt.close(fig)
     return Path(path)

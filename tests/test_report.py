@@ -28,6 +28,10 @@ def test_reduced_report_builds_with_all_sections(report):
     assert "data:image/png;base64," in html and "<table>" in html  # self-contained
     md = (out / "report.md").read_text()
     assert "Reproduce: `prctl validate" in md and "git revision" in md
+    heads = [ln for ln in md.splitlines() if ln.startswith("## ")]
+    assert heads[0] == "## Summary" and "Contents: [" in md  # verdicts first, then a table of contents
+    assert "the model against the 22 tank tests:" in md
+    assert "<nav><h2>Contents</h2>" in html and "id='sec-validation'" in html
     for line in md.splitlines():
         if line.startswith("!["):
             assert (out / line.split("](")[1].rstrip(")")).exists()
@@ -142,3 +146,20 @@ def test_hull_ship_section(tmp_path):
     assert not sec["numbers"]["chart"]["extrapolated"]
     md = (tmp_path / "out" / "report.md").read_text()
     assert "A ship from its hull: s175" in md and "sides extended" in md
+
+
+def test_calibration_section(tmp_path):
+    """[calibration] runs prctl calibrate's library function: its scores are those of calibrate() with the same
+    settings (one factor, a small search, no bootstrap), the paper's row is the validation's 5 FP / 0 FN."""
+    from prctl.analysis.calibration import CalibrationSettings, calibrate
+
+    study = tmp_path / "cal.toml"
+    study.write_text('[calibration]\nfactors = ["B44"]\nsamples = 8\nstarts = 1\nbootstrap = 0\n')
+    res = build_report(study, tmp_path / "out")
+    sec = res["sections"]["calibration"]
+    assert sec["error"] is None
+    want = calibrate(None, CalibrationSettings(factors=("B44",), samples=8, starts=1, bootstrap=0))
+    assert sec["numbers"]["scores"] == want.scores
+    assert sec["numbers"]["scores"]["paper_model"]["false_positives"] == 5
+    md = (tmp_path / "out" / "report.md").read_text()
+    assert "Reproduce: `prctl calibrate --factors B44 --samples 8 --starts 1 --bootstrap 0" in md

@@ -24,8 +24,10 @@ _PROBE = """<script>
 window.addEventListener('load', () => {
   const imgs = Array.from(document.images).map(i => ({w: i.naturalWidth, h: i.naturalHeight, done: i.complete}));
   const res = performance.getEntriesByType('resource').map(r => r.name).filter(n => !n.startsWith('data:'));
+  const links = Array.from(document.querySelectorAll("a[href^='#']")).map(
+    a => !!document.getElementById(a.getAttribute('href').slice(1)));
   const p = document.createElement('pre'); p.id = 'probe';
-  p.textContent = JSON.stringify({imgs: imgs, resources: res});
+  p.textContent = JSON.stringify({imgs: imgs, resources: res, links: links});
   document.body.appendChild(p);
 });
 </script>"""
@@ -53,6 +55,7 @@ def test_report_renders_offline_in_chromium(tmp_path):
     assert len(seen["imgs"]) == page.count("<img") >= 1
     assert all(i["w"] > 0 and i["h"] > 0 and i["done"] for i in seen["imgs"])
     assert seen["resources"] == []
+    assert len(seen["links"]) >= 6 and all(seen["links"])  # the table of contents and the summary link to sections
     console = [ln for ln in r.stderr.splitlines() if "CONSOLE" in ln and ("error" in ln.lower())]
     assert console == [], console
     shot = tmp_path / "report.png"

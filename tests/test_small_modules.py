@@ -46,3 +46,17 @@ def test_floquet_grid_equals_single_calls(model):
         f = ship_floquet(model, Condition(0.464, float(u), 2.5), n_steps=48, extrapolate=True)
         assert g.log_mu[i, 0, 1] == pytest.approx(np.log(f.verdict.max_abs), abs=1e-9)
     assert np.all(g.log_mu[:, 0, 0] < 0)  # calm water: damped
+
+
+def test_subpackages_export_their_public_api():
+    """prctl.analysis and prctl.mpc list every module's public names in __all__ and resolve each (lazily)."""
+    import prctl.analysis as analysis
+    import prctl.mpc as mpc
+
+    for pkg in (analysis, mpc):
+        assert len(pkg.__all__) > 20 and pkg.__doc__
+        for name in pkg.__all__:
+            assert getattr(pkg, name) is not None
+            assert name in pkg.__doc__
+    with pytest.raises(AttributeError):
+        analysis.no_such_name  # noqa: B018
