@@ -14,8 +14,8 @@ Objective (declared before any held-out error was looked at, and fixed)::
 with φ̂ the simulated maxima (floored at 0.1°, a capsized run counts 60°), φ̂_late the maximum over the
 resonance window and m = 1.3 the outcome margin. J is not smooth (a test flips between outcomes), so it
 is minimised globally: a scrambled Sobol sample of the factor box (log scale, seeded, evaluated in one
-compiled CasADi batch), then a bounded Nelder-Mead from its best few points (differential evolution was
-tried first and stalled in different local minima for different seeds). Held-out predictions:
+compiled CasADi batch) and a seeded differential evolution, then a bounded Nelder-Mead from the sample's
+best few points and from the evolution's best (each search alone missed the best point of some folds). Held-out predictions:
 leave-one-out over the 22 tests (fold k is fitted without test k, from scratch, no warm start from the
 full fit) and whole series held out (all 1.5 m, all 3.5 m tests).
 Uncertainty: a nonparametric bootstrap over tests (the fit repeated on resampled test sets): the
@@ -32,7 +32,7 @@ from pathlib import Path
 
 import casadi as ca
 import numpy as np
-from scipy.optimize import minimize
+from scipy.optimize import differential_evolution, minimize
 from scipy.stats import qmc
 
 from prctl.errors import ConditionError
@@ -101,9 +101,9 @@ class CalibrationSettings:
     factors: tuple = DEFAULT_FACTORS
     bounds: dict = field(default_factory=lambda: dict(DEFAULT_BOUNDS))
     margin: float = 1.3
-    samples: int = 1024
-    starts: int = 4
-    bootstrap: int = 40
+    samples: int = 4096
+    starts: int = 8
+    bootstrap: int = 30
     seed: int = 1
     t_final: float = 1000.0
     h: float = 1.0
@@ -288,7 +288,8 @@ class _Problem:
 
 
 def fit_factors(problem: _Problem, tests: np.ndarray, *, seed: int, measured: np.ndarray | None = None) -> Fit:
-    """Minimise J over the factors on ``tests`` only (Sobol sample + Nelder-Mead, seeded, from scratch).
+    """Minimise J over the factors on ``tests`` only (Sobol sample, differential evolution, Nelder-Mead; seeded,
+    from scratch).
 
     Only ``measured[tests]`` is read: a fold that leaves test k out never sees its value.
     """
@@ -308,15 +309,21 @@ def fit_factors(problem: _Problem, tests: np.ndarray, *, seed: int, measured: np
     sob = qmc.Sobol(len(bounds), scramble=True, seed=seed).random_base2(int(s.samples).bit_length() - 1)
     X = np.exp(np.log(lo) + sob * (np.log(hi) - np.log(lo)))
     j0 = J(X.T)
+    # and a differential evolution (seeded, its population in batched calls) as one more start: neither
+    # search alone found the best point of every fold in the measurements of this module's development
+    de = differential_evolution(J, bounds, vectorized=True, updating="deferred", seed=seed, popsize=8, maxiter=60,
+                                tol=0.0, polish=False, init="latinhypercube")
+    starts = [X[i] for i in np.argsort(j0)[: s.starts]] + [de.x]
     best = []
-    for i in np.argsort(j0)[: s.starts]:
-        p = minimize(lambda x: float(J(np.asarray(x)[:, None])[0]), X[i], method="Nelder-Mead", bounds=bounds,
+    for x0 in starts:
+        p = minimize(lambda x: float(J(np.asarray(x)[:, None])[0]), x0, method="Nelder-Mead", bounds=bounds,
                      options={"maxfev": 150 * len(bounds), "xatol": 1e-4, "fatol": 1e-6})
         best.append((float(p.fun), tuple(p.x), int(p.nfev)))
     fun, x, _ = min(best)
-    nfev = s.samples + sum(b[2] for b in best)
+    nfev = s.samples + int(de.nfev) + sum(b[2] for b in best)
     return Fit({n: float(v) for n, v in zip(s.factors, x, strict=True)}, fun, nfev,
-               f"Sobol sample of {s.samples}, Nelder-Mead from the best {s.starts}")
+               f"Sobol sample of {s.samples} and differential evolution; Nelder-Mead from the best {s.starts} "
+               "sampled points and from the evolution's best")
 
 
 @dataclass(frozen=True)

@@ -742,6 +742,7 @@ def _cmd_supervise(args) -> int:
                          controller=args.controller, realisations=args.realisations, hours=args.hours, seed=args.seed,
                          components=args.components, feedback=args.feedback, noise=args.noise, quiet_s=args.quiet_s,
                          quiet_roll_deg=args.quiet_roll_deg, engage_roll_deg=args.engage_roll_deg,
+                         alarm_min_roll_deg=args.alarm_min_roll_deg,
                          phi0_deg=args.phi0_deg, compiled=not args.no_compile, ship=args.ship, alarm=args.alarm)
     _model(args).coefficients.check_speed(spec.U, extrapolate=False)
     out = _out_dir(args.out)
@@ -893,12 +894,12 @@ def build_parser() -> argparse.ArgumentParser:
                          f"known: {','.join(FACTOR_GROUPS)})")
     cb.add_argument("--bound", action="append", help="NAME=LOWER:UPPER, replaces a factor's physical bounds")
     cb.add_argument("--margin", type=_pos, default=1.3, help="outcome margin of the objective (ratio, > 1)")
-    cb.add_argument("--samples", type=_number(int, lambda v: v >= 1, "a positive integer"), default=1024,
-                    help="Sobol sample of the factor box per fit (default 1024)")
-    cb.add_argument("--starts", type=_number(int, lambda v: v >= 1, "a positive integer"), default=4,
-                    help="Nelder-Mead starts from the best sampled points (default 4)")
-    cb.add_argument("--bootstrap", type=_number(int, lambda v: v >= 0, "a non-negative integer"), default=40,
-                    help="bootstrap replicates over tests (default 40; 0 = none)")
+    cb.add_argument("--samples", type=_number(int, lambda v: v >= 1, "a positive integer"), default=4096,
+                    help="Sobol sample of the factor box per fit, a power of 2 (default 4096)")
+    cb.add_argument("--starts", type=_number(int, lambda v: v >= 1, "a positive integer"), default=8,
+                    help="Nelder-Mead starts from the best sampled points (default 8)")
+    cb.add_argument("--bootstrap", type=_number(int, lambda v: v >= 0, "a non-negative integer"), default=30,
+                    help="bootstrap replicates over tests (default 30; 0 = none)")
     cb.add_argument("--seed", type=_number(int, lambda v: v >= 0, "a non-negative integer"), default=1)
     cb.add_argument("--name", help="name of the written ship definition (default <ship>-calibrated)")
     cb.add_argument("--no-figures", action="store_true", help="write tables only")
@@ -1104,6 +1105,8 @@ def build_parser() -> argparse.ArgumentParser:
     sv.add_argument("--quiet-roll-deg", type=_pos, default=3.0, help="quiet: |roll| below this [deg] (default 3)")
     sv.add_argument("--engage-roll-deg", type=_pos, help="also engage when |roll| exceeds this [deg] (default: "
                     "alarms only)")
+    sv.add_argument("--alarm-min-roll-deg", type=_pos, help="an alarm engages only if max |roll| over the last "
+                    "minute reached this [deg] (default: every alarm engages)")
     sv.add_argument("--phi0-deg", type=_finite, default=0.5, help="initial roll [deg] (default 0.5)")
     sv.add_argument("--alarm", choices=["monitor", "on", "off"], default="monitor",
                     help="monitor: the onset monitor engages (default); on: engaged from t = 0 (the unsupervised "

@@ -67,6 +67,7 @@ class SuperviseSpec:
     feedback, noise : output feedback with IMU noise by default.
     quiet_s, quiet_roll_deg : disengagement rule of the supervisor.
     detectors, engage_roll_deg : the monitor's detectors that engage, and an optional plain roll-level rule [deg].
+    alarm_min_roll_deg : an alarm engages only if max |roll| over the last minute reached this [deg].
     phi0_deg : initial roll [deg].
     ship : str, optional
         Ship name or folder (default the paper's); controller's model and plant (no mismatch).
@@ -90,6 +91,7 @@ class SuperviseSpec:
     quiet_s: float = 300.0
     quiet_roll_deg: float = 3.0
     engage_roll_deg: float | None = None
+    alarm_min_roll_deg: float | None = None
     detectors: tuple = ("glrt", "spectral", "combined")
     phi0_deg: float = 0.5
     alarm: str = "monitor"
@@ -183,7 +185,8 @@ def supervise_realisation(spec: SuperviseSpec, r: int, *, keep_series: bool = Fa
     r0 = run_closed_loop(plant, c0, sc, sensors=sensors(c0))
     inner = loops.controller(spec.controller, sc, plant)
     sup = Supervisor(inner, _alarm(spec, sc.dt_sensor), detectors=spec.detectors, quiet_s=spec.quiet_s,
-                     quiet_roll_deg=spec.quiet_roll_deg, engage_roll_deg=spec.engage_roll_deg)
+                     quiet_roll_deg=spec.quiet_roll_deg, engage_roll_deg=spec.engage_roll_deg,
+                     alarm_min_roll_deg=spec.alarm_min_roll_deg)
     r1 = run_closed_loop(plant, sup, sc, sensors=sensors(inner), progress=progress)
     if out is not None:
         write_closed_loop(r1, out, baseline=r0, extra={"ship": loops.model.ship, "supervision": sup.summary(

@@ -48,19 +48,29 @@ class Supervisor:
         Alarms of these detectors engage (items without a ``detector`` attribute always do).
     engage_roll_deg : float, optional
         A plain rule beside the alarm: engage when the measured |φ| exceeds it [deg].
+    alarm_min_roll_deg : float, optional
+        An alarm engages only if the measured max |φ| over the last ``window_s`` seconds reached it [deg]
+        (fewer engagements for a roll too small to matter).
     quiet_s : float
         Disengage after this long without an alarm and with |φ| ≤ ``quiet_roll_deg`` [s].
     quiet_roll_deg : float
     """
 
     def __init__(self, controller, alarm, *, detectors=("glrt", "spectral", "combined"), quiet_s: float = 300.0,
-                 quiet_roll_deg: float = 3.0, engage_roll_deg: float | None = None):
+                 quiet_roll_deg: float = 3.0, engage_roll_deg: float | None = None,
+                 alarm_min_roll_deg: float | None = None, window_s: float = 60.0):
         if not (quiet_s > 0 and quiet_roll_deg > 0):
             raise ConditionError("quiet_s and quiet_roll_deg must be positive")
         if engage_roll_deg is not None and not engage_roll_deg > 0:
             raise ConditionError("engage_roll_deg must be positive")
         #: a plain rule beside the alarm: engage once the measured |φ| exceeds this [rad] (None: alarm only)
         self.engage_roll = None if engage_roll_deg is None else float(np.radians(engage_roll_deg))
+        if alarm_min_roll_deg is not None and not alarm_min_roll_deg > 0:
+            raise ConditionError("alarm_min_roll_deg must be positive")
+        #: an alarm engages only if the measured max |φ| over the last ``window_s`` reached this [rad]
+        self.alarm_min_roll = None if alarm_min_roll_deg is None else float(np.radians(alarm_min_roll_deg))
+        self.window_s = float(window_s)
+        self._recent: deque = deque()  # (t, |φ|) over the last window
         self.inner = controller
         self.alarm = alarm
         self.detectors = tuple(detectors)
@@ -100,6 +110,11 @@ class Supervisor:
         pitch = meas.get("theta")
         heave = meas.get("z") if "z" in meas.labels else 0.0
         raised = self.alarm.update(t, roll, pitch, heave)
+        self._recent.append((t, abs(roll)))
+        while self._recent and self._recent[0][0] < t - self.window_s:
+            self._recent.popleft()
+        if raised and self.alarm_min_roll is not None and max(a for _, a in self._recent) < self.alarm_min_roll:
+            raised = []  # an alarm on a roll too small to matter does not engage
         if self.engage_roll is not None and abs(roll) > self.engage_roll and self.forced is None:
             raised = [*raised, "roll-level"]
         if any(getattr(a, "detector", None) in self.detectors or not hasattr(a, "detector") for a in raised):
@@ -132,4 +147,5 @@ class Supervisor:
                 "time_engaged_s": float(sum(b - a for a, b in spans)), "alarms": len(self.alarm_times),
                 "detectors": list(self.detectors), "quiet_s": self.quiet_s,
                 "engage_roll_deg": None if self.engage_roll is None else float(np.degrees(self.engage_roll)),
+                "alarm_min_roll_deg": None if self.alarm_min_roll is None else float(np.degrees(self.alarm_min_roll)),
                 "quiet_roll_deg": float(np.degrees(self.quiet_roll))}
