@@ -13,9 +13,10 @@ Objective (declared before any held-out error was looked at, and fixed)::
 
 with φ̂ the simulated maxima (floored at 0.1°, a capsized run counts 60°), φ̂_late the maximum over the
 resonance window and m = 1.3 the outcome margin. J is not smooth (a test flips between outcomes), so it
-is minimised globally: a scrambled Sobol sample of the factor box (log scale, seeded, evaluated in one
+is searched for globally (not guaranteed; see the search diagnostic): a scrambled Sobol sample of the factor box (log scale, seeded, evaluated in one
 compiled CasADi batch) and a seeded differential evolution, then a bounded Nelder-Mead from the sample's
-best few points and from the evolution's best (each search alone missed the best point of some folds). Held-out predictions:
+best few points and from the evolution's best (each search alone missed the best point of some folds).
+Held-out predictions:
 leave-one-out over the 22 tests (fold k is fitted without test k, from scratch, no warm start from the
 full fit) and whole series held out (all 1.5 m, all 3.5 m tests).
 Uncertainty: a nonparametric bootstrap over tests (the fit repeated on resampled test sets): the
@@ -90,6 +91,8 @@ class CalibrationSettings:
     samples, starts : int
         Size of the scrambled Sobol sample of the factor box (log scale) and the number of its best points
         a bounded Nelder-Mead starts from.
+    generations : int
+        Generations of the differential evolution whose best point is one more Nelder-Mead start (0: none).
     bootstrap : int
         Bootstrap replicates (0: none).
     seed : int
@@ -103,6 +106,7 @@ class CalibrationSettings:
     margin: float = 1.3
     samples: int = 4096
     starts: int = 8
+    generations: int = 60
     bootstrap: int = 30
     seed: int = 1
     t_final: float = 1000.0
@@ -128,6 +132,8 @@ class CalibrationSettings:
                 raise ConditionError(f"{n} must be a positive integer, got {getattr(self, n)}")
         if int(self.samples) & (int(self.samples) - 1):
             raise ConditionError(f"samples must be a power of 2 (a Sobol sample's balance), got {self.samples}")
+        if int(self.generations) < 0:
+            raise ConditionError(f"generations must be >= 0, got {self.generations}")
         if int(self.bootstrap) < 0:
             raise ConditionError(f"bootstrap must be >= 0, got {self.bootstrap}")
         n = self.t_final / self.h
@@ -311,16 +317,20 @@ def fit_factors(problem: _Problem, tests: np.ndarray, *, seed: int, measured: np
     j0 = J(X.T)
     # and a differential evolution (seeded, its population in batched calls) as one more start: neither
     # search alone found the best point of every fold in the measurements of this module's development
-    de = differential_evolution(J, bounds, vectorized=True, updating="deferred", seed=seed, popsize=8, maxiter=60,
-                                tol=0.0, polish=False, init="latinhypercube")
-    starts = [X[i] for i in np.argsort(j0)[: s.starts]] + [de.x]
+    starts = [X[i] for i in np.argsort(j0)[: s.starts]]
+    n_de = 0
+    if s.generations:
+        de = differential_evolution(J, bounds, vectorized=True, updating="deferred", seed=seed, popsize=8,
+                                    maxiter=int(s.generations), tol=0.0, polish=False, init="latinhypercube")
+        starts.append(de.x)
+        n_de = int(de.nfev)
     best = []
     for x0 in starts:
         p = minimize(lambda x: float(J(np.asarray(x)[:, None])[0]), x0, method="Nelder-Mead", bounds=bounds,
                      options={"maxfev": 150 * len(bounds), "xatol": 1e-4, "fatol": 1e-6})
         best.append((float(p.fun), tuple(p.x), int(p.nfev)))
     fun, x, _ = min(best)
-    nfev = s.samples + int(de.nfev) + sum(b[2] for b in best)
+    nfev = s.samples + n_de + sum(b[2] for b in best)
     return Fit({n: float(v) for n, v in zip(s.factors, x, strict=True)}, fun, nfev,
                f"Sobol sample of {s.samples} and differential evolution; Nelder-Mead from the best {s.starts} "
                "sampled points and from the evolution's best")
@@ -589,7 +599,8 @@ def write_ship_definition(result: CalibrationResult, folder: Path, *, name: str)
         lines += [f"loo_mean_abs_error_pct = {loo['mean_abs_error_pct']:.4g}",
                   f"loo_false_positives = {loo['false_positives']}", f"loo_false_negatives = {loo['false_negatives']}"]
     lines += [
-        f'settings = "samples {s.samples}, starts {s.starts}, bootstrap {s.bootstrap}, seed {s.seed}, '
+        f'settings = "samples {s.samples}, starts {s.starts}, generations {s.generations}, '
+        f'bootstrap {s.bootstrap}, seed {s.seed}, '
         f'margin {s.margin:g}, RK4 h = {s.h:g} s, {s.t_final:g} s"',
         "",
         "[provenance]",

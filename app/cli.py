@@ -170,7 +170,8 @@ def _cmd_calibrate(args) -> int:
         if name not in args.factors:
             raise PrctlError(f"--bound {name}: {name} is not one of the fitted --factors ({', '.join(args.factors)})")
     settings = CalibrationSettings(factors=tuple(args.factors), bounds=bounds, margin=args.margin,
-                                   samples=args.samples, starts=args.starts, bootstrap=args.bootstrap, seed=args.seed)
+                                   samples=args.samples, starts=args.starts, generations=args.generations,
+                                   bootstrap=args.bootstrap, seed=args.seed)
     model = _model(args)
     if not model.is_nominal:
         raise PrctlError(f"ship {model.ship!r} is already calibrated; calibrate the paper's tables (container-2007)")
@@ -898,6 +899,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="Sobol sample of the factor box per fit, a power of 2 (default 4096)")
     cb.add_argument("--starts", type=_number(int, lambda v: v >= 1, "a positive integer"), default=8,
                     help="Nelder-Mead starts from the best sampled points (default 8)")
+    cb.add_argument("--generations", type=_number(int, lambda v: v >= 0, "a non-negative integer"), default=60,
+                    help="differential evolution generations, one more start (default 60; 0 = none)")
     cb.add_argument("--bootstrap", type=_number(int, lambda v: v >= 0, "a non-negative integer"), default=30,
                     help="bootstrap replicates over tests (default 30; 0 = none)")
     cb.add_argument("--seed", type=_number(int, lambda v: v >= 0, "a non-negative integer"), default=1)

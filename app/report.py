@@ -27,7 +27,7 @@ SECTIONS = ("model", "validation", "calibration", "chart", "seas", "detection", 
 _ALLOWED = {
     "model": {"omega", "U"},
     "validation": {"t_final", "h", "adaptive", "figures"},
-    "calibration": {"factors", "samples", "starts", "bootstrap", "seed", "margin"},
+    "calibration": {"factors", "samples", "starts", "generations", "bootstrap", "seed", "margin"},
     "chart": {"sweep", "fixed", "tuning_min", "tuning_max", "n_tuning", "A_min", "A_max", "n_amp", "extrapolate",
               "amplitude", "t_final", "n_steps"},
     "mpc": {"closed_loops", "compare_actuators", "compare_exps", "mode", "t_final", "t_engage", "compiled"},
@@ -252,7 +252,7 @@ def _validation_section(cfg, out: Path) -> Section:
 def _calibration_settings(cfg):
     from prctl.analysis.calibration import CalibrationSettings
 
-    keys = ("samples", "starts", "bootstrap", "seed", "margin")
+    keys = ("samples", "starts", "generations", "bootstrap", "seed", "margin")
     return CalibrationSettings(**{k: cfg[k] for k in keys if k in cfg},
                                **({"factors": tuple(cfg["factors"])} if "factors" in cfg else {}))
 
@@ -263,7 +263,8 @@ def _calibration_section(cfg, out: Path) -> Section:
     st = _calibration_settings(cfg)
     s = Section("calibration", "Calibration to the 22 tank tests, cross-validated",
                 command=f"prctl calibrate --factors {','.join(st.factors)} --samples {st.samples} --starts "
-                        f"{st.starts} --bootstrap {st.bootstrap} --seed {st.seed} --margin {st.margin:g} --out DIR")
+                        f"{st.starts} --generations {st.generations} --bootstrap {st.bootstrap} --seed {st.seed} "
+                        f"--margin {st.margin:g} --out DIR")
     r = calibrate(None, st)
     cdir = out / "calibration"
     write_calibration(r, cdir)

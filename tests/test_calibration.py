@@ -83,7 +83,8 @@ def test_ship_toml_calibration_errors(tmp_path):
         load_model(tmp_path)
 
 
-_CHEAP = dict(samples=32, starts=1, bootstrap=2, t_final=300.0, window=100.0, factors=("B44", "K_zeta_phi"))
+_CHEAP = dict(samples=32, starts=1, generations=0, bootstrap=2, t_final=300.0, window=100.0,
+              factors=("B44", "K_zeta_phi"))
 
 
 def test_objective_by_hand(paper):
@@ -131,8 +132,10 @@ def test_calibrated_mismatch_draws_a_replicate(paper):
     a = simulate_batch(d.plant_model(cal), [c], t_final=100.0)[0]
     b = simulate_batch(apply_factors(paper, d.factors), [c], t_final=100.0)[0]
     assert np.array_equal(a.states, b.states)
-    with pytest.raises(PrctlError, match="tables ship"):
-        d.plant_model(load_model("s175"))
+    from dataclasses import replace
+
+    with pytest.raises(PrctlError, match="tables ship"):  # a ship without the paper's tables (e.g. a hull ship)
+        d.plant_model(ShipModel(source=replace(paper.source, ship="a-hull", data=None)))
 
 
 def test_cli_calibrate_small_run(tmp_path):
@@ -140,7 +143,7 @@ def test_cli_calibrate_small_run(tmp_path):
 
     out = tmp_path / "cal"
     rc = main(["calibrate", "--out", str(out), "--factors", "B44", "--samples", "8", "--starts", "1",
-               "--bootstrap", "0", "--no-figures", "--quiet"])
+               "--generations", "0", "--bootstrap", "0", "--no-figures", "--quiet"])
     assert rc == 0
     s = json.loads((out / "summary.json").read_text())
     for key in ("loo", "paper_model"):

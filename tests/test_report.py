@@ -154,12 +154,12 @@ def test_calibration_section(tmp_path):
     from prctl.analysis.calibration import CalibrationSettings, calibrate
 
     study = tmp_path / "cal.toml"
-    study.write_text('[calibration]\nfactors = ["B44"]\nsamples = 8\nstarts = 1\nbootstrap = 0\n')
+    study.write_text('[calibration]\nfactors = ["B44"]\nsamples = 8\nstarts = 1\ngenerations = 0\nbootstrap = 0\n')
     res = build_report(study, tmp_path / "out")
     sec = res["sections"]["calibration"]
     assert sec["error"] is None
-    want = calibrate(None, CalibrationSettings(factors=("B44",), samples=8, starts=1, bootstrap=0))
+    want = calibrate(None, CalibrationSettings(factors=("B44",), samples=8, starts=1, generations=0, bootstrap=0))
     assert sec["numbers"]["scores"] == want.scores
     assert sec["numbers"]["scores"]["paper_model"]["false_positives"] == 5
     md = (tmp_path / "out" / "report.md").read_text()
-    assert "Reproduce: `prctl calibrate --factors B44 --samples 8 --starts 1 --bootstrap 0" in md
+    assert "Reproduce: `prctl calibrate --factors B44 --samples 8 --starts 1 --generations 0 --bootstrap 0" in md
