@@ -13,12 +13,12 @@ Objective (declared before any held-out error was looked at, and fixed)::
 
 with φ̂ the simulated maxima (floored at 0.1°, a capsized run counts 60°), φ̂_late the maximum over the
 resonance window and m = 1.3 the outcome margin. J is not smooth (a test flips between outcomes), so it
-is searched for globally (not guaranteed; see the search diagnostic): a scrambled Sobol sample of the factor box (log scale, seeded, evaluated in one
-compiled CasADi batch) and a seeded differential evolution, then a bounded Nelder-Mead from the sample's
-best few points and from the evolution's best (each search alone missed the best point of some folds).
-Held-out predictions:
-leave-one-out over the 22 tests (fold k is fitted without test k, from scratch, no warm start from the
-full fit) and whole series held out (all 1.5 m, all 3.5 m tests).
+is searched for globally (not guaranteed; see the search diagnostic): a scrambled Sobol sample of the
+factor box (log scale, seeded, evaluated in one compiled CasADi batch) and a seeded differential evolution,
+then a bounded Nelder-Mead from the sample's best few points and from the evolution's best (each search
+alone missed the best point of some folds). Held-out predictions: leave-one-out over the 22 tests (fold k
+is fitted without test k, from scratch, no warm start from the full fit) and whole series held out (all
+1.5 m, all 3.5 m tests).
 Uncertainty: a nonparametric bootstrap over tests (the fit repeated on resampled test sets): the
 objective's kinks rule out a Laplace approximation, and the bootstrap shows the multimodality directly.
 """

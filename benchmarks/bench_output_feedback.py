@@ -20,8 +20,9 @@ from prctl.model import ShipModel
 from prctl.mpc.closed_loop import Scenario
 
 
-def timed_run(loops: Loops, sc: Scenario):
-    plant = loops.plant(sc)
+def timed_run(loops: Loops, sc: Scenario, plant=None):
+    """(result, step times [ms], EKF times [ms]) of an NMPC run; ``plant`` defaults to the scenario's."""
+    plant = loops.plant(sc) if plant is None else plant
     ctl = loops.controller("nmpc", sc, plant)
     ekf_t = []
     if sc.feedback == "output":

@@ -14,30 +14,17 @@ import argparse
 import time
 
 import numpy as np
+from bench_output_feedback import timed_run  # noqa: E402 - the sibling benchmark (scripts' folder on sys.path)
 
 from prctl.app.closed_loops import Loops
 from prctl.model import ShipModel
-from prctl.mpc.closed_loop import Scenario, run_closed_loop
+from prctl.mpc.closed_loop import Scenario
 from prctl.mpc.sea_plant import SeaPlant, sea_condition
 from prctl.seas import Jonswap
 
 
 def step_times(loops: Loops, sc: Scenario, plant) -> np.ndarray:
-    ctl = loops.controller("nmpc", sc, plant)
-    ekf_t = []
-    real = ctl.observer.observe
-
-    def observe(meas, u):
-        t0 = time.perf_counter()
-        real(meas, u)
-        ekf_t.append(time.perf_counter() - t0)
-
-    ctl.observer.observe = observe
-    r = run_closed_loop(plant, ctl, sc, sensors=ctl.observer.ekf.sensors)
-    per = int(round(loops.Ts / sc.dt_sensor))
-    e = np.array(ekf_t[: (len(ekf_t) // per) * per]).reshape(-1, per).sum(axis=1)
-    n = min(len(e), len(r.solve_time))
-    return 1e3 * (r.solve_time[:n] + e[:n])
+    return timed_run(loops, sc, plant)[1]
 
 
 def main(argv=None):

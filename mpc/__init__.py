@@ -19,7 +19,7 @@ Modules (each name below is importable from this package; it is loaded on first 
 
 from __future__ import annotations
 
-import importlib
+from prctl.lazy import lazy_exports
 
 #: public name -> the module that defines it
 _WHERE = {
@@ -69,13 +69,4 @@ _WHERE = {
 }
 
 __all__ = sorted(_WHERE)
-
-
-def __getattr__(name: str):
-    if name in _WHERE:
-        return getattr(importlib.import_module(f".{_WHERE[name]}", __name__), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__():
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_exports(__name__, _WHERE)
