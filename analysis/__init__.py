@@ -104,3 +104,7 @@ _WHERE = {
 
 __all__ = sorted(_WHERE)
 __getattr__, __dir__ = lazy_exports(__name__, _WHERE)
+
+# names that are also submodules' names: bound now, so that importing the submodule cannot shadow them
+from .exceedance import exceedance as exceedance  # noqa: E402
+from .ship_floquet import ship_floquet as ship_floquet  # noqa: E402
