@@ -6,6 +6,7 @@ Modules (each name below is importable from this package; it is loaded on first 
 * ``bifurcation``: ``BifurcationSpec``, ``BifurcationResult``, ``ship_shooting_map``, ``bifurcation_diagram``,
   ``SWEEPS``, ``flip_points``, ``branch_rows``, ``special_rows``, ``edge_table``, ``basin``, ``write_rows``,
   ``write_bifurcation``
+* ``bistability``: ``bistable_grid``
 * ``calibration``: ``CalibrationSettings``, ``CalibrationResult``, ``FactorBatch``, ``Fit``, ``calibrate``,
   ``fit_factors``, ``write_calibration``, ``DEFAULT_BOUNDS``, ``DEFAULT_FACTORS``, ``SERIES``
 * ``charts``: ``ChartSpec``, ``ChartResult``, ``stability_chart``, ``amplitude_map``, ``tuning_to_condition``,
@@ -42,6 +43,7 @@ _WHERE = {
     "basin": "bifurcation",
     "write_rows": "bifurcation",
     "write_bifurcation": "bifurcation",
+    "bistable_grid": "bistability",
     "CalibrationSettings": "calibration",
     "CalibrationResult": "calibration",
     "FactorBatch": "calibration",

@@ -180,3 +180,27 @@ def test_amplitude_sweep_flip_is_the_chart_onset(model, run_cli, tmp_path):
     A = s["flips_lam"][0]
     mu = [ship_floquet_batch(model, [Condition(0.464, 5.4806, a)])[0].max_abs_multiplier for a in (A - 1e-6, A + 1e-6)]
     assert mu[0] < 1 < mu[1]
+
+
+def test_bistable_grid_agrees_with_the_continuation():
+    """The guidance's brute-force bistable mask (a run from 20° at each linearly stable point) against the
+    continuation's bistable band at A_w = 2.5 m, ω = 0.4659 rad/s (measured: 8.05-9.58 m/s; the mask on a 0.25 m/s
+    grid from 7.5 to 9.5 m/s marks 8.25-9.5): the mask's edge within one grid step of the continuation's."""
+    from prctl.analysis import BifurcationSpec, bifurcation_diagram
+    from prctl.analysis.bistability import bistable_grid
+    from prctl.analysis.growth import floquet_grid
+    from prctl.model import ShipModel
+
+    m = ShipModel()
+    U = np.arange(7.5, 9.5 + 1e-9, 0.25)
+    g = floquet_grid(m, U_eff=U, omega=np.array([0.4659]), A_w=np.array([2.0, 2.5]))
+    mask = bistable_grid(m, g)[:, 0, 1]
+    bd = bifurcation_diagram(m, BifurcationSpec("U", A_w=2.5, fixed=0.4659, lam_min=7.0, lam_max=9.6,
+                                                extrapolate=True), n_grid=27, starts=2)
+    assert len(bd.bistable) == 1
+    lo, hi = bd.bistable[0]
+    assert mask.any()
+    first = U[mask].min()
+    assert abs(first - lo) <= 0.25 + 1e-9 or (g.log_mu[U < first, 0, 1] > 0).all()
+    assert U[mask].max() <= hi + 0.25
+    assert not mask[g.log_mu[:, 0, 1] > 0].any()  # only linearly stable points are marked
