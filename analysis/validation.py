@@ -145,8 +145,9 @@ def run_validation(
             )
         )  # fmt: skip
     rows.sort(key=lambda r: (r.A_w, r.omega, r.tuning))  # the order of Table 8
-    settings = dict(t_final=t_final, h=h, method="rk4", adaptive="cvodes" if adaptive else None, rtol=rtol,
-                    atol=atol, resonance_deg=resonance_deg, window=window)
+    settings = dict(ship=model.ship, ship_notes=list(model.source.notes), t_final=t_final, h=h, method="rk4",
+                    adaptive="cvodes" if adaptive else None, rtol=rtol, atol=atol, resonance_deg=resonance_deg,
+                    window=window)
     return ValidationResult(tuple(rows), tuple(rk), None if ad is None else tuple(ad), settings, w0)
 
 

@@ -146,11 +146,12 @@ def _cmd_validate(args) -> int:
     _paper_only(args, "validate")
     _whole_steps("--t-final", args.t_final, args.h)
     out = _out_dir(args.out)
-    res = run_validation(_model(args), t_final=args.t_final, h=args.h, adaptive=not args.no_adaptive,
+    model = _model(args)
+    res = run_validation(model, t_final=args.t_final, h=args.h, adaptive=not args.no_adaptive,
                          resonance_deg=args.resonance_deg)
     write_validation(res, out, figures=not args.no_figures)
     c = res.confusion
-    print(f"validated 22 experiments: {c['true_positive']} TP, {c['false_positive']} FP, "
+    print(f"{model.ship}: validated 22 experiments: {c['true_positive']} TP, {c['false_positive']} FP, "
           f"{c['true_negative']} TN, {c['false_negative']} FN -> {out / 'validation.csv'}")
     return EXIT_OK
 
