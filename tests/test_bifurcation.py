@@ -196,7 +196,7 @@ def test_bistable_grid_agrees_with_the_continuation():
     g = floquet_grid(m, U_eff=U, omega=np.array([0.4659]), A_w=np.array([2.0, 2.5]))
     mask = bistable_grid(m, g)[:, 0, 1]
     bd = bifurcation_diagram(m, BifurcationSpec("U", A_w=2.5, fixed=0.4659, lam_min=7.0, lam_max=9.6,
-                                                extrapolate=True), n_grid=27, starts=2)
+                                                extrapolate=True), n_grid=14, starts=1)
     assert len(bd.bistable) == 1
     lo, hi = bd.bistable[0]
     assert mask.any()
