@@ -41,6 +41,7 @@ from prctl.factors import DEFAULT_CALIBRATION_FACTORS, FACTOR_GROUPS
 from prctl.integrators import jit_function
 from prctl.interp import COEFFICIENT_NAMES
 from prctl.model import N_STATES, PARAMETER_LABELS, Condition, ShipModel
+from prctl.threads import batch_threads
 
 __all__ = ["CalibrationSettings", "CalibrationResult", "FactorBatch", "Fit", "calibrate", "fit_factors",
            "write_calibration", "DEFAULT_BOUNDS", "DEFAULT_FACTORS", "SERIES"]
@@ -202,7 +203,8 @@ class FactorBatch:
         one = ca.Function("one", [X0, P, F], [out[N_STATES:, -1]])
         self._fns = {}
         for w in self.widths:
-            mapped = one.map(w, "thread", 2)
+            nt = batch_threads()
+            mapped = one.map(w, "thread", nt) if nt > 1 else one.map(w)
             Xa = ca.MX.sym("Xa", N_STATES + 2, w)
             Pa = ca.MX.sym("Pa", p.numel(), w)
             Fa = ca.MX.sym("Fa", nf, w)

@@ -164,7 +164,7 @@ class ExceedanceResult:
 
 
 def exceedance(model: ShipModel, spec: ExceedanceSpec, *, extrapolate: bool = False, batch: int = 250,
-               compiled: bool = True, threads: int = 2) -> ExceedanceResult:
+               compiled: bool = True, threads: int | None = None) -> ExceedanceResult:
     """Run the Monte Carlo of ``spec`` (realisations in batches of ``batch`` per compiled call, on ``threads``)."""
     spectrum = spec.validate(model, extrapolate=extrapolate)
     table = model.coefficients.range

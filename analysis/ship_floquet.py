@@ -18,6 +18,7 @@ import numpy as np
 
 from prctl.integrators import jit_function
 from prctl.model import Condition, ShipModel
+from prctl.threads import batch_threads
 
 from .floquet import PeriodMap, Verdict, classify, floquet_multipliers
 
@@ -149,7 +150,6 @@ def ship_floquet_batch(
     threads : int, optional
         Worker threads for the batch (default: all cores).
     """
-    import os
 
     conds = list(conditions)
     if not conds:
@@ -161,7 +161,7 @@ def ship_floquet_batch(
     newton = model.functions.get(key, lambda: _newton_function(pm))
     n = len(conds)
     if method == "rk4":
-        nt = threads or os.cpu_count() or 1
+        nt = threads or batch_threads()
         fkey = ("newton_map", method, n_steps, n, nt)
 
         def build():

@@ -19,6 +19,7 @@ from pathlib import Path
 from prctl.errors import PrctlError
 from prctl.formats import csv_cell
 from prctl.model import ShipModel
+from prctl.threads import worker_initializer
 
 __all__ = ["run_tasks", "worker_model", "csv_cell"]
 
@@ -107,7 +108,7 @@ def run_tasks(fn, points: list[dict], out: Path, filename: str, columns: list[st
         elif scheduler is None:
             from concurrent.futures import ProcessPoolExecutor, as_completed
 
-            with ProcessPoolExecutor(max_workers=workers or os.cpu_count()) as ex:
+            with ProcessPoolExecutor(max_workers=workers or os.cpu_count(), initializer=worker_initializer) as ex:
                 futs = {ex.submit(task, p): p for p in todo}
                 for f in as_completed(futs):
                     record(futs[f], f.result())

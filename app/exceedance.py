@@ -86,7 +86,7 @@ def exceedance_points(grid: dict, fixed: dict | None = None, *, extrapolate: boo
     return pts
 
 
-def exceedance_task(p: dict, extrapolate: bool = False, threads: int = 2) -> dict:
+def exceedance_task(p: dict, extrapolate: bool = False, threads: int | None = None) -> dict:
     """One point (runs in a worker): the result row of :class:`~prctl.analysis.exceedance.ExceedanceResult`."""
     m = worker_model(p.get("ship"))
     r = exceedance(m, _spec(p), extrapolate=extrapolate, threads=threads)
@@ -102,7 +102,7 @@ def run_exceedance(points: list[dict], out: Path, *, extrapolate: bool = False, 
     import functools
 
     meta = {"evaluation": "exceedance", "points": points, "extrapolate": extrapolate}
-    threads = 2 if scheduler is None and (workers or 1) == 1 or scheduler == "serial" else 1
+    threads = None if scheduler is None and (workers or 1) == 1 or scheduler == "serial" else 1
     task = functools.partial(exceedance_task, extrapolate=extrapolate, threads=threads)
     rows = run_tasks(task, points, out, "exceedance.csv",
                      result_columns(), meta=meta, workers=workers, scheduler=scheduler, resume=resume,

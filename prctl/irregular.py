@@ -31,6 +31,7 @@ from .integrators import jit_function
 from .model import Condition, ShipModel
 from .seas import Sea
 from .simulate import SimulationResult, _n_steps, _truncate
+from .threads import batch_threads
 from .waves import HEAD_SEAS, encounter_frequency
 
 __all__ = ["SeaRun", "simulate_sea", "sea_statistics", "SeaStatistics", "DEFAULT_LEVELS_DEG"]
@@ -276,7 +277,7 @@ def _stats_function(model, n, h, n_steps, n_levels, n_real, compiled, threads):
 def sea_statistics(model: ShipModel, runs: Sequence[SeaRun], *, duration: float, h: float = 1.0,
                    levels_deg: Sequence[float] = DEFAULT_LEVELS_DEG, capsize_deg: float = 60.0,
                    chunk_s: float = 600.0, extrapolate: bool = False, compiled: bool = True,
-                   threads: int = 2) -> SeaStatistics:
+                   threads: int | None = None) -> SeaStatistics:
     """Roll statistics of many realisations (all with the same number of components) in batched compiled calls.
 
     Parameters
@@ -288,8 +289,9 @@ def sea_statistics(model: ShipModel, runs: Sequence[SeaRun], *, duration: float,
     chunk_s : float
         The run is integrated in chunks of this length (a fold of the step: only the statistics state is
         kept); the chunk function is compiled once per (N, chunk, batch size).
-    threads : int
-        Threads over the realisations of a batch (2 = this machine's cores; 1 under a multi-process executor).
+    threads : int, optional
+        Threads over the realisations of a batch (default :func:`prctl.threads.batch_threads`: 2 on this
+        machine, 1 in a worker of the study engine's process pool).
     """
     runs = list(runs)
     if not runs:
@@ -315,7 +317,8 @@ def sea_statistics(model: ShipModel, runs: Sequence[SeaRun], *, duration: float,
     with np.errstate(all="ignore"):
         while done < n_total:
             m = min(n_chunk, n_total - done)
-            S = np.array(_stats_function(model, n, h, m, K, len(runs), compiled, int(threads))(S, P))
+            nt = batch_threads() if threads is None else int(threads)
+            S = np.array(_stats_function(model, n, h, m, K, len(runs), compiled, nt)(S, P))
             done += m
     o = 6 + 2 * n
     mx = np.degrees(S[o + 1])

@@ -19,6 +19,7 @@ import numpy as np
 from .errors import ConditionError
 from .integrators import jit_function, rk4_step
 from .model import N_INPUTS, N_STATES, STATE_LABELS, STATE_UNITS, Condition, ShipModel
+from .threads import batch_threads
 
 __all__ = ["SimulationResult", "simulate", "simulate_batch", "METHODS"]
 
@@ -141,7 +142,7 @@ class _RK4Batch:
     """RK4 trajectories of n steps for many cases in one CasADi call, no Python loop over steps.
 
     The step is an SX function; ``mapaccum`` runs it over the steps and ``map`` over the cases
-    (2 threads). Where a C compiler works, the whole batch function is JIT-compiled.
+    (:func:`prctl.threads.batch_threads` threads). Where a C compiler works, the whole batch function is JIT-compiled.
     """
 
     def __init__(self, model: ShipModel, h: float, n_steps: int, compiled: bool = True):
@@ -155,16 +156,18 @@ class _RK4Batch:
         self.traj = ca.Function("traj", [X0, P], [acc(X0, ca.repmat(P, 1, n_steps))])
         self.n_p = p.numel()
         self.compiled = compiled
-        self._mapped: dict[int, ca.Function] = {}
+        self._mapped: dict[tuple[int, int], ca.Function] = {}
 
     def __call__(self, X0: np.ndarray, P: np.ndarray) -> np.ndarray:
         n = X0.shape[1]
-        if n not in self._mapped:
-            mapped = self.traj.map(n, "thread", 2) if n > 1 else self.traj
+        nt = batch_threads()
+        if (n, nt) not in self._mapped:
+            mapped = self.traj.map(n, "thread", nt) if n > 1 and nt > 1 else (
+                self.traj.map(n) if n > 1 else self.traj)
             Xa = ca.MX.sym("Xa", N_STATES, n)
             Pa = ca.MX.sym("Pa", self.n_p, n)
-            self._mapped[n] = jit_function(f"rk4_batch_{n}", [Xa, Pa], [mapped(Xa, Pa)], compiled=self.compiled)
-        return np.array(self._mapped[n](X0, P))
+            self._mapped[n, nt] = jit_function(f"rk4_batch_{n}", [Xa, Pa], [mapped(Xa, Pa)], compiled=self.compiled)
+        return np.array(self._mapped[n, nt](X0, P))
 
 
 def _rk4_batch(model: ShipModel, h: float, n_steps: int, compiled: bool = True) -> _RK4Batch:

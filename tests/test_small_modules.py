@@ -60,3 +60,24 @@ def test_subpackages_export_their_public_api():
             assert name in pkg.__doc__
     with pytest.raises(AttributeError):
         analysis.no_such_name  # noqa: B018
+
+
+def test_one_thread_policy(monkeypatch):
+    """PRCTL_THREADS sets the threads of every batched map; unset, min(2, cores); bad values are a clear error;
+    a pool worker runs with one thread (no oversubscription)."""
+    import os
+
+    from prctl.errors import PrctlError
+    from prctl.threads import ENV, batch_threads, worker_initializer
+
+    monkeypatch.delenv(ENV, raising=False)
+    assert batch_threads() == max(1, min(2, os.cpu_count() or 1))
+    monkeypatch.setenv(ENV, "3")
+    assert batch_threads() == 3
+    for bad in ("0", "two"):
+        monkeypatch.setenv(ENV, bad)
+        with pytest.raises(PrctlError, match=ENV):
+            batch_threads()
+    monkeypatch.setenv(ENV, "2")
+    worker_initializer()
+    assert batch_threads() == 1
