@@ -149,17 +149,28 @@ def test_hull_ship_section(tmp_path):
 
 
 def test_calibration_section(tmp_path):
-    """[calibration] runs prctl calibrate's library function: its scores are those of calibrate() with the same
-    settings (one factor, a small search, no bootstrap), the paper's row is the validation's 5 FP / 0 FN."""
-    from prctl.analysis.calibration import CalibrationSettings, calibrate
+    """[calibration] runs prctl calibrate's library function: its paper-model scores are the validation's (an
+    independent path: simulate_batch, not the factor batch), its LOO scores are those of its own per-test rows
+    (loo.csv), and the section says how to reproduce it."""
+    import csv
 
     study = tmp_path / "cal.toml"
     study.write_text('[calibration]\nfactors = ["B44"]\nsamples = 8\nstarts = 1\ngenerations = 0\nbootstrap = 0\n')
     res = build_report(study, tmp_path / "out")
     sec = res["sections"]["calibration"]
     assert sec["error"] is None
-    want = calibrate(None, CalibrationSettings(factors=("B44",), samples=8, starts=1, generations=0, bootstrap=0))
-    assert sec["numbers"]["scores"] == want.scores
-    assert sec["numbers"]["scores"]["paper_model"]["false_positives"] == 5
+    v = run_validation(adaptive=False)
+    c = v.confusion
+    paper = sec["numbers"]["scores"]["paper_model"]
+    assert (paper["true_positives"], paper["false_positives"], paper["true_negatives"], paper["false_negatives"]) == (
+        c["true_positive"], c["false_positive"], c["true_negative"], c["false_negative"])
+    err = [abs(r.error_pct) for r in v.rows if r.resonance_exp]
+    assert paper["mean_abs_error_pct"] == pytest.approx(sum(err) / len(err), abs=1e-6)
+    rows = list(csv.DictReader((tmp_path / "out" / "work" / "calibration" / "loo.csv").open()))
+    res_rows = [r for r in rows if r["resonance_exp"] == "true"]
+    loo = sec["numbers"]["scores"]["loo"]
+    assert loo["false_negatives"] == sum(r["loo_resonance"] == "false" for r in res_rows)
+    assert loo["mean_abs_error_pct"] == pytest.approx(
+        sum(abs(float(r["loo_error_pct"])) for r in res_rows) / len(res_rows), rel=1e-5)
     md = (tmp_path / "out" / "report.md").read_text()
     assert "Reproduce: `prctl calibrate --factors B44 --samples 8 --starts 1 --generations 0 --bootstrap 0" in md
