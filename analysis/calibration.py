@@ -25,7 +25,6 @@ objective's kinks rule out a Laplace approximation, and the bootstrap shows the 
 
 from __future__ import annotations
 
-import csv
 import json
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
@@ -38,7 +37,8 @@ from scipy.stats import qmc
 
 from prctl.errors import ConditionError
 from prctl.factors import DEFAULT_CALIBRATION_FACTORS, FACTOR_GROUPS
-from prctl.integrators import jit_function
+from prctl.formats import write_csv
+from prctl.integrators import jit_function, rk4_step
 from prctl.interp import COEFFICIENT_NAMES
 from prctl.model import N_STATES, PARAMETER_LABELS, Condition, ShipModel
 from prctl.threads import batch_threads
@@ -180,15 +180,13 @@ class FactorBatch:
                     scale[k] = f[j] if scale[k] is None else scale[k] * f[j]
         c = ca.vertcat(*[p[k] if scale[k] is None else p[k] * scale[k] for k in range(nc)])
         tau = ca.vertcat(0, sum(tau_terms, 0), 0)
-        rhs = ca.Function("rhs", [x, p, f], [model.rhs_expr(x, ca.DM.zeros(1), c, p[nc], p[nc + 1], tau)])
-        k1 = rhs(x, p, f)
-        k2 = rhs(x + h / 2 * k1, p, f)
-        k3 = rhs(x + h / 2 * k2, p, f)
-        k4 = rhs(x + h * k3, p, f)
-        xn = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        u0 = ca.SX.sym("u0", 0)  # no input: the factors ride in the step's parameter vector [p; f]
+        rhs = ca.Function("rhs", [x, u0, ca.vertcat(p, f)],
+                          [model.rhs_expr(x, ca.DM.zeros(1), c, p[nc], p[nc + 1], tau)])
+        rk4 = rk4_step(rhs, h)
         xa = ca.SX.sym("xa", N_STATES + 2)
         late = ca.SX.sym("late")  # 1 inside the resonance window
-        xs = ca.substitute(xn, x, xa[:N_STATES])
+        xs = rk4(xa[:N_STATES], u0, ca.vertcat(p, f))
         mx = ca.fmax(xa[N_STATES], ca.fabs(xs[1]))
         ml = ca.if_else(late > 0, ca.fmax(xa[N_STATES + 1], ca.fabs(xs[1])), xa[N_STATES + 1])
         step = ca.Function("step", [xa, late, p, f], [ca.vertcat(xs, mx, ml)])
@@ -202,8 +200,8 @@ class FactorBatch:
         out = acc(X0, late_flags, ca.repmat(P, 1, n), ca.repmat(F, 1, n))
         one = ca.Function("one", [X0, P, F], [out[N_STATES:, -1]])
         self._fns = {}
+        nt = batch_threads()
         for w in self.widths:
-            nt = batch_threads()
             mapped = one.map(w, "thread", nt) if nt > 1 else one.map(w)
             Xa = ca.MX.sym("Xa", N_STATES + 2, w)
             Pa = ca.MX.sym("Pa", p.numel(), w)
@@ -397,7 +395,7 @@ def calibrate(model: ShipModel | None = None, settings: CalibrationSettings | No
     n = len(prob.conditions)
     every = np.arange(n)
     say = progress or (lambda _t: None)
-    window_deg = s.resonance_deg
+    threshold_deg = s.resonance_deg
 
     fit = fit_factors(prob, every, seed=s.seed)
     say(f"fit on all {n} tests: J = {fit.objective:.4g}")
@@ -405,7 +403,7 @@ def calibrate(model: ShipModel | None = None, settings: CalibrationSettings | No
     ones = np.ones(len(s.factors))
     sim = prob.simulate(np.vstack([ones, x_fit]))
     paper_max, fit_max = sim[0, 0], sim[0, 1]
-    paper_res, fit_res = sim[1, 0] >= window_deg, sim[1, 1] >= window_deg
+    paper_res, fit_res = sim[1, 0] >= threshold_deg, sim[1, 1] >= threshold_deg
 
     folds = list(range(n)) if folds is None else [int(k) for k in folds]
     loo_max = np.full(n, np.nan)
@@ -435,7 +433,7 @@ def calibrate(model: ShipModel | None = None, settings: CalibrationSettings | No
         r = prob.simulate(np.array([f.factors[q] for q in s.factors]), held)
         ser_max[held], ser_late[held] = r[0, 0], r[1, 0]
         holdout[name] = {"tests": [int(prob.experiments[i].exp) for i in held], "factors": f.factors,
-                         **_scores(r[0, 0], r[1, 0] >= window_deg, meas[held], res[held])}
+                         **_scores(r[0, 0], r[1, 0] >= threshold_deg, meas[held], res[held])}
         say(f"series {name} held out: J = {f.objective:.4g}")
 
     rng = np.random.default_rng(s.seed)
@@ -472,30 +470,20 @@ def calibrate(model: ShipModel | None = None, settings: CalibrationSettings | No
             "max_roll_exp_deg": float(meas[i]), "resonance_exp": bool(res[i]),
             "paper_max_roll_deg": float(paper_max[i]), "paper_resonance": bool(paper_res[i]),
             "fit_max_roll_deg": float(fit_max[i]), "fit_resonance": bool(fit_res[i]),
-            "loo_max_roll_deg": float(loo_max[i]), "loo_resonance": bool(loo_late[i] >= window_deg)
+            "loo_max_roll_deg": float(loo_max[i]), "loo_resonance": bool(loo_late[i] >= threshold_deg)
             if np.isfinite(loo_late[i]) else None,
             "loo_error_pct": float(100 * (loo_max[i] - meas[i]) / meas[i]),
             "paper_error_pct": float(100 * (paper_max[i] - meas[i]) / meas[i]),
             "interval_lo_deg": float(lo[i]), "interval_hi_deg": float(hi[i]),
             "series_max_roll_deg": float(ser_max[i]),
-            "series_resonance": bool(ser_late[i] >= window_deg) if np.isfinite(ser_late[i]) else None,
+            "series_resonance": bool(ser_late[i] >= threshold_deg) if np.isfinite(ser_late[i]) else None,
         })
     scores = {"paper_model": _scores(paper_max, paper_res, meas, res),
               "in_sample": _scores(fit_max, fit_res, meas, res)}
     if len(folds) == n:
-        scores["loo"] = _scores(loo_max, loo_late >= window_deg, meas, res)
+        scores["loo"] = _scores(loo_max, loo_late >= threshold_deg, meas, res)
     return CalibrationResult(model.ship, s, fit, tuple(rows), scores, holdout, tuple(boot), spread, corr,
                              loo_factors, search)
-
-
-def _fmt(v) -> str:
-    if v is None:
-        return ""
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, float):
-        return "nan" if not np.isfinite(v) else f"{v:.6g}"
-    return str(v)
 
 
 def write_calibration(result: CalibrationResult, out: str | Path, *, ship_name: str | None = None,
@@ -506,13 +494,7 @@ def write_calibration(result: CalibrationResult, out: str | Path, *, ship_name: 
     out.mkdir(parents=True, exist_ok=True)
     s = result.settings
     written = []
-    p = out / "loo.csv"
-    with p.open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(LOO_COLUMNS)
-        for r in result.rows:
-            w.writerow([_fmt(r[c]) for c in LOO_COLUMNS])
-    written.append(p)
+    written.append(write_csv(out / "loo.csv", list(result.rows), list(LOO_COLUMNS), float_fmt=".6g"))
     factors = {"fit": result.fit.factors, "objective": result.fit.objective, "spread": result.spread,
                "correlation_log": result.correlation, "bootstrap_replicates": len(result.bootstrap)}
     summary = {
@@ -533,7 +515,7 @@ def write_calibration(result: CalibrationResult, out: str | Path, *, ship_name: 
                  "the factors are fitted there and are not known to hold outside",
     }
     p = out / "summary.json"
-    p.write_text(json.dumps(summary, indent=2, allow_nan=False, default=_json_default))
+    p.write_text(json.dumps(summary, indent=2, allow_nan=False))
     written.append(p)
     p = out / "loo.md"
     p.write_text(calibration_markdown(result))
@@ -551,24 +533,14 @@ def write_calibration(result: CalibrationResult, out: str | Path, *, ship_name: 
     return written
 
 
-def _json_default(o):
-    if isinstance(o, float) and not np.isfinite(o):
-        return None
-    raise TypeError(type(o))
-
-
 _OBJECTIVE_TEXT = ("J = sum over resonant tests of ln^2(sim max / measured max) + sum over all tests of a squared "
                    "hinge on ln(sim max over the last window / threshold) with margin ln(m); fixed before any "
                    "held-out error was computed")
 
 
 def _write_bootstrap(path: Path, result: CalibrationResult) -> None:
-    names = list(result.settings.factors)
-    with path.open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["replicate", *names])
-        for i, d in enumerate(result.bootstrap):
-            w.writerow([i, *(f"{d[n]:.9g}" for n in names)])
+    write_csv(path, [{"replicate": i, **d} for i, d in enumerate(result.bootstrap)],
+              ["replicate", *result.settings.factors], float_fmt=".9g")
 
 
 def write_ship_definition(result: CalibrationResult, folder: Path, *, name: str) -> list[Path]:

@@ -35,7 +35,7 @@ from prctl.mpc.supervisor import ForcedAlarm, Supervisor
 from prctl.seas import Jonswap
 
 from .closed_loops import worker_loops
-from .engine import run_tasks
+from .engine import run_tasks, worker_model
 
 __all__ = ["SuperviseSpec", "supervise_study", "supervise_realisation", "SUPERVISE_ACTUATORS", "LEVELS_DEG"]
 
@@ -188,11 +188,12 @@ def supervise_realisation(spec: SuperviseSpec, r: int, *, keep_series: bool = Fa
                      quiet_roll_deg=spec.quiet_roll_deg, engage_roll_deg=spec.engage_roll_deg,
                      alarm_min_roll_deg=spec.alarm_min_roll_deg)
     r1 = run_closed_loop(plant, sup, sc, sensors=sensors(inner), progress=progress)
-    if out is not None:
-        write_closed_loop(r1, out, baseline=r0, extra={"ship": loops.model.ship, "supervision": sup.summary(
-            float(r1.time[-1])), "study": spec.summary(), "realisation": int(r), "range": _range_note(spec)})
-    s0, s1 = r0.summary(), r1.summary()
     sv = sup.summary(float(r1.time[-1]))
+    if out is not None:
+        write_closed_loop(r1, out, baseline=r0, extra={"ship": loops.model.ship, "supervision": sv,
+                                                       "study": spec.summary(), "realisation": int(r),
+                                                       "range": _range_note(spec)})
+    s0, s1 = r0.summary(), r1.summary()
     quiet = s0["max_roll_deg"] < FALSE_BELOW_DEG
     est = s1.get("estimator") or {}
     row = {
@@ -257,6 +258,9 @@ def summarise(spec: SuperviseSpec, rows: list[dict]) -> dict:
     def tot(name):
         return float(sum(_num(r[name]) or 0.0 for r in ok))
 
+    def given(name):  # the column's values where the run had one
+        return [v for v in (_num(r[name]) for r in ok) if v is not None]
+
     out["engagements_per_hour"] = tot("engagements") / hours if hours else None
     out["false_engagements_per_hour"] = tot("false_engagements") / hours if hours else None
     quiet_runs = int(np.sum(m0 < FALSE_BELOW_DEG))
@@ -265,17 +269,17 @@ def summarise(spec: SuperviseSpec, rows: list[dict]) -> dict:
     out["time_engaged_fraction"] = tot("time_engaged_s") / (hours * 3600.0) if hours else None
     if spec.actuator == "speed":
         out["mean_speed_loss_m_s"] = tot("speed_loss_m_s") / n if n else None
-        vals = [_num(r["speed_order_ratio"]) for r in ok if _num(r["speed_order_ratio"]) is not None]
+        vals = given("speed_order_ratio")
         out["speed_order_ratio_mean"] = float(np.mean(vals)) if vals else None
     else:
-        vals = [_num(r["actuator_rms_fraction"]) for r in ok if _num(r["actuator_rms_fraction"]) is not None]
+        vals = given("actuator_rms_fraction")
         out["actuator_rms_fraction_mean"] = float(np.mean(vals)) if vals else None
-    sol = [_num(r["solve_median_ms"]) for r in ok if _num(r["solve_median_ms"]) is not None]
+    sol = given("solve_median_ms")
     out["solve_median_ms"] = float(np.median(sol)) if sol else None
     out["failures"] = int(tot("failures"))
     out["extrapolated"] = any(str(r["extrapolated"]).lower() in ("true", "1") for r in ok)
     for k in ("omega_e_error_pct", "A_w_error_pct"):
-        vals = [_num(r[k]) for r in ok if _num(r[k]) is not None]
+        vals = given(k)
         out[f"estimator_{k}_median"] = float(np.median(vals)) if vals else None
     return out
 
@@ -297,7 +301,7 @@ def supervise_study(spec: SuperviseSpec, out: str | Path, *, workers: int | None
 
 
 def _range_note(spec: SuperviseSpec) -> str:
-    r = worker_loops(spec.actuator, spec.compiled, spec.ship).model.coefficients.range
+    r = worker_model(spec.ship).coefficients.range  # the model only: no controller is built for a note
     sea = spec.sea(0, r)
     return (f"{100 * sea.band_energy_fraction:.1f} % of the spectrum's energy lies inside the coefficient tables' "
             f"frequency band [{r.omega_min:g}, {r.omega_max:g}] rad/s; band policy {spec.band!r} (extrapolate: the "

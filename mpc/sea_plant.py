@@ -18,7 +18,7 @@ import casadi as ca
 import numpy as np
 
 from prctl.errors import ConditionError
-from prctl.integrators import jit_function
+from prctl.integrators import jit_function, rk4_step
 from prctl.interp import COEFFICIENT_NAMES
 from prctl.model import Condition
 from prctl.seas import Sea
@@ -136,12 +136,7 @@ class SeaPlant:
             n = int(round(Ts / h))
             if n < 1 or abs(n * h - Ts) > 1e-9:
                 raise ConditionError(f"the sample time Ts={Ts} s must be a whole number of RK4 steps h={h} s")
-            x, u, p = ca.SX.sym("x", self.nx), ca.SX.sym("u", self.nu), ca.SX.sym("p", self.np)
-            k1 = self.f(x, u, p)
-            k2 = self.f(x + h / 2 * k1, u, p)
-            k3 = self.f(x + h / 2 * k2, u, p)
-            k4 = self.f(x + h * k3, u, p)
-            step = ca.Function("sea_rk4", [x, u, p], [x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)])
+            step = rk4_step(self.f, h, "sea_rk4")
             X = ca.MX.sym("x", self.nx)
             Uu = ca.MX.sym("u", self.nu)
             P = ca.MX.sym("p", self.np)

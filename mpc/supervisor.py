@@ -82,7 +82,6 @@ class Supervisor:
         self.engaged = False
         self.engagements: list[list] = []
         self.alarm_times: list[float] = []
-        self._last_alarm = -np.inf
         self._loud: deque = deque()  # times of samples with |φ| above the quiet level
 
     @property
@@ -115,11 +114,10 @@ class Supervisor:
             self._recent.popleft()
         if raised and self.alarm_min_roll is not None and max(a for _, a in self._recent) < self.alarm_min_roll:
             raised = []  # an alarm on a roll too small to matter does not engage
-        if self.engage_roll is not None and abs(roll) > self.engage_roll and self.forced is None:
-            raised = [*raised, "roll-level"]
-        if any(getattr(a, "detector", None) in self.detectors or not hasattr(a, "detector") for a in raised):
+        alarmed = any(getattr(a, "detector", None) in self.detectors or not hasattr(a, "detector") for a in raised)
+        rule = self.engage_roll is not None and abs(roll) > self.engage_roll and self.forced is None
+        if alarmed or rule:
             self.alarm_times.append(t)
-            self._last_alarm = t
             if self.forced is None:
                 self._engage(t)
         if abs(roll) > self.quiet_roll:
@@ -128,7 +126,8 @@ class Supervisor:
             self._loud.popleft()
         if self.engaged and self.forced is None:
             since = t - self.engagements[-1][0]
-            if since >= self.quiet_s and t - self._last_alarm >= self.quiet_s and not self._loud:
+            last_alarm = self.alarm_times[-1] if self.alarm_times else -np.inf
+            if since >= self.quiet_s and t - last_alarm >= self.quiet_s and not self._loud:
                 self.engaged = False
                 self.engagements[-1][1] = t
 
