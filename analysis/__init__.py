@@ -1,11 +1,13 @@
 """prctl.analysis: validation, calibration to the tank tests, Floquet analysis and stability charts,
 exceedance in irregular seas, the early-warning monitor, continuation of the roll orbits and bifurcation diagrams.
 
-Modules (each name below is importable from this package; it is loaded on first use):
+Modules (each name below is importable from this package; it is loaded on first use). The Floquet theory of the
+upright orbit is physics the controllers need too (guidance, judging a run), so it sits in the core and is
+re-exported here:
 
 * ``bifurcation``: ``BifurcationSpec``, ``BifurcationResult``, ``ship_shooting_map``, ``bifurcation_diagram``,
-  ``SWEEPS``, ``flip_points``, ``branch_rows``, ``special_rows``, ``edge_table``, ``basin``, ``write_rows``,
-  ``write_bifurcation``
+  ``SWEEPS``, ``flip_points``, ``branch_rows``, ``special_rows``, ``edge_table``, ``basin``, ``write_basin``,
+  ``write_rows``, ``write_bifurcation``
 * ``bistability``: ``bistable_grid``
 * ``calibration``: ``CalibrationSettings``, ``CalibrationResult``, ``FactorBatch``, ``Fit``, ``calibrate``,
   ``fit_factors``, ``write_calibration``, ``DEFAULT_BOUNDS``, ``DEFAULT_FACTORS``, ``SERIES``
@@ -16,12 +18,16 @@ Modules (each name below is importable from this package; it is loaded on first 
   ``DetectionResult``
 * ``exceedance``: ``ExceedanceSpec``, ``ExceedanceResult``, ``exceedance``, ``clopper_pearson``,
   ``poisson_interval``
-* ``floquet``: ``PeriodMap``, ``floquet_multipliers``, ``classify``, ``hill_system``, ``hill_monodromy``,
-  ``Verdict``
-* ``growth``: ``FloquetGrid``, ``floquet_grid``
+* ``prctl.floquet`` (core, re-exported): ``PeriodMap``, ``floquet_multipliers``, ``classify``, ``hill_system``,
+  ``hill_monodromy``, ``HillMap``, ``Verdict``
+* ``prctl.growth`` (core, re-exported): ``FloquetGrid``, ``floquet_grid``
+* ``monitor_eval``: ``read_series``, ``check_series``, ``run_detect``, ``evaluate_monitor``, ``Record``,
+  ``measure_record``, ``forced_roll_function``, ``FORCED_WARMUP_S``
 * ``orbits``: ``ShootingMap``, ``OrbitPoint``, ``Branch``, ``newton_orbit``, ``continue_orbit``
-* ``ship_floquet``: ``FloquetResult``, ``ship_period_map``, ``ship_floquet``, ``ship_floquet_batch``
+* ``prctl.ship_floquet`` (core, re-exported): ``FloquetResult``, ``ship_period_map``, ``ship_floquet``,
+  ``ship_floquet_batch``
 * ``stability``: ``floquet_cases``, ``write_floquet_cases``, ``write_chart``
+* ``tank_chart``: ``tank_chart``, ``write_tank_chart``, ``tank_modes``
 * ``validation``: ``ValidationRow``, ``ValidationResult``, ``run_validation``, ``write_validation``, ``is_resonant``
 """
 
@@ -41,6 +47,7 @@ _WHERE = {
     "special_rows": "bifurcation",
     "edge_table": "bifurcation",
     "basin": "bifurcation",
+    "write_basin": "bifurcation",
     "write_rows": "bifurcation",
     "write_bifurcation": "bifurcation",
     "bistable_grid": "bistability",
@@ -77,26 +84,38 @@ _WHERE = {
     "exceedance": "exceedance",
     "clopper_pearson": "exceedance",
     "poisson_interval": "exceedance",
-    "PeriodMap": "floquet",
-    "floquet_multipliers": "floquet",
-    "classify": "floquet",
-    "hill_system": "floquet",
-    "hill_monodromy": "floquet",
-    "Verdict": "floquet",
-    "FloquetGrid": "growth",
-    "floquet_grid": "growth",
+    "PeriodMap": "prctl.floquet",
+    "floquet_multipliers": "prctl.floquet",
+    "classify": "prctl.floquet",
+    "hill_system": "prctl.floquet",
+    "hill_monodromy": "prctl.floquet",
+    "HillMap": "prctl.floquet",
+    "Verdict": "prctl.floquet",
+    "FloquetGrid": "prctl.growth",
+    "floquet_grid": "prctl.growth",
+    "read_series": "monitor_eval",
+    "check_series": "monitor_eval",
+    "run_detect": "monitor_eval",
+    "evaluate_monitor": "monitor_eval",
+    "Record": "monitor_eval",
+    "measure_record": "monitor_eval",
+    "forced_roll_function": "monitor_eval",
+    "FORCED_WARMUP_S": "monitor_eval",
     "ShootingMap": "orbits",
     "OrbitPoint": "orbits",
     "Branch": "orbits",
     "newton_orbit": "orbits",
     "continue_orbit": "orbits",
-    "FloquetResult": "ship_floquet",
-    "ship_period_map": "ship_floquet",
-    "ship_floquet": "ship_floquet",
-    "ship_floquet_batch": "ship_floquet",
+    "FloquetResult": "prctl.ship_floquet",
+    "ship_period_map": "prctl.ship_floquet",
+    "ship_floquet": "prctl.ship_floquet",
+    "ship_floquet_batch": "prctl.ship_floquet",
     "floquet_cases": "stability",
     "write_floquet_cases": "stability",
     "write_chart": "stability",
+    "tank_chart": "tank_chart",
+    "write_tank_chart": "tank_chart",
+    "tank_modes": "tank_chart",
     "ValidationRow": "validation",
     "ValidationResult": "validation",
     "run_validation": "validation",
@@ -107,6 +126,5 @@ _WHERE = {
 __all__ = sorted(_WHERE)
 __getattr__, __dir__ = lazy_exports(__name__, _WHERE)
 
-# names that are also submodules' names: bound now, so that importing the submodule cannot shadow them
+# a name that is also a submodule's name: bound now, so that importing the submodule cannot shadow it
 from .exceedance import exceedance as exceedance  # noqa: E402
-from .ship_floquet import ship_floquet as ship_floquet  # noqa: E402

@@ -1,6 +1,6 @@
 """Nonlinear branches of parametric roll: bifurcation diagrams, bistable bands, basins, edge experiments.
 
-* **Upright branch**: the period-T heave-pitch orbit with φ ≡ 0 (:mod:`prctl.analysis.ship_floquet`); stable
+* **Upright branch**: the period-T heave-pitch orbit with φ ≡ 0 (:mod:`prctl.ship_floquet`); stable
   where the largest Floquet multiplier |μ| < 1. Its **flip** points (|μ| = 1, the tongue's edges in the
   chart) are located by Brent's method on max|μ| − 1.
 * **Roll branch**: the period-2T orbit of parametric roll, continued by pseudo-arclength
@@ -17,6 +17,7 @@ branch ends at the flip point of the same map.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -25,9 +26,9 @@ from scipy import optimize
 from prctl.errors import ConditionError
 from prctl.formats import write_csv
 from prctl.model import Condition, ShipModel
+from prctl.ship_floquet import ship_floquet_batch
 
 from .orbits import Branch, ShootingMap, continue_orbit, newton_orbit
-from .ship_floquet import ship_floquet_batch
 
 __all__ = ["BifurcationSpec", "BifurcationResult", "ship_shooting_map", "bifurcation_diagram", "SWEEPS",
            "flip_points", "branch_rows", "special_rows", "edge_table", "basin", "write_rows", "write_bifurcation"]
@@ -508,3 +509,38 @@ def plot_bifurcation(model: ShipModel, results: list[BifurcationResult], path) -
     axes[-1, 0].set_xlabel("A_w [m]" if results[-1].spec.sweep == "A_w" else "tuning omega_e / omega_0")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
+
+
+def write_basin(b: dict, cond: Condition, model: ShipModel, out: Path) -> None:
+    """basin.csv, basin.png and summary.json of a :func:`basin` result into ``out``."""
+    import json
+
+    from matplotlib.figure import Figure
+
+    write_csv(out / "basin.csv",
+              [{"phi0_deg": float(a), "phidot0_deg_s": float(d), "steady_roll_deg": float(b["steady_roll_deg"][j, i]),
+                "resonant": bool(b["steady_roll_deg"][j, i] > 1.0), "status": b["status"][j, i]}
+               for j, d in enumerate(b["phidot0_deg_s"]) for i, a in enumerate(b["phi0_deg"])],
+              ["phi0_deg", "phidot0_deg_s", "steady_roll_deg", "resonant", "status"], float_fmt=".6g")
+    fig = Figure(figsize=(6, 4.5))
+    ax = fig.subplots()
+    im = ax.pcolormesh(b["phi0_deg"], b["phidot0_deg_s"], b["steady_roll_deg"], shading="nearest", cmap="viridis")
+    fig.colorbar(im, ax=ax, label="steady roll amplitude [deg]")
+    ax.contour(b["phi0_deg"], b["phidot0_deg_s"], b["steady_roll_deg"], levels=[1.0], colors="w", linewidths=1)
+    ax.set_xlabel("initial roll phi0 [deg]")
+    ax.set_ylabel("initial roll rate [deg/s]")
+    tun = cond.omega_e / model.roll_natural_frequency()
+    ax.set_title(f"basin of parametric roll: omega={cond.omega:g} rad/s, U={cond.U:g} m/s, A_w={cond.A_w:g} m "
+                 f"(tuning {tun:.3f})", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "basin.png", dpi=110)
+    (out / "summary.json").write_text(json.dumps({
+        "ship": model.ship,
+        "condition": {"omega_rad_s": cond.omega, "U_m_s": cond.U, "A_w_m": cond.A_w, "z0_m": cond.z0,
+                      "experiment": int(cond.label) if cond.label.isdigit() else None},
+        "tuning": tun, "smallest_resonant_phi0_deg": b["smallest_resonant_phi0_deg"],
+        "largest_upright_phi0_deg": b["largest_upright_phi0_deg"],
+        "note": "on the grid (phidot0 = 0): the threshold lies between largest_upright_phi0_deg and "
+                "smallest_resonant_phi0_deg (null when none on the grid)",
+        "resonant_fraction": b["resonant_fraction"], "extrapolated": b["extrapolated"],
+        "criterion": "steady roll (max |phi| over the last 300 s of an RK4 h = 1 s run) above 1 deg"}, indent=2))

@@ -1,6 +1,6 @@
 """Where a large roll orbit coexists with the stable upright ship: a brute-force map for speed/heading guidance.
 
-The Floquet map (:mod:`prctl.analysis.growth`) says where the upright ship is *linearly* stable; beyond the
+The Floquet map (:mod:`prctl.growth`) says where the upright ship is *linearly* stable; beyond the
 tongue's edge a large stable roll orbit can coexist with it (the bistable band that
 :func:`prctl.analysis.bifurcation.bifurcation_diagram` finds by continuation). A guidance that leaves the tongue
 into that band keeps a ship that already rolls rolling. :func:`bistable_grid` marks, on the Floquet grid, every
@@ -13,10 +13,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from prctl.growth import FloquetGrid
 from prctl.model import Condition, ShipModel
 from prctl.simulate import simulate_batch
-
-from .growth import FloquetGrid
 
 __all__ = ["bistable_grid"]
 

@@ -13,21 +13,18 @@ interrupted chart resumes where it stopped and nothing finished is recomputed.
 
 from __future__ import annotations
 
-import csv
-import json
-import os
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 
+from prctl.engine import run_tasks
 from prctl.errors import ConditionError, PrctlError
 from prctl.model import Condition, ShipModel
+from prctl.ship_floquet import ship_floquet_batch
 from prctl.simulate import simulate_batch
 from prctl.waves import G
-
-from .ship_floquet import ship_floquet_batch
 
 __all__ = ["ChartSpec", "ChartResult", "stability_chart", "amplitude_map", "tuning_to_condition", "boundary"]
 
@@ -186,69 +183,42 @@ _AMP_COLS = ["i_amp", "i_tuning", "tuning", "omega", "U", "A_w", "steady_roll_de
              "extrapolated"]
 
 
-def _settings_check(out: Path, tag: str, settings: dict, resume: bool) -> Path:
-    out.mkdir(parents=True, exist_ok=True)
-    meta = out / f"{tag}.settings.json"
-    data = out / f"{tag}.points.csv"
-    if data.exists() and resume:
-        old = json.loads(meta.read_text()) if meta.exists() else None
-        if old != settings:
-            raise PrctlError(
-                f"{data} holds points of a chart with other settings; use another --out or --restart"
-            )
-    elif data.exists():
-        data.unlink()
-    meta.write_text(json.dumps(settings, indent=1, sort_keys=True))
-    return data
-
-
-def _done_rows(path: Path, cols: list[str]) -> dict[int, list[dict]]:
-    rows: dict[int, list[dict]] = {}
-    if not path.exists():
-        return rows
-    with path.open() as fh:
-        for r in csv.DictReader(fh):
-            rows.setdefault(int(r["i_amp"]), []).append(r)
-    return rows
-
-
 def _run_rows(model, spec, tag, cols, evaluate, out, resume, progress):
-    """Compute the grid row by row; each row is evaluate(conds) -> list of dicts of the extra columns."""
+    """Compute the grid row by row (a row of amplitudes is one point of :func:`prctl.engine.run_tasks`, run in
+    this process: each is one batched evaluation); each row is evaluate(conds) -> list of dicts of the extra
+    columns. With ``out``, finished rows are in ``out/<tag>.points.csv`` and a re-run resumes."""
     spec = spec.resolved(model)
     tun, amps = spec.tunings, spec.amplitudes
-    path = None
-    done: dict[int, list[dict]] = {}
-    if out is not None:
-        settings = {"spec": asdict(spec), "tag": tag, "ship": model.ship,
-                    "data": model.data.source if model.data is not None else model.coefficients.source}
-        path = _settings_check(Path(out), tag, settings, resume)
-        done = {k: v for k, v in _done_rows(path, cols).items() if len(v) == spec.n_tuning}
-    rows: dict[int, list[dict]] = dict(done)
     conds0 = [tuning_to_condition(model, spec, t, 0.0) for t in tun]
     for c in conds0:  # range policy once, before any work
         model.coefficients.check(c.omega, c.U, extrapolate=spec.extrapolate)
-    new = [i for i in range(spec.n_amp) if i not in rows]
-    for k, i in enumerate(new):
-        conds = [Condition(c.omega, c.U, amps[i], z0=c.z0, phi0=c.phi0) for c in conds0]
-        vals = evaluate(conds)
-        rec = []
-        for j, (c, v) in enumerate(zip(conds, vals, strict=True)):
-            rec.append({"i_amp": i, "i_tuning": j, "tuning": tun[j], "omega": c.omega, "U": c.U, "A_w": c.A_w,
-                        **v})
-        if path is not None:
-            write_header = not path.exists() or path.stat().st_size == 0
-            with path.open("a", newline="") as fh:
-                w = csv.DictWriter(fh, fieldnames=cols)
-                if write_header:
-                    w.writeheader()
-                for r in rec:
-                    w.writerow({c: (repr(r[c]) if isinstance(r[c], float) else r[c]) for c in cols})
-                fh.flush()
-                os.fsync(fh.fileno())
-        rows[i] = rec
-        if progress:
-            progress(len(done) + k + 1, spec.n_amp)
-    return spec, rows, conds0
+
+    def row(p, ws=None):  # the result's own status is "result_status" in the file (the engine's is "status")
+        conds = [Condition(c.omega, c.U, amps[p["i_amp"]], z0=c.z0, phi0=c.phi0) for c in conds0]
+        return [{"i_amp": p["i_amp"], "i_tuning": j, "tuning": tun[j], "omega": c.omega, "U": c.U, "A_w": c.A_w,
+                 **{("result_status" if k == "status" else k): x for k, x in v.items()}}
+                for j, (c, v) in enumerate(zip(conds, evaluate(conds), strict=True))]
+
+    points = [{"point": i, "i_amp": i} for i in range(spec.n_amp)]
+    if out is None:
+        rows = []
+        for k, p in enumerate(points):
+            rows += row(p)
+            if progress:
+                progress(k + 1, spec.n_amp)
+    else:
+        meta = {"spec": asdict(spec), "tag": tag, "ship": model.ship,
+                "data": model.data.source if model.data is not None else model.coefficients.source}
+        rows = run_tasks(row, points, Path(out), f"{tag}.points.csv",
+                         [("result_status" if c == "status" else c) for c in cols],
+                         meta=meta, scheduler="serial", resume=resume, progress=progress)
+        bad = [r for r in rows if r.get("error")]
+        if bad:
+            raise PrctlError(f"chart row {bad[0]['point']} failed: {bad[0]['error']}")
+    by_amp: dict[int, list[dict]] = {}
+    for r in rows:
+        by_amp.setdefault(int(r["i_amp"]), []).append({**r, "status": r["result_status"]})
+    return spec, by_amp, conds0
 
 
 def _assemble(spec, rows, conds0, names, quantity, numeric):

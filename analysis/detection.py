@@ -466,4 +466,4 @@ def detect_record(time_s, roll_rad, pitch_rad, heave_m=None, config: MonitorConf
     tr = m.trace
     return DetectionResult(tuple(m.alarms), dict(m.first_alarm), np.array(tr.t), np.array(tr.indicator),
                            np.array(tr.glrt), np.array(tr.coherence), np.array(tr.ratio_ok, bool),
-                           np.array(tr.sustained, bool), m._h, m.cfg)
+                           np.array(tr.sustained, bool), m.cfg.threshold, m.cfg)

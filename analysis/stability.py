@@ -2,19 +2,18 @@
 
 from __future__ import annotations
 
-import csv
 import json
 from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 
-from prctl.formats import csv_cell
+from prctl.formats import write_csv
 from prctl.model import Condition, ShipModel
+from prctl.ship_floquet import ship_floquet_batch
 from prctl.simulate import simulate_batch
 
 from .charts import ChartSpec, amplitude_map, boundary, stability_chart
-from .ship_floquet import ship_floquet_batch
 from .validation import is_resonant
 
 __all__ = ["floquet_cases", "write_floquet_cases", "write_chart"]
@@ -48,30 +47,18 @@ def floquet_cases(model: ShipModel | None = None, *, resonance_deg: float = 5.0,
 _HEADER = {"A_w": "A_w_m", "floquet_exponent": "floquet_exponent_1_s", "exponent": "exponent_1_s"}
 
 
-def _fmt(v):
-    return csv_cell(v, ".8g")
-
-
 def write_floquet_cases(rows: list[dict], out: str | Path) -> Path:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    p = out / "floquet_cases.csv"
-    with p.open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow([_HEADER.get(c, c) for c in CASE_COLUMNS])
-        for r in rows:
-            w.writerow([_fmt(r[c]) for c in CASE_COLUMNS])
-    return p
+    return write_csv(out / "floquet_cases.csv", [{_HEADER.get(c, c): r[c] for c in CASE_COLUMNS} for r in rows],
+                     [_HEADER.get(c, c) for c in CASE_COLUMNS])
 
 
 def _write_grid(chart, path: Path, names):
-    with path.open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["tuning", "omega_rad_s", "U_m_s", "A_w_m", *[_HEADER.get(n, n) for n in names]])
-        for i, A in enumerate(chart.A_w):
-            for j, t in enumerate(chart.tuning):
-                w.writerow([_fmt(float(t)), _fmt(float(chart.omega[j])), _fmt(float(chart.U[j])), _fmt(float(A)),
-                            *[_fmt(chart.fields[n][i, j]) for n in names]])
+    write_csv(path, [{"tuning": float(t), "omega_rad_s": float(chart.omega[j]), "U_m_s": float(chart.U[j]),
+                      "A_w_m": float(A), **{_HEADER.get(n, n): chart.fields[n][i, j] for n in names}}
+                     for i, A in enumerate(chart.A_w) for j, t in enumerate(chart.tuning)],
+              ["tuning", "omega_rad_s", "U_m_s", "A_w_m", *[_HEADER.get(n, n) for n in names]])
 
 
 #: initial roll of the second amplitude map [deg]: beyond the unstable orbit of the bistable bands (≤ 20° in
@@ -100,10 +87,8 @@ def write_chart(spec: ChartSpec, out: str | Path, *, model: ShipModel | None = N
                                         "status", "extrapolated"])
     fl.to_netcdf(out / "chart.nc")
     b = boundary(fl)
-    with (out / "boundary.csv").open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["tuning", "A_w_m", "edge"])
-        w.writerows([_fmt(r["tuning"]), _fmt(r["A_w"]), r["edge"]] for r in b)
+    write_csv(out / "boundary.csv", [{"tuning": r["tuning"], "A_w_m": r["A_w"], "edge": r["edge"]} for r in b],
+              ["tuning", "A_w_m", "edge"])
     cases = floquet_cases(model, n_steps=n_steps) if model.experiments else []
     if cases:
         write_floquet_cases(cases, out)

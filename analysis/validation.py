@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import csv
 import json
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 
+from prctl.formats import write_csv
 from prctl.model import Condition, ShipModel
 from prctl.simulate import SimulationResult, simulate_batch
 
@@ -151,13 +151,6 @@ def run_validation(
     return ValidationResult(tuple(rows), tuple(rk), None if ad is None else tuple(ad), settings, w0)
 
 
-def _fmt(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, float):
-        return f"{v:.6g}"
-    return str(v)
-
 
 def write_validation(result: ValidationResult, out: str | Path, *, figures: bool = True) -> list[Path]:
     """Write validation.csv/.md, rk4_vs_adaptive.csv/.md, summary.json and the figures into ``out``."""
@@ -166,12 +159,8 @@ def write_validation(result: ValidationResult, out: str | Path, *, figures: bool
     written = []
     cols = list(VALIDATION_COLUMNS)
     p = out / "validation.csv"
-    with p.open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow([CSV_HEADER.get(c, c) for c in cols])
-        for r in result.rows:
-            d = asdict(r)
-            w.writerow([_fmt(d[c]) for c in cols])
+    write_csv(p, [{CSV_HEADER.get(c, c): v for c, v in asdict(r).items()} for r in result.rows],
+              [CSV_HEADER.get(c, c) for c in cols], float_fmt=".6g")
     written.append(p)
     p = out / "validation.md"
     p.write_text(validation_markdown(result))
@@ -180,12 +169,7 @@ def write_validation(result: ValidationResult, out: str | Path, *, figures: bool
         p = out / "rk4_vs_adaptive.csv"
         acols = ["exp", "max_roll_deg", "max_roll_adaptive_deg", "rk4_err_roll_deg", "rk4_err_heave_m",
                  "rk4_err_pitch_deg"]
-        with p.open("w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(acols)
-            for r in result.rows:
-                d = asdict(r)
-                w.writerow([_fmt(d[c]) for c in acols])
+        write_csv(p, [asdict(r) for r in result.rows], acols, float_fmt=".6g")
         written.append(p)
         p = out / "rk4_vs_adaptive.md"
         p.write_text(adaptive_markdown(result))

@@ -349,8 +349,7 @@ def _cmd_detect(args) -> int:
     from dataclasses import replace
 
     from prctl.analysis.detection import MonitorConfig
-
-    from .detect import check_series, run_detect
+    from prctl.analysis.monitor_eval import check_series, run_detect
 
     if args.ship is not None:
         raise PrctlError("--ship does not apply to prctl detect: the monitor reads a measured record, not a model")
@@ -367,7 +366,7 @@ def _cmd_detect(args) -> int:
 
 
 def _cmd_detect_eval(args) -> int:
-    from .detect import evaluate_monitor
+    from prctl.analysis.monitor_eval import evaluate_monitor
 
     _paper_only(args, "detect-eval (its records are simulated at the experiments' conditions)")
     out = _out_dir(args.out)
@@ -428,7 +427,7 @@ def _cmd_bifurcation(args) -> int:
 
 
 def _cmd_basin(args) -> int:
-    from prctl.analysis.bifurcation import basin
+    from prctl.analysis.bifurcation import basin, write_basin
 
     model = _model(args)
     _condition_options(args)
@@ -443,47 +442,11 @@ def _cmd_basin(args) -> int:
     b = basin(model, cond, phi0_deg=np.linspace(0, args.phi0_max_deg, args.n), t_final=args.t_final,
               phidot0_deg_s=np.linspace(-args.phidot0_max_deg_s, args.phidot0_max_deg_s, args.n),
               extrapolate=args.extrapolate)
-    _write_basin(b, cond, model, out)
+    write_basin(b, cond, model, out)
     s = b["smallest_resonant_phi0_deg"]
     print(f"basin: {100 * b['resonant_fraction']:.1f} % of the starts end in parametric roll; smallest resonant "
           f"phi0 (phidot0 = 0): {'none' if s is None else f'{s:g} deg'} -> {out / 'basin.csv'}")
     return EXIT_OK
-
-
-def _write_basin(b, cond, model, out):
-    import csv as _csv
-
-    from matplotlib.figure import Figure
-
-    with (out / "basin.csv").open("w", newline="") as fh:
-        w = _csv.writer(fh)
-        w.writerow(["phi0_deg", "phidot0_deg_s", "steady_roll_deg", "resonant", "status"])
-        for j, d in enumerate(b["phidot0_deg_s"]):
-            for i, a in enumerate(b["phi0_deg"]):
-                v = b["steady_roll_deg"][j, i]
-                w.writerow([f"{a:.6g}", f"{d:.6g}", f"{v:.6g}", "true" if v > 1.0 else "false", b["status"][j, i]])
-    fig = Figure(figsize=(6, 4.5))
-    ax = fig.subplots()
-    im = ax.pcolormesh(b["phi0_deg"], b["phidot0_deg_s"], b["steady_roll_deg"], shading="nearest", cmap="viridis")
-    fig.colorbar(im, ax=ax, label="steady roll amplitude [deg]")
-    ax.contour(b["phi0_deg"], b["phidot0_deg_s"], b["steady_roll_deg"], levels=[1.0], colors="w", linewidths=1)
-    ax.set_xlabel("initial roll phi0 [deg]")
-    ax.set_ylabel("initial roll rate [deg/s]")
-    tun = cond.omega_e / model.roll_natural_frequency()
-    ax.set_title(f"basin of parametric roll: omega={cond.omega:g} rad/s, U={cond.U:g} m/s, A_w={cond.A_w:g} m "
-                 f"(tuning {tun:.3f})", fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out / "basin.png", dpi=110)
-    (out / "summary.json").write_text(json.dumps({
-        "ship": model.ship,
-        "condition": {"omega_rad_s": cond.omega, "U_m_s": cond.U, "A_w_m": cond.A_w, "z0_m": cond.z0,
-                      "experiment": int(cond.label) if cond.label.isdigit() else None},
-        "tuning": tun, "smallest_resonant_phi0_deg": b["smallest_resonant_phi0_deg"],
-        "largest_upright_phi0_deg": b["largest_upright_phi0_deg"],
-        "note": "on the grid (phidot0 = 0): the threshold lies between largest_upright_phi0_deg and "
-                "smallest_resonant_phi0_deg (null when none on the grid)",
-        "resonant_fraction": b["resonant_fraction"], "extrapolated": b["extrapolated"],
-        "criterion": "steady roll (max |phi| over the last 300 s of an RK4 h = 1 s run) above 1 deg"}, indent=2))
 
 
 def _cmd_exceedance(args) -> int:
@@ -513,11 +476,11 @@ def _cmd_exceedance(args) -> int:
         return 130
     ok = [r for r in rows if r.get("status") == "ok"]
     if args.convergence and ok:
-        from .exceedance import _spec
+        from .exceedance import spec_from_point
 
         best = min(ok, key=lambda r: abs(float(r["p_exceed_10deg"]) - 0.5))
         p = {k: v for k, v in pts[int(best["point"])].items() if k != "point"}
-        write_convergence(_spec(p), out, extrapolate=args.extrapolate)
+        write_convergence(spec_from_point(p), out, model=_model(args), extrapolate=args.extrapolate)
     err = len(rows) - len(ok)
     bf = sorted({round(float(r["band_energy_fraction"]), 3) for r in ok})
     print(f"exceedance: {len(rows)} points x {args.realisations} realisations x {args.hours:g} h, {err} failed; "
@@ -558,7 +521,7 @@ def _cmd_chart(args) -> int:
     spec.resolved(_model(args))  # all checks before any work
     _whole_steps("--t-final", args.t_final, 1.0)
     if args.tank == "passive":
-        from .tank_chart import write_tank_chart
+        from prctl.analysis.tank_chart import write_tank_chart
 
         out = _out_dir(args.out)
         s = write_tank_chart(_model(args), spec, out, n_steps=args.n_steps,
@@ -659,7 +622,7 @@ def _cmd_mpc_sea(args) -> int:
 
 
 def _cmd_mpc(args) -> int:
-    from .closed_loops import run_scenario
+    from prctl.mpc.studies import run_scenario
 
     if args.sea == "jonswap":
         return _cmd_mpc_sea(args)
@@ -671,7 +634,7 @@ def _cmd_mpc(args) -> int:
         _check_breaking(args.A_w, args.omega)
     scenario = resolve_condition(model, exp=args.exp, omega=args.omega, U=args.U, A_w=args.A_w, z0=args.z0,
                                  phi0=None if args.phi0_deg is None else np.radians(args.phi0_deg))
-    from prctl.mpc.plant import ACTUATOR_KINDS
+    from prctl.actuated import ACTUATOR_KINDS
 
     if args.controller == "lqr" and not ACTUATOR_KINDS[args.actuator].tank:
         raise PrctlError(f"the LQR baseline is for the tank actuators, not {args.actuator!r}")
@@ -696,7 +659,7 @@ def _cmd_mpc(args) -> int:
 
 
 def _cmd_mpc_compare(args) -> int:
-    from .closed_loops import compare_controllers
+    from prctl.mpc.studies import compare_controllers
 
     _paper_only(args, "mpc-compare (its scenarios are the tank experiments)")
     model = _model(args)
@@ -713,7 +676,7 @@ def _cmd_mpc_compare(args) -> int:
 
 
 def _cmd_mpc_robust(args) -> int:
-    from .closed_loops import robust_study
+    from prctl.mpc.studies import robust_study
 
     _paper_only(args, "mpc-robust (its scenarios are the tank experiments)")
     model = _model(args)
@@ -848,7 +811,7 @@ def _cmd_export_fmu(args) -> int:
     model = _model(args)
     plant = None
     if args.actuator != "none":
-        from prctl.mpc.plant import ControlledShip
+        from prctl.actuated import ControlledShip
 
         plant = ControlledShip(model, args.actuator)
     p = export_fmu(model, args.out, fmi=args.fmi, kind=args.kind, plant=plant)

@@ -16,10 +16,11 @@ from pathlib import Path
 import numpy as np
 
 from prctl.analysis.exceedance import ExceedanceSpec, exceedance
+from prctl.engine import Workspace, run_tasks
 from prctl.errors import PrctlError
+from prctl.formats import write_csv
+from prctl.hull.ship import load_model
 from prctl.irregular import DEFAULT_LEVELS_DEG
-
-from .engine import run_tasks, worker_model
 
 __all__ = ["exceedance_points", "exceedance_task", "run_exceedance", "EXCEEDANCE_PARAMS", "result_columns"]
 
@@ -38,7 +39,7 @@ def result_columns(levels=DEFAULT_LEVELS_DEG) -> list[str]:
     return [*cols, "extrapolated"]
 
 
-def _spec(p: dict) -> ExceedanceSpec:
+def spec_from_point(p: dict) -> ExceedanceSpec:
     bad = set(p) - set(EXCEEDANCE_PARAMS) - {"point", "ship"}
     if bad:
         raise PrctlError(f"unknown exceedance parameters: {', '.join(sorted(bad))}")
@@ -73,10 +74,11 @@ def exceedance_points(grid: dict, fixed: dict | None = None, *, extrapolate: boo
                    **{k: (v.item() if hasattr(v, "item") else v) for k, v in zip(keys, vals, strict=True)}}
                   for i, vals in enumerate(itertools.product(*[list(np.atleast_1d(grid[k])) for k in keys]))]
     pts = []
+    ws = Workspace(load_model)
     for p in points:
         i = p["point"]
         try:
-            _spec(p).validate(worker_model(p.get("ship")), extrapolate=extrapolate)
+            spec_from_point(p).validate(ws.model(p.get("ship")), extrapolate=extrapolate)
         except PrctlError as exc:
             desc = ", ".join(f"{k}={v}" for k, v in p.items() if k != "point")
             raise PrctlError(f"exceedance point {i} ({desc}): {exc}") from None
@@ -86,10 +88,11 @@ def exceedance_points(grid: dict, fixed: dict | None = None, *, extrapolate: boo
     return pts
 
 
-def exceedance_task(p: dict, extrapolate: bool = False, threads: int | None = None) -> dict:
-    """One point (runs in a worker): the result row of :class:`~prctl.analysis.exceedance.ExceedanceResult`."""
-    m = worker_model(p.get("ship"))
-    r = exceedance(m, _spec(p), extrapolate=extrapolate, threads=threads)
+def exceedance_task(p: dict, ws: Workspace, extrapolate: bool = False, threads: int | None = None) -> dict:
+    """One point (runs in a worker, its model from ``ws``): the result row of
+    :class:`~prctl.analysis.exceedance.ExceedanceResult`."""
+    m = ws.model(p.get("ship"))
+    r = exceedance(m, spec_from_point(p), extrapolate=extrapolate, threads=threads)
     return {"ship": m.ship, **r.row()}
 
 
@@ -104,9 +107,8 @@ def run_exceedance(points: list[dict], out: Path, *, extrapolate: bool = False, 
     meta = {"evaluation": "exceedance", "points": points, "extrapolate": extrapolate}
     threads = None if scheduler is None and (workers or 1) == 1 or scheduler == "serial" else 1
     task = functools.partial(exceedance_task, extrapolate=extrapolate, threads=threads)
-    rows = run_tasks(task, points, out, "exceedance.csv",
-                     result_columns(), meta=meta, workers=workers, scheduler=scheduler, resume=resume,
-                     progress=progress)
+    rows = run_tasks(task, points, out, "exceedance.csv", result_columns(), meta=meta, workers=workers,
+                     scheduler=scheduler, resume=resume, loader=load_model, progress=progress)
     ok = [r for r in rows if r.get("status") == "ok"]
     if ok:
         ds = to_dataset(ok)
@@ -210,23 +212,18 @@ def plot_exceedance_map(ds, path: Path, levels=(10.0, 20.0)) -> None:
     fig.savefig(path, dpi=110)
 
 
-def write_convergence(spec: ExceedanceSpec, out: Path, *, extrapolate: bool = False) -> dict:
+def write_convergence(spec: ExceedanceSpec, out: Path, *, model, extrapolate: bool = False) -> dict:
     """P(exceed) and its interval from the first n of the realisations: convergence.csv and .png."""
-    import csv
-
     from matplotlib.figure import Figure
 
-    r = exceedance(worker_model(), spec, extrapolate=extrapolate)
+    r = exceedance(model, spec, extrapolate=extrapolate)
     R = spec.realisations
     sizes = sorted({int(n) for n in np.unique(np.geomspace(10, R, 8).round())} | {R})
     c = r.convergence(sizes)
-    with (out / "convergence.csv").open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["realisations", "level_deg", "p_exceed", "p_low", "p_high", "half_width"])
-        for i, n in enumerate(c["n"]):
-            for k, a in enumerate(spec.levels_deg):
-                w.writerow([int(n), a, f"{c['p'][i, k]:.6g}", f"{c['low'][i, k]:.6g}", f"{c['high'][i, k]:.6g}",
-                            f"{(c['high'][i, k] - c['low'][i, k]) / 2:.6g}"])
+    write_csv(out / "convergence.csv",
+              [{"realisations": int(n), "level_deg": a, "p_exceed": c["p"][i, k], "p_low": c["low"][i, k],
+                "p_high": c["high"][i, k], "half_width": (c["high"][i, k] - c["low"][i, k]) / 2}
+               for i, n in enumerate(c["n"]) for k, a in enumerate(spec.levels_deg)], float_fmt=".6g")
     fig = Figure(figsize=(9, 3.4))
     (a1, a2) = fig.subplots(1, 2)
     for k, a in enumerate(spec.levels_deg):

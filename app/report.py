@@ -19,23 +19,36 @@ from pathlib import Path
 import numpy as np
 
 from prctl.errors import PrctlError
+from prctl.schema import Key, check_table
 from prctl.tables import read_toml
 
 __all__ = ["build_report", "load_study", "SECTIONS"]
 
 SECTIONS = ("model", "validation", "calibration", "chart", "seas", "detection", "nonlinear", "mpc", "hull")
-_ALLOWED = {
-    "model": {"omega", "U"},
-    "validation": {"t_final", "h", "adaptive", "figures"},
-    "calibration": {"factors", "samples", "starts", "generations", "bootstrap", "seed", "margin"},
-    "chart": {"sweep", "fixed", "tuning_min", "tuning_max", "n_tuning", "A_min", "A_max", "n_amp", "extrapolate",
-              "amplitude", "t_final", "n_steps"},
-    "mpc": {"closed_loops", "compare_actuators", "compare_exps", "mode", "t_final", "t_engage", "compiled"},
-    "seas": {"Hs", "Tp", "U", "gamma", "hours", "realisations", "components", "bands"},
-    "detection": {"train_seed", "test_seed"},
-    "nonlinear": {"sweep", "A_w", "fixed", "lam_min", "lam_max", "extrapolate", "tank_chart", "basin"},
-    "hull": {"ship", "chart_U", "tuning_min", "tuning_max", "n_tuning", "A_max", "n_amp", "Hs", "Tp", "U", "hours",
-             "realisations", "components"},
+_ANY, _POS, _BOOL, _SEED = Key(kind="any"), Key(kind="number", positive=True), Key(kind="boolean"), \
+    Key(kind="integer", minimum=0)
+_NUM, _INT = Key(kind="number"), Key(kind="integer", positive=True)
+#: the keys of each section of a study file, and what they hold
+SCHEMA: dict[str, dict[str, Key]] = {
+    "model": {"omega": _ANY, "U": _ANY},
+    "validation": {"t_final": _POS, "h": _POS, "adaptive": _BOOL, "figures": _BOOL},
+    "calibration": {"factors": Key(kind="list"), "samples": _INT, "starts": _INT, "generations": _INT,
+                    "bootstrap": _SEED, "seed": _SEED, "margin": _POS},
+    "chart": {"sweep": Key(kind="string"), "fixed": _NUM, "tuning_min": _POS, "tuning_max": _POS, "n_tuning": _INT,
+              "A_min": _POS, "A_max": _POS, "n_amp": _INT, "extrapolate": _BOOL, "amplitude": _BOOL,
+              "t_final": _POS, "n_steps": _INT},
+    "mpc": {"closed_loops": Key(kind="list"), "compare_actuators": Key(kind="list"), "compare_exps": _ANY,
+            "mode": Key(kind="string", choices=("prevention", "recovery")), "t_final": _POS,
+            "t_engage": Key(kind="number", minimum=0.0),
+            "compiled": _BOOL},
+    "seas": {"Hs": Key(kind="list"), "Tp": _POS, "U": Key(kind="list"), "gamma": _POS, "hours": _POS,
+             "realisations": _INT, "components": _INT, "bands": Key(kind="list")},
+    "detection": {"train_seed": _SEED, "test_seed": _SEED},
+    "nonlinear": {"sweep": Key(kind="string"), "A_w": Key(kind="list"), "fixed": _NUM, "lam_min": _NUM,
+                  "lam_max": _NUM, "extrapolate": _BOOL, "tank_chart": _BOOL, "basin": _BOOL},
+    "hull": {"ship": Key(kind="string"), "chart_U": _ANY, "tuning_min": _POS, "tuning_max": _POS, "n_tuning": _INT,
+             "A_max": _POS, "n_amp": _INT, "Hs": _ANY, "Tp": _ANY, "U": _ANY, "hours": _POS, "realisations": _INT,
+             "components": _INT},
 }
 
 
@@ -64,16 +77,13 @@ def load_study(path: str | Path | None) -> dict:
     """Read and check a study file; ``None`` = the default study (a copy of reports/paper.toml shipped
     inside the package, so that ``prctl report --out DIR`` reproduces the paper from any install)."""
     data = read_toml(Path(__file__).with_name("paper.toml") if path is None else path, "study file")
+    where = f"study file {path}"
     for k, v in data.items():
         if k in ("title", "description"):
             continue
-        if k not in _ALLOWED:
-            raise PrctlError(f"study file {path}: unknown section [{k}]; known: {', '.join(SECTIONS)}")
-        if not isinstance(v, dict):
-            raise PrctlError(f"study file {path}: [{k}] must be a table")
-        bad = set(v) - _ALLOWED[k]
-        if bad:
-            raise PrctlError(f"study file {path}: unknown keys in [{k}]: {', '.join(sorted(bad))}")
+        if k not in SCHEMA:
+            raise PrctlError(f"{where}: unknown section [{k}]; known: {', '.join(SECTIONS)}")
+        check_table(v, SCHEMA[k], f"{where}: [{k}]")
     try:
         _check_values(data)
     except (PrctlError, TypeError, ValueError) as exc:
@@ -122,13 +132,8 @@ def _check_values(data: dict) -> None:
             raise PrctlError("[hull] ship must be a hull ship (e.g. s175), not the paper's tables")
     if "calibration" in data:
         _calibration_settings(data["calibration"])
-    if "detection" in data:
-        for k in ("train_seed", "test_seed"):
-            v = data["detection"].get(k, 1)
-            if isinstance(v, bool) or not isinstance(v, int) or v < 0:
-                raise PrctlError(f"[detection] {k} must be a non-negative integer, got {v!r}")
     if "mpc" in data:
-        from .closed_loops import ACTUATORS
+        from prctl.mpc.studies import ACTUATORS
 
         c = data["mpc"]
         for a in c.get("compare_actuators", []):
@@ -384,7 +389,7 @@ def _seas_section(cfg, out: Path) -> Section:
 
 
 def _detection_section(cfg, out: Path) -> Section:
-    from .detect import evaluate_monitor
+    from prctl.analysis.monitor_eval import evaluate_monitor
 
     s = Section("detection", "Early warning of parametric roll (monitor evaluation)",
                 command="prctl detect-eval --out DIR")
@@ -444,8 +449,7 @@ def _nonlinear_section(cfg, out: Path) -> Section:
                           "edge experiments: Floquet growth time from Table 7's roll to 5 deg vs the 1000 s runs"))
     if cfg.get("tank_chart", True):
         from prctl.analysis.charts import ChartSpec
-
-        from .tank_chart import write_tank_chart
+        from prctl.analysis.tank_chart import write_tank_chart
 
         ts = write_tank_chart(model, ChartSpec("omega", tuning_min=1.5, tuning_max=2.6, n_tuning=45, A_max=4.5,
                                                n_amp=16, extrapolate=True), d)
@@ -461,7 +465,7 @@ def _nonlinear_section(cfg, out: Path) -> Section:
 
 
 def _mpc_section(cfg, out: Path) -> Section:
-    from .closed_loops import compare_controllers, run_scenario
+    from prctl.mpc.studies import compare_controllers, run_scenario
 
     mode, t_final, t_engage = cfg.get("mode", "prevention"), cfg.get("t_final", 600.0), cfg.get("t_engage", 300.0)
     compiled = cfg.get("compiled", True)

@@ -128,10 +128,10 @@ def write_ship(hs: HullShip, action: str, out: Path, *, omega=None, U=None, heel
     if action == "compare-paper":
         return _write_compare_paper(hs, out)
     if action == "bem":
-        from prctl.hull.ship import _write_bem
+        from prctl.hull.ship import write_bem
 
         res = hs.bem()
-        _write_bem(out / "bem.nc", res)
+        write_bem(out / "bem.nc", res)
         m = res["mesh"]
         return (f"{hs.ship.name}: BEM on {len(res['omega'])} frequencies, {m['panels']} panels (+{m['lid_panels']} "
                 f"lid), largest panel radius {m['max_panel_radius_m']:.2f} m -> {out / 'bem.nc'}")

@@ -3,7 +3,7 @@
 For one sea state (JONSWAP Hs, Tp, γ; head seas; ordered speed U) and N realisations of H hours each, every
 realisation runs twice with common random numbers (the same sea and the same sensor noise):
 
-* **uncontrolled** — the plant (:class:`~prctl.mpc.sea_plant.SeaPlant`) with the actuator idle (no tank
+* **uncontrolled** — the plant (:class:`~prctl.sea_plant.SeaPlant`) with the actuator idle (no tank
   force, pump off, the ordered speed);
 * **supervised** — the same plant; the onset monitor (:class:`prctl.analysis.detection.Monitor`, at the
   sensors' rate, its Weibull null calibrated for that rate) reads the same sensor samples as the controller
@@ -21,21 +21,20 @@ from __future__ import annotations
 
 import json
 from dataclasses import asdict, dataclass, field, replace
-from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
 
 from prctl.analysis.detection import Monitor, MonitorConfig, calibrate, null_indicator_samples
 from prctl.analysis.exceedance import clopper_pearson
+from prctl.engine import Workspace, run_tasks
 from prctl.errors import ConditionError
+from prctl.hull.ship import load_model
 from prctl.mpc.closed_loop import FEEDBACKS, Scenario, run_closed_loop, write_closed_loop
-from prctl.mpc.sea_plant import SeaPlant, sea_condition
+from prctl.mpc.studies import shared_loops
 from prctl.mpc.supervisor import ForcedAlarm, Supervisor
+from prctl.sea_plant import SeaPlant, sea_condition
 from prctl.seas import Jonswap
-
-from .closed_loops import worker_loops
-from .engine import run_tasks, worker_model
 
 __all__ = ["SuperviseSpec", "supervise_study", "supervise_realisation", "SUPERVISE_ACTUATORS", "LEVELS_DEG"]
 
@@ -148,7 +147,6 @@ class SuperviseSpec:
         return d
 
 
-@lru_cache(maxsize=4)
 def monitor_config(fs_hz: float) -> MonitorConfig:
     """The monitor at the sensors' rate, its Weibull null refitted for that rate (400 null windows, seed 1)."""
     c = MonitorConfig(fs_hz=float(fs_hz))
@@ -156,21 +154,23 @@ def monitor_config(fs_hz: float) -> MonitorConfig:
     return replace(c, weibull_shape=float(k), weibull_scale=float(lam))
 
 
-def _alarm(spec: SuperviseSpec, dt_sensor: float):
+def _alarm(spec: SuperviseSpec, dt_sensor: float, ws: Workspace):
     if spec.alarm == "on":
         return ForcedAlarm(True)
     if spec.alarm == "off":
         return ForcedAlarm(False)
-    return Monitor(monitor_config(1.0 / dt_sensor))
+    fs = float(1.0 / dt_sensor)
+    return Monitor(ws.get(("monitor_config", fs), lambda: monitor_config(fs)))
 
 
 def supervise_realisation(spec: SuperviseSpec, r: int, *, keep_series: bool = False, out: str | Path | None = None,
-                          progress=None) -> dict:
+                          workspace: Workspace | None = None, progress=None) -> dict:
     """Realisation ``r``: the uncontrolled and the supervised run (common random numbers); a row of
     :data:`COLUMNS` (plus ``series`` with both roll records [deg] if ``keep_series``). With ``out``, the
     supervised run's time series, summary and figure are written there (``prctl mpc --sea jonswap
-    --supervised``)."""
-    loops = worker_loops(spec.actuator, spec.compiled, spec.ship)
+    --supervised``). ``workspace`` shares the built controllers between realisations (default: a fresh one)."""
+    ws = workspace or Workspace(load_model)
+    loops = shared_loops(ws, spec.actuator, spec.compiled, spec.ship)
     sea = spec.sea(r, loops.model.coefficients.range)
     seed = spec.realisation_seed(r)
     cond = sea_condition(sea, spec.U, phi0=float(np.radians(spec.phi0_deg)), label=f"realisation {r}")
@@ -184,7 +184,7 @@ def supervise_realisation(spec: SuperviseSpec, r: int, *, keep_series: bool = Fa
     c0 = loops.controller("none", sc, plant)
     r0 = run_closed_loop(plant, c0, sc, sensors=sensors(c0))
     inner = loops.controller(spec.controller, sc, plant)
-    sup = Supervisor(inner, _alarm(spec, sc.dt_sensor), detectors=spec.detectors, quiet_s=spec.quiet_s,
+    sup = Supervisor(inner, _alarm(spec, sc.dt_sensor, ws), detectors=spec.detectors, quiet_s=spec.quiet_s,
                      quiet_roll_deg=spec.quiet_roll_deg, engage_roll_deg=spec.engage_roll_deg,
                      alarm_min_roll_deg=spec.alarm_min_roll_deg)
     r1 = run_closed_loop(plant, sup, sc, sensors=sensors(inner), progress=progress)
@@ -225,9 +225,9 @@ def _speed_order_ratio(res, U_ord: float) -> float | None:
     return float(np.mean(Uc) / U_ord)
 
 
-def _point(p: dict) -> dict:
+def _point(p: dict, ws: Workspace) -> dict:
     spec = SuperviseSpec(**p["spec"])
-    return supervise_realisation(spec, int(p["realisation"]))
+    return supervise_realisation(spec, int(p["realisation"]), workspace=ws)
 
 
 def _num(v):
@@ -291,7 +291,7 @@ def supervise_study(spec: SuperviseSpec, out: str | Path, *, workers: int | None
     pts = [{"point": r, "realisation": r, "spec": asdict(spec)} for r in range(int(spec.realisations))]
     rows = run_tasks(_point, pts, out, "realisations.csv", list(COLUMNS),
                      meta={"kind": "supervise", "spec": spec.summary()}, workers=workers, scheduler=scheduler,
-                     resume=resume, progress=progress)
+                     resume=resume, loader=load_model, progress=progress)
     s = {"study": "supervise", "spec": spec.summary(), "feedback": spec.feedback, **summarise(spec, rows),
          "sea_model": "JONSWAP, long-crested head seas; hull-wave coefficients of each component at (omega_i, U); "
                       "added mass and damping at the peak (prctl.irregular)",
@@ -301,7 +301,7 @@ def supervise_study(spec: SuperviseSpec, out: str | Path, *, workers: int | None
 
 
 def _range_note(spec: SuperviseSpec) -> str:
-    r = worker_model(spec.ship).coefficients.range  # the model only: no controller is built for a note
+    r = load_model(spec.ship).coefficients.range  # the model only: no controller is built for a note
     sea = spec.sea(0, r)
     return (f"{100 * sea.band_energy_fraction:.1f} % of the spectrum's energy lies inside the coefficient tables' "
             f"frequency band [{r.omega_min:g}, {r.omega_max:g}] rad/s; band policy {spec.band!r} (extrapolate: the "

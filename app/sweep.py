@@ -22,12 +22,13 @@ from pathlib import Path
 import numpy as np
 
 from prctl.conditions import resolve_condition
+from prctl.engine import Workspace, run_tasks
 from prctl.errors import PrctlError
+from prctl.hull.ship import load_model
 from prctl.model import Condition, ShipModel
+from prctl.schema import Key, check_table
 from prctl.simulate import simulate
 from prctl.tables import read_toml
-
-from .engine import run_tasks, worker_model
 
 __all__ = ["SweepSpec", "run_sweep", "evaluate_point", "EVALUATIONS", "grid_points"]
 
@@ -41,6 +42,12 @@ _RESULT_COLS = {
 _PARAMS = {"ship": "ship", "omega": "omega_rad_s", "U": "U_m_s", "A_w": "A_w_m", "phi0_deg": "phi0_deg",
            "z0": "z0_m", "t_final": "t_final_s", "exp": "exp", "actuator": "actuator", "controller": "controller",
            "mode": "mode"}
+
+
+#: the keys of a sweep file
+SWEEP_FILE_SCHEMA = {"evaluation": Key(kind="string", required=True, choices=EVALUATIONS),
+                     "grid": Key(kind="table"), "points": Key(kind="list"), "fixed": Key(kind="table"),
+                     "extrapolate": Key(kind="boolean")}
 
 
 @dataclass(frozen=True)
@@ -57,12 +64,7 @@ class SweepSpec:
     @classmethod
     def from_toml(cls, path: str | Path) -> SweepSpec:
         """A sweep file: ``evaluation``, ``[grid]`` or ``points``, optional ``[fixed]`` and ``extrapolate``."""
-        cfg = read_toml(path, "sweep file")
-        bad = set(cfg) - {"evaluation", "grid", "points", "fixed", "extrapolate"}
-        if bad or "evaluation" not in cfg:
-            raise PrctlError(f"sweep file {path}: needs 'evaluation'; unknown keys: {', '.join(sorted(bad))}")
-        if not isinstance(cfg.get("extrapolate", False), bool):
-            raise PrctlError(f"sweep file {path}: extrapolate must be true or false")
+        cfg = check_table(read_toml(path, "sweep file"), SWEEP_FILE_SCHEMA, f"sweep file {path}")
         return cls(cfg["evaluation"], grid=cfg.get("grid"), points=tuple(cfg.get("points", ())) or None,
                    fixed=cfg.get("fixed"), extrapolate=bool(cfg.get("extrapolate", False)))
 
@@ -91,8 +93,9 @@ class SweepSpec:
             from .exceedance import exceedance_points
 
             return exceedance_points({"_": [0]}, None, extrapolate=self.extrapolate, points=pts)
+        ws = Workspace(load_model)
         for p in pts:
-            m = worker_model(p.get("ship"))
+            m = ws.model(p.get("ship"))
             try:
                 _resolve(m, self.evaluation, p, self.extrapolate)
             except PrctlError as exc:
@@ -132,7 +135,7 @@ def _resolve(m: ShipModel, evaluation: str, params: dict, extrapolate: bool) -> 
                              extrapolate=extrapolate, check_range=evaluation != "closed_loop")
     settings = {}
     if evaluation == "closed_loop":
-        from .closed_loops import ACTUATORS, CONTROLLERS
+        from prctl.mpc.studies import ACTUATORS, CONTROLLERS
 
         a, ctl = params.get("actuator", "tank"), params.get("controller", "lqr")
         if a not in ACTUATORS:
@@ -148,19 +151,20 @@ def _resolve(m: ShipModel, evaluation: str, params: dict, extrapolate: bool) -> 
     return cond, settings
 
 
-def evaluate_point(evaluation: str, params: dict, extrapolate: bool = False) -> dict:
-    """Evaluate one point (runs in a worker). Returns the result columns plus the point's condition,
-    ``extrapolated``, status/error/seconds."""
+def evaluate_point(evaluation: str, params: dict, extrapolate: bool = False, *,
+                   workspace: Workspace | None = None) -> dict:
+    """Evaluate one point (runs in a worker, its models from ``workspace``, default a fresh one). Returns the
+    result columns plus the point's condition, ``extrapolated``, status/error/seconds."""
     t0 = time.perf_counter()
     res = {k: None for k in _RESULT_COLS[evaluation]}
     try:
-        m = worker_model(params.get("ship"))
+        m = (workspace or Workspace(load_model)).model(params.get("ship"))
         cond, settings = _resolve(m, evaluation, params, extrapolate)
         # the row carries the condition that ran (not the options echoed)
         res.update(ship=m.ship, omega_rad_s=cond.omega, U_m_s=cond.U, A_w_m=cond.A_w, z0_m=cond.z0,
                    phi0_deg=float(np.degrees(cond.phi0)), exp=cond.label if cond.label.isdigit() else "")
         if evaluation == "closed_loop":
-            from .closed_loops import run_scenario
+            from prctl.mpc.studies import run_scenario
 
             s = run_scenario(cond, params.get("actuator", "tank"),
                              mode=params.get("mode", "prevention"), controller=params.get("controller", "lqr"),
@@ -169,7 +173,7 @@ def evaluate_point(evaluation: str, params: dict, extrapolate: bool = False) -> 
         else:
             tuning = cond.omega_e / m.roll_natural_frequency()
             if evaluation == "floquet":
-                from prctl.analysis.ship_floquet import ship_floquet
+                from prctl.ship_floquet import ship_floquet
 
                 f = ship_floquet(m, cond, extrapolate=extrapolate)
                 res.update({"max_abs_multiplier": f.verdict.max_abs, "exponent_1_s": f.verdict.exponent,
@@ -195,12 +199,12 @@ def _columns(evaluation):
     return ["point", *_PARAMS.values(), *_RESULT_COLS[evaluation], "extrapolated", "status", "error", "seconds"]
 
 
-def _sweep_task(evaluation: str, extrapolate: bool, p: dict) -> dict:
+def _sweep_task(evaluation: str, extrapolate: bool, p: dict, ws: Workspace) -> dict:
     if evaluation == "exceedance":
         from .exceedance import exceedance_task
 
-        return {"point": p["point"], **exceedance_task(p, extrapolate, threads=1)}
-    res = evaluate_point(evaluation, p, extrapolate)
+        return {"point": p["point"], **exceedance_task(p, ws, extrapolate, threads=1)}
+    res = evaluate_point(evaluation, p, extrapolate, workspace=ws)
     return {"point": p["point"], **{col: p.get(k, "") for k, col in _PARAMS.items()}, **res}
 
 
@@ -214,4 +218,4 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int | None = None, s
     cols = _columns(spec.evaluation)[1:-3]
     return run_tasks(functools.partial(_sweep_task, spec.evaluation, spec.extrapolate), pts, Path(out),
                      "points.csv", cols, meta=meta, workers=workers, scheduler=scheduler, resume=resume,
-                     progress=progress)
+                     loader=load_model, progress=progress)

@@ -17,7 +17,7 @@ import numpy as np
 from scipy import signal
 
 from prctl.analysis.detection import Monitor, MonitorConfig, normalised_phi2, phase_correlation, spectral_test
-from prctl.app.detect import _measure
+from prctl.analysis.monitor_eval import measure_record
 from prctl.model import ShipModel
 from prctl.simulate import simulate
 
@@ -25,7 +25,7 @@ from prctl.simulate import simulate
 def main():
     m = ShipModel()
     r = simulate(m, m.condition(1172), t_final=3600.0, h=0.5)
-    rec = _measure("1172", "experiment", r.time, r.states, seed=1)
+    rec = measure_record("1172", "experiment", r.time, r.states, seed=1)
     cfg = MonitorConfig()
     mon = Monitor(cfg)
     dts = np.empty(rec.time_s.size)

@@ -25,10 +25,10 @@ import warnings
 
 import numpy as np
 
+from prctl.actuated import ControlledShip
+from prctl.actuators import IdealTank
 from prctl.model import ShipModel
-from prctl.mpc.actuators import IdealTank
 from prctl.mpc.nmpc import NMPC, NMPCConfig
-from prctl.mpc.plant import ControlledShip
 
 
 def run_prctl(plant, cond, cfg, steps):

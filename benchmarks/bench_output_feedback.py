@@ -15,9 +15,9 @@ import time
 
 import numpy as np
 
-from prctl.app.closed_loops import Loops
 from prctl.model import ShipModel
 from prctl.mpc.closed_loop import Scenario
+from prctl.mpc.studies import Loops
 
 
 def timed_run(loops: Loops, sc: Scenario, plant=None):

@@ -16,10 +16,10 @@ import time
 import numpy as np
 from bench_output_feedback import timed_run  # noqa: E402 - the sibling benchmark (scripts' folder on sys.path)
 
-from prctl.app.closed_loops import Loops
 from prctl.model import ShipModel
 from prctl.mpc.closed_loop import Scenario
-from prctl.mpc.sea_plant import SeaPlant, sea_condition
+from prctl.mpc.studies import Loops
+from prctl.sea_plant import SeaPlant, sea_condition
 from prctl.seas import Jonswap
 
 

@@ -28,7 +28,7 @@ from .coefficients import EXTRA_WAVE_TERMS, RESTORING_TERMS, HullCoefficients, c
 from .geometry import Mesh, Offsets, read_geometry
 from .hydrostatics import Equilibrium, Hydrostatics, Pose, Wave
 
-__all__ = ["HullShip", "load_model", "paper_hybrid_model", "hull_cache_dir", "COEFFICIENTS_VERSION",
+__all__ = ["HullShip", "load_model", "write_bem", "paper_hybrid_model", "hull_cache_dir", "COEFFICIENTS_VERSION",
            "HULL_WAVE_NAMES"]
 
 #: the coefficients of Tables 13-15 (hull-wave terms), which a hull provides
@@ -293,7 +293,7 @@ class HullShip:
             res = solve_bem(H, Pose(eq.zG, 0.0, eq.theta), om, rho=self.rho, g=self.g)
             res["key"], res["settings"] = key, s
             if cache:
-                _write_bem(paths[-1], res)
+                write_bem(paths[-1], res)
         memo[key] = res
         return res
 
@@ -519,7 +519,9 @@ def _read_cached(path: Path) -> HullCoefficients | None:
                             bool(ds.attrs["smith"]))
 
 
-def _write_bem(path: Path, res: dict) -> None:
+def write_bem(path: Path, res: dict) -> None:
+    """A BEM solution (:func:`prctl.hull.bem.solve_bem`) as NetCDF: added mass, radiation damping and the
+    Froude-Krylov and diffraction forces over (omega, dof) [SI], capytaine's dimension names."""
     import xarray as xr
 
     path.parent.mkdir(parents=True, exist_ok=True)

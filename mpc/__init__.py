@@ -1,9 +1,10 @@
-"""prctl.mpc: roll-prevention controllers (NMPC and baselines), actuators, sensors, estimator, plants in
-regular waves and in seas, closed loops, supervision and plant-model mismatch.
+"""prctl.mpc: roll-prevention controllers (NMPC and baselines), estimator, guidance, closed loops,
+supervision and plant-model mismatch. The ship with its actuators (the plant) and its sensors are physics that
+the analysis needs too, so they sit in the core: :mod:`prctl.actuators`, :mod:`prctl.actuated`,
+:mod:`prctl.sea_plant`, :mod:`prctl.sensors`.
 
 Modules (each name below is importable from this package; it is loaded on first use):
 
-* ``actuators``: ``UTank``, ``IdealTank``, ``SpeedActuator``, ``HeadingActuator``, ``default_utank``
 * ``closed_loop``: ``Scenario``, ``ClosedLoopResult``, ``run_closed_loop``, ``write_closed_loop``, ``FEEDBACKS``
 * ``controllers``: ``RunInfo``, ``EKFObserver``, ``StateObserver``, ``NMPCController``, ``NoControl``, ``LQRTank``,
   ``SpeedRule``
@@ -11,9 +12,6 @@ Modules (each name below is importable from this package; it is loaded on first 
 * ``guidance``: ``StabilityMap``, ``smooth_line``, ``MU_TARGET``
 * ``mismatch``: ``Mismatch``, ``PROFILES``, ``draw_mismatch``
 * ``nmpc``: ``NMPCConfig``, ``NMPC``, ``ControlStep``, ``StepStatus``
-* ``plant``: ``ControlledShip``, ``KINDS``, ``InputBounds``, ``ActuatorKind``, ``ACTUATOR_KINDS``
-* ``sea_plant``: ``SeaPlant``, ``sea_condition``
-* ``sensors``: ``Measurement``, ``SensorSuite``, ``NOISE_MODELS``, ``imu_sigma``
 * ``supervisor``: ``Supervisor``, ``ForcedAlarm``
 """
 
@@ -23,11 +21,6 @@ from prctl.lazy import lazy_exports
 
 #: public name -> the module that defines it
 _WHERE = {
-    "UTank": "actuators",
-    "IdealTank": "actuators",
-    "SpeedActuator": "actuators",
-    "HeadingActuator": "actuators",
-    "default_utank": "actuators",
     "Scenario": "closed_loop",
     "ClosedLoopResult": "closed_loop",
     "run_closed_loop": "closed_loop",
@@ -53,17 +46,6 @@ _WHERE = {
     "NMPC": "nmpc",
     "ControlStep": "nmpc",
     "StepStatus": "nmpc",
-    "ControlledShip": "plant",
-    "KINDS": "plant",
-    "InputBounds": "plant",
-    "ActuatorKind": "plant",
-    "ACTUATOR_KINDS": "plant",
-    "SeaPlant": "sea_plant",
-    "sea_condition": "sea_plant",
-    "Measurement": "sensors",
-    "SensorSuite": "sensors",
-    "NOISE_MODELS": "sensors",
-    "imu_sigma": "sensors",
     "Supervisor": "supervisor",
     "ForcedAlarm": "supervisor",
 }

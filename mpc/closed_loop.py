@@ -13,22 +13,22 @@
 
 from __future__ import annotations
 
-import csv
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from prctl.actuated import ACTUATOR_KINDS, ControlledShip
 from prctl.errors import ConditionError
+from prctl.formats import write_csv
 from prctl.model import Condition
 from prctl.seas import Sea
+from prctl.sensors import Measurement, SensorSuite
 from prctl.waves import encounter_frequency
 
 from .controllers import RunInfo
 from .mismatch import Mismatch
-from .plant import ACTUATOR_KINDS, ControlledShip
-from .sensors import Measurement, SensorSuite
 
 __all__ = ["Scenario", "ClosedLoopResult", "run_closed_loop", "write_closed_loop", "FEEDBACKS"]
 
@@ -60,8 +60,8 @@ class Scenario:
         Plant RK4 step (0.25 s) and sensor sample time (1 s, the estimator's step).
     capsize_deg : float
     sea : Sea, optional
-        The plant's sea of components (a :class:`~prctl.mpc.sea_plant.SeaPlant`); ``condition`` is then its
-        nominal condition (:func:`~prctl.mpc.sea_plant.sea_condition`: peak frequency, Hs/2), which is also
+        The plant's sea of components (a :class:`~prctl.sea_plant.SeaPlant`); ``condition`` is then its
+        nominal condition (:func:`~prctl.sea_plant.sea_condition`: peak frequency, Hs/2), which is also
         what the controller's sea prior is made of.
     """
 
@@ -330,26 +330,27 @@ def write_closed_loop(res: ClosedLoopResult, out: str | Path, *, baseline: Close
     """Write closed_loop.csv, summary.json and closed_loop.png (against ``baseline``, e.g. uncontrolled)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    with (out / "closed_loop.csv").open("w", newline="") as fh:
-        w = csv.writer(fh)
-        units = dict(zip(res.state_labels, ("m", "rad", "rad", "m_s", "rad_s", "rad_s", "rad", "", "", ""),
-                         strict=False))
-        unit_of = {"tau": "rad", "tau_dot": "rad_s", "U": "m_s", "chi": "rad", "r": "rad_s"}
-        w.writerow(["time_s", "phi_deg", *[f"{s}_{unit_of.get(s, units.get(s, ''))}" for s in res.state_labels],
-                    *[f"u_{s}" for s in res.input_labels], "solve_time_ms", "solver_status"])
-        Ts = res.sample_time[1] - res.sample_time[0] if len(res.sample_time) > 1 else np.inf
-        for k, t in enumerate(res.time):
-            x = res.states[k]
-            i = int(np.floor(t / Ts + 1e-9)) if np.isfinite(Ts) else 0
-            if i < len(res.inputs):
-                on_sample = abs(t - res.sample_time[i]) < 1e-9
-                u = res.inputs[i]
-                st = res.status[i] if on_sample else ""
-                dt = f"{1e3 * res.solve_time[i]:.4g}" if on_sample else ""
-            else:
-                u, st, dt = [""] * len(res.input_labels), "", ""
-            w.writerow([f"{t:g}", f"{np.degrees(x[1]):.6g}", *[f"{v:.10g}" for v in x],
-                        *[v if isinstance(v, str) else f"{v:.8g}" for v in u], dt, st])
+    units = dict(zip(res.state_labels, ("m", "rad", "rad", "m_s", "rad_s", "rad_s", "rad", "", "", ""),
+                     strict=False))
+    unit_of = {"tau": "rad", "tau_dot": "rad_s", "U": "m_s", "chi": "rad", "r": "rad_s"}
+    xcols = [f"{s}_{unit_of.get(s, units.get(s, ''))}" for s in res.state_labels]
+    ucols = [f"u_{s}" for s in res.input_labels]
+    cols = ["time_s", "phi_deg", *xcols, *ucols, "solve_time_ms", "solver_status"]
+    Ts = res.sample_time[1] - res.sample_time[0] if len(res.sample_time) > 1 else np.inf
+    rows = []
+    for k, t in enumerate(res.time):
+        x = res.states[k]
+        row = {"time_s": float(t), "phi_deg": float(np.degrees(x[1])), **dict(zip(xcols, map(float, x), strict=True))}
+        i = int(np.floor(t / Ts + 1e-9)) if np.isfinite(Ts) else 0
+        if i < len(res.inputs) and abs(t - res.sample_time[i]) < 1e-9:  # on a control sample: its input and solve
+            row.update(zip(ucols, map(float, res.inputs[i]), strict=True))
+            row.update(solve_time_ms=float(1e3 * res.solve_time[i]), solver_status=res.status[i])
+        elif i < len(res.inputs):  # between samples: the input held
+            row.update(zip(ucols, map(float, res.inputs[i]), strict=True))
+        rows.append(row)
+    write_csv(out / "closed_loop.csv", rows, cols,
+              float_fmt={"time_s": "g", "phi_deg": ".6g", **dict.fromkeys(xcols, ".10g"), **dict.fromkeys(ucols, ".8g"),
+                         "solve_time_ms": ".4g"})
     s = res.summary()
     if baseline is not None:
         s["uncontrolled_max_roll_deg"] = baseline.summary()["max_roll_deg"]

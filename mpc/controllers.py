@@ -1,7 +1,7 @@
 """Controllers for the closed loop: the NMPC and the baselines, each behind an observer.
 
 A controller is built on the *controller's model* (a :class:`ControlledShip` of the paper's ship) and an
-observer; the closed loop hands it :class:`~prctl.mpc.sensors.Measurement` samples only:
+observer; the closed loop hands it :class:`~prctl.sensors.Measurement` samples only:
 
 * ``start(meas0, info)`` — the first sample and :class:`RunInfo` (the ship's own orders and a sea prior);
 * ``observe(meas, u_applied)`` — every sensor sample (the observer updates its estimate);
@@ -24,17 +24,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import casadi as ca
 import control
 import numpy as np
 
+from prctl.actuated import ControlledShip
 from prctl.model import Condition
+from prctl.sensors import Measurement, SensorSuite
 
 from .estimator import WaveEKF
 from .guidance import MU_TARGET, StabilityMap
 from .nmpc import NMPC, ControlStep
-from .plant import ControlledShip
-from .sensors import Measurement, SensorSuite
 
 __all__ = ["RunInfo", "EKFObserver", "StateObserver", "NMPCController", "NoControl", "LQRTank", "SpeedRule"]
 
@@ -230,10 +229,8 @@ class LQRTank(_Base):
         p = m.parameters(Condition(0.4640, info.U_ord, 0.0), extrapolate=True)
         idx = [1, 4] + ([7, 8] if m.actuator.u_tank else [])
         x0 = np.zeros(m.nx)
-        A = np.array(ca.Function("A", [m._x, m._u, m._p], [ca.jacobian(m.xdot_expr, m._x)])(
-            x0, np.zeros(m.nu), p))[np.ix_(idx, idx)]
-        B = np.array(ca.Function("B", [m._x, m._u, m._p], [ca.jacobian(m.xdot_expr, m._u)])(
-            x0, np.zeros(m.nu), p))[idx, :]
+        A, B = m.jacobians(x0, np.zeros(m.nu), p)
+        A, B = A[np.ix_(idx, idx)], B[idx, :]
         w0 = m.model.roll_natural_frequency()
         s = np.radians(1.0)
         q = [1 / s**2, 1 / (w0 * s) ** 2] + ([1 / 0.1**2, 1 / (0.1 * w0) ** 2] if m.actuator.u_tank else [])

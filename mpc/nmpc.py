@@ -26,11 +26,11 @@ from typing import Literal
 import casadi as ca
 import numpy as np
 
+from prctl.actuated import ControlledShip
 from prctl.cache import compile_cache, jit_available
 from prctl.errors import ConditionError
 
 from .guidance import MU_TARGET, smooth_line
-from .plant import ControlledShip
 
 __all__ = ["NMPCConfig", "NMPC", "ControlStep", "StepStatus"]
 
@@ -66,7 +66,7 @@ class NMPCConfig:
 
     @classmethod
     def for_kind(cls, kind: str, **kw) -> NMPCConfig:
-        from .plant import ACTUATOR_KINDS
+        from prctl.actuated import ACTUATOR_KINDS
 
         if ACTUATOR_KINDS[kind].guided:
             # 60 s: the Floquet constraint guides the speed out of the tongue, the horizon need not see the exit;

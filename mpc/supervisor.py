@@ -20,9 +20,9 @@ from collections import deque
 import numpy as np
 
 from prctl.errors import ConditionError
+from prctl.sensors import Measurement
 
 from .nmpc import ControlStep
-from .sensors import Measurement
 
 __all__ = ["Supervisor", "ForcedAlarm"]
 

@@ -76,7 +76,7 @@ def export_fmu(model: ShipModel, path: str | Path, *, fmi: int = 3, kind: str = 
 
     ``plant``: optionally the ship with an actuator (an object with ``state_labels``, ``state_units``,
     ``input_labels``, ``input_units``, ``fixed_coefficients`` and ``rhs(x, u, p)`` with p = [coefficients, A_w,
-    ω_e], e.g. :class:`prctl.mpc.plant.ControlledShip` with the U-tank): its states and inputs replace the bare
+    ω_e], e.g. :class:`prctl.actuated.ControlledShip` with the U-tank): its states and inputs replace the bare
     ship's (the U-tank's fluid angle and rate, the pump moment ``u_pump``)."""
     if fmi != 3:
         raise PrctlError(f"FMI {fmi} is not available: CasADi's exporter writes FMI 3.0 only")

@@ -1,17 +1,20 @@
-"""Output conventions shared by every layer: one CSV cell format and a header-only CSV writer.
+"""Output conventions shared by every layer: one CSV cell format and one CSV writer.
 
 CSV files have one header line (units in the column names), booleans ``true``/``false``, missing values
-empty, floats in the given format; metadata go to sidecar JSON files.
+empty, floats in the given format (one for the table, or one per column); metadata go to sidecar JSON files.
+:func:`write_csv` writes a whole table; :class:`CsvTable` appends rows as they come (the study engine, fsync'ed)
+with the same cells.
 """
 
 from __future__ import annotations
 
 import csv
+import os
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["csv_cell", "write_csv"]
+__all__ = ["csv_cell", "write_csv", "CsvTable"]
 
 
 def csv_cell(v, float_fmt: str | None = None):
@@ -25,14 +28,54 @@ def csv_cell(v, float_fmt: str | None = None):
     return v
 
 
+class CsvTable:
+    """A CSV file written row by row: the header once, each row's cells by :func:`csv_cell`.
+
+    Parameters
+    ----------
+    path : path
+        The file.
+    columns : list of str
+        The header (keys of a row that are not columns are ignored; missing ones are empty).
+    float_fmt : str or dict, optional
+        Format of float cells: one for all columns, or column -> format (others as given).
+    append : bool
+        Append to an existing file (its header is kept) instead of replacing it.
+    sync : bool
+        Flush and fsync after each :meth:`write` (a killed process loses no written row).
+    """
+
+    def __init__(self, path: str | Path, columns: list[str], *, float_fmt: str | dict | None = None,
+                 append: bool = False, sync: bool = False):
+        self.path, self.columns, self.sync = Path(path), list(columns), sync
+        self._fmt = float_fmt if isinstance(float_fmt, dict) else dict.fromkeys(self.columns, float_fmt)
+        new = not (append and self.path.exists())
+        self._fh = self.path.open("a" if append else "w", newline="")
+        self._w = csv.DictWriter(self._fh, fieldnames=self.columns, extrasaction="ignore")
+        if new:
+            self._w.writeheader()
+
+    def write(self, *rows: dict) -> None:
+        for r in rows:
+            self._w.writerow({k: csv_cell(r.get(k), self._fmt.get(k)) for k in self.columns})
+        if self.sync:
+            self._fh.flush()
+            os.fsync(self._fh.fileno())
+
+    def close(self) -> None:
+        self._fh.close()
+
+    def __enter__(self) -> CsvTable:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
 def write_csv(path: str | Path, rows: list[dict], columns: list[str] | None = None, *,
-              float_fmt: str = ".8g") -> Path:
+              float_fmt: str | dict | None = ".8g") -> Path:
     """Rows (dicts) as a header-only CSV; ``columns`` fixes the header (needed for a possibly empty table)."""
     path = Path(path)
-    cols = list(columns or (rows[0] if rows else []))
-    with path.open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=cols, extrasaction="ignore")
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: csv_cell(r.get(k), float_fmt) for k in cols})
+    with CsvTable(path, list(columns or (rows[0] if rows else [])), float_fmt=float_fmt) as t:
+        t.write(*rows)
     return path

@@ -30,7 +30,7 @@ from .errors import ConditionError, finite_number
 from .integrators import jit_function
 from .model import Condition, ShipModel
 from .seas import Sea
-from .simulate import SimulationResult, _n_steps, _truncate
+from .simulate import SimulationResult, step_count, truncate_at_failure
 from .threads import batch_threads
 from .waves import HEAD_SEAS, encounter_frequency
 
@@ -199,7 +199,7 @@ def simulate_sea(model: ShipModel, run: SeaRun, *, t_final: float = 1000.0, h: f
     encounter phase of the peak frequency, ω_e,p t. ``result.condition`` is a summary :class:`Condition`
     (ω = ω_p, A_w = Hs/2 of the represented sea) with ``extras["sea"]`` the sea's description.
     """
-    n_steps = _n_steps(t_final, h)
+    n_steps = step_count(t_final, h)
     if not capsize_deg > 0:
         raise ConditionError(f"capsize_deg must be positive, got {capsize_deg}")
     c, W, R, q0, flagged = _weights(model, run, h, extrapolate=extrapolate)
@@ -211,7 +211,7 @@ def simulate_sea(model: ShipModel, run: SeaRun, *, t_final: float = 1000.0, h: f
     time = np.arange(n_steps + 1) * h
     wep = float(encounter_frequency(run.sea.omega_peak, run.U, run.chi))
     X = np.concatenate([np.concatenate([x0[:6, None], traj], axis=1), (wep * time)[None, :]], axis=0).T
-    t, X, st, msg, te = _truncate(time, X, np.radians(capsize_deg))
+    t, X, st, msg, te = truncate_at_failure(time, X, np.radians(capsize_deg))
     cond = Condition(run.sea.omega_peak, run.U, run.sea.significant_height / 2, run.chi, run.z0, run.phi0,
                      label=run.sea.kind, extras={"sea": run.sea.to_dict()})
     return SimulationResult(t, X, st, msg, te, "rk4", cond, bool(flagged or run.sea.extrapolated))
@@ -302,7 +302,7 @@ def sea_statistics(model: ShipModel, runs: Sequence[SeaRun], *, duration: float,
     levels = tuple(float(v) for v in levels_deg)
     if not levels or any(not (0 < v) for v in levels):
         raise ConditionError("roll levels must be positive degrees")
-    n_total = _n_steps(duration, h)
+    n_total = step_count(duration, h)
     n_chunk = min(n_total, max(1, int(round(chunk_s / h))))
     K = len(levels)
     lv = np.radians([*levels, capsize_deg])

@@ -8,11 +8,13 @@ __all__ = ["lazy_exports"]
 
 
 def lazy_exports(package: str, where: dict[str, str]):
-    """``(__getattr__, __dir__)`` for ``package`` whose public names map to the submodule defining each."""
+    """``(__getattr__, __dir__)`` for ``package`` whose public names map to the module defining each: a
+    submodule's name, or a full name (``prctl.floquet``) for a core module whose names the package re-exports."""
 
     def __getattr__(name: str):
         if name in where:
-            return getattr(importlib.import_module(f".{where[name]}", package), name)
+            mod = where[name]
+            return getattr(importlib.import_module(mod if "." in mod else f".{mod}", package), name)
         raise AttributeError(f"module {package!r} has no attribute {name!r}")
 
     def __dir__():

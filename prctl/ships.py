@@ -17,7 +17,6 @@ unit.
 from __future__ import annotations
 
 import hashlib
-import math
 import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
@@ -25,6 +24,7 @@ from pathlib import Path
 from types import MappingProxyType
 
 from .errors import DataError, PrctlError
+from .schema import Key, check_table, exactly_one
 
 __all__ = ["Ship", "load_ship", "ship_names", "DEFAULT_SHIP", "HYDRO_COEFFICIENTS"]
 
@@ -126,89 +126,73 @@ class Ship:
         return h.hexdigest()
 
 
-def _num(section: str, d: dict, key: str, *, required: bool = True, positive: bool = False,
-         default: float | None = None) -> float | None:
-    if key not in d:
-        if required:
-            raise DataError(f"ship.toml: [{section}] {key} is missing")
-        return default
-    v = d[key]
-    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-        raise DataError(f"ship.toml: [{section}] {key} must be a finite number, got {v!r}")
-    if positive and v <= 0:
-        raise DataError(f"ship.toml: [{section}] {key} must be positive, got {v!r}")
-    return float(v)
+def _where(section: str) -> str:
+    return f"ship.toml: [{section}]"
+
+
+NUM, POS, INT4 = Key(kind="number"), Key(kind="number", positive=True), Key(kind="integer", minimum=4)
+#: the schema of a hull ship's tables (``particulars`` and ``provenance`` are open: informational keys allowed)
+HULL_SCHEMA: dict[str, dict[str, Key]] = {
+    "particulars": {"L_pp_m": Key(kind="number", positive=True, required=True),
+                    "B_m": Key(kind="number", positive=True, required=True),
+                    "D_m": Key(kind="number", positive=True, required=True), "T_m": POS},
+    "geometry": {"file": Key(kind="string", required=True), "extend_sides_to_m": POS, "n_side": INT4,
+                 "n_x": INT4, "scale": POS, "offset_m": Key(kind="list")},
+    "loading": {"mass_kg": POS, "displacement_m3": POS, "KG_m": NUM, "GM_t_m": POS,
+                "LCG_m": Key(kind="number", required=True), "draught_m": Key(kind="number", positive=True,
+                                                                             required=True),
+                "r_x_m": POS, "I_x_kg_m2": POS, "r_y_m": POS, "I_y_kg_m2": POS},
+    "hydrodynamics": {"source": Key(kind="string", required=True),
+                      "roll_damping": Key(kind="string", choices=("ikeda", "values")),
+                      "roll_damping_source": Key(kind="string"), "B44_viscous": NUM, "C_mid": POS,
+                      "bilge_keel_length_m": NUM, "bilge_keel_breadth_m": NUM,
+                      "excitation": Key(kind="string", choices=("froude-krylov",)),
+                      **dict.fromkeys(HYDRO_COEFFICIENTS, NUM)},
+    "bem": {"omega_min": POS, "omega_max": POS, "n_side": INT4, "n_x": INT4, "n_omega": INT4,
+            "table": Key(kind="string")},
+    "environment": {"rho_kg_m3": POS, "g_m_s2": POS},
+    "grid": {"omega_min": POS, "omega_max": POS, "n_omega": INT4, "U_min_m_s": Key(kind="number", minimum=0.0),
+             "U_max_m_s": POS, "reference_omega": NUM, "reference_U_m_s": NUM},
+}
+#: the top level of a ship.toml
+TOP_SCHEMA = {"name": Key(kind="string", required=True), "kind": Key(kind="string", required=True,
+                                                                      choices=("tables", "hull")),
+              "description": Key(kind="string"), "tables": Key(kind="string"), "provenance": Key(kind="table"),
+              "calibration": Key(kind="table"), **{k: Key(kind="table") for k in HULL_SCHEMA}}
+#: a tables ship's [calibration] (written by ``prctl calibrate``; only ``factors`` and ``bootstrap`` are read)
+CALIBRATION_SCHEMA = {"factors": Key(kind="table", required=True), "bootstrap": Key(kind="string"),
+                      "objective": NUM, "settings": Key(kind="string"),
+                      "in_sample_mean_abs_error_pct": NUM, "loo_mean_abs_error_pct": NUM,
+                      "loo_false_positives": Key(kind="integer"), "loo_false_negatives": Key(kind="integer")}
 
 
 def _validate_hull(name: str, doc: dict) -> None:
     for sec in ("particulars", "geometry", "loading", "hydrodynamics"):
-        if not isinstance(doc.get(sec), dict):
+        if sec not in doc:
             raise DataError(f"ship.toml of {name}: section [{sec}] is missing")
-    p, geo, ld, hy = doc["particulars"], doc["geometry"], doc["loading"], doc["hydrodynamics"]
-    for k in ("L_pp_m", "B_m", "D_m"):
-        _num("particulars", p, k, positive=True)
-    if not isinstance(geo.get("file"), str) or not geo["file"].strip():
-        raise DataError("ship.toml: [geometry] file (the hull geometry file) is missing")
-    _num("geometry", geo, "extend_sides_to_m", required=False, positive=True)
-    if ("mass_kg" in ld) == ("displacement_m3" in ld):
-        raise DataError("ship.toml: [loading] needs exactly one of mass_kg or displacement_m3")
-    _num("loading", ld, "mass_kg" if "mass_kg" in ld else "displacement_m3", positive=True)
-    if ("KG_m" in ld) == ("GM_t_m" in ld):
-        raise DataError("ship.toml: [loading] needs exactly one of KG_m or GM_t_m")
-    if "GM_t_m" in ld and _num("loading", ld, "GM_t_m") <= 0:
-        raise DataError(f"ship.toml: [loading] GM_t_m must be positive (an upright ship), got {ld['GM_t_m']!r}")
-    _num("loading", ld, "KG_m", required=False)
-    _num("loading", ld, "LCG_m")
-    _num("loading", ld, "draught_m", positive=True)
-    for r, i in (("r_x_m", "I_x_kg_m2"), ("r_y_m", "I_y_kg_m2")):
-        if (r in ld) == (i in ld):
-            raise DataError(f"ship.toml: [loading] needs exactly one of {r} or {i}")
-        _num("loading", ld, r if r in ld else i, positive=True)
-    if not isinstance(hy.get("source"), str) or not hy["source"].strip():
-        raise DataError("ship.toml: [hydrodynamics] source (where the added mass and damping come from) is missing")
+    for sec, schema in HULL_SCHEMA.items():
+        check_table(doc.get(sec, {}), schema, _where(sec), open_table=sec == "particulars", error=DataError)
+    ld, hy = doc["loading"], doc["hydrodynamics"]
+    for pair in (("mass_kg", "displacement_m3"), ("KG_m", "GM_t_m"), ("r_x_m", "I_x_kg_m2"),
+                 ("r_y_m", "I_y_kg_m2")):
+        exactly_one(ld, pair, _where("loading"), error=DataError)
     if hy["source"] == "bem":
-        rd = hy.get("roll_damping", "ikeda")
-        if rd not in ("ikeda", "values"):
-            raise DataError(f"ship.toml: [hydrodynamics] roll_damping must be 'ikeda' or 'values', got {rd!r}")
-        if rd == "values":  # measured (roll decay): they win over Ikeda and are named as the source
-            for k in ("B44_viscous", "B44q"):
-                _num("hydrodynamics", hy, k)
-            if not isinstance(hy.get("roll_damping_source"), str):
-                raise DataError("ship.toml: [hydrodynamics] roll_damping_source (where B44_viscous, B44q come "
-                                "from) is missing")
-        for k in ("bilge_keel_length_m", "bilge_keel_breadth_m"):
-            _num("hydrodynamics", hy, k, required=False)
-        bem = doc.get("bem", {})
-        if not isinstance(bem, dict):
-            raise DataError("ship.toml: [bem] must be a table")
-        for k in ("omega_min", "omega_max"):
-            _num("bem", bem, k, required=False, positive=True)
-        for k in ("n_side", "n_x", "n_omega"):
-            v = bem.get(k, 8)
-            if isinstance(v, bool) or not isinstance(v, int) or v < 4:
-                raise DataError(f"ship.toml: [bem] {k} must be an integer >= 4, got {v!r}")
+        if hy.get("roll_damping", "ikeda") == "values":  # measured (roll decay): they win over Ikeda, named
+            for k in ("B44_viscous", "B44q", "roll_damping_source"):
+                if k not in hy:
+                    raise DataError(f"{_where('hydrodynamics')} {k} is missing (roll_damping = 'values' needs "
+                                    "B44_viscous, B44q and roll_damping_source)")
     else:
         for k in HYDRO_COEFFICIENTS:
-            _num("hydrodynamics", hy, k)
-        if hy.get("excitation", "froude-krylov") != "froude-krylov":
-            raise DataError("ship.toml: [hydrodynamics] excitation must be 'froude-krylov' (computed from the hull)")
-    env = doc.get("environment", {})
-    for k in ("rho_kg_m3", "g_m_s2"):
-        _num("environment", env, k, required=False, positive=True)
+            if k not in hy:
+                raise DataError(f"{_where('hydrodynamics')} {k} is missing")
     grid = doc.get("grid", {})
-    lo = _num("grid", grid, "omega_min", required=False, positive=True, default=0.2)
-    hi = _num("grid", grid, "omega_max", required=False, positive=True, default=1.6)
+    lo, hi = grid.get("omega_min", 0.2), grid.get("omega_max", 1.6)
     if hi <= lo:
-        raise DataError(f"ship.toml: [grid] omega_max ({hi}) must exceed omega_min ({lo})")
-    n = grid.get("n_omega", 40)
-    if isinstance(n, bool) or not isinstance(n, int) or n < 4:
-        raise DataError(f"ship.toml: [grid] n_omega must be an integer >= 4, got {n!r}")
-    u0 = _num("grid", grid, "U_min_m_s", required=False, default=0.0)
-    u1 = _num("grid", grid, "U_max_m_s", required=False, positive=True, default=12.0)
-    if u0 < 0 or u1 <= u0:
-        raise DataError(f"ship.toml: [grid] speeds need 0 <= U_min_m_s < U_max_m_s, got {u0}, {u1}")
-    for k in ("reference_omega", "reference_U_m_s"):
-        _num("grid", grid, k, required=False)
+        raise DataError(f"{_where('grid')} omega_max ({hi}) must exceed omega_min ({lo})")
+    u0, u1 = grid.get("U_min_m_s", 0.0), grid.get("U_max_m_s", 12.0)
+    if u1 <= u0:
+        raise DataError(f"{_where('grid')} speeds need 0 <= U_min_m_s < U_max_m_s, got {u0}, {u1}")
 
 
 def _freeze(d) -> MappingProxyType:
@@ -240,18 +224,15 @@ def load_ship(ship: str | Path | Ship | None = None) -> Ship:
         doc = tomllib.loads((folder / "ship.toml").read_text())
     except (OSError, tomllib.TOMLDecodeError) as exc:
         raise DataError(f"cannot read {folder / 'ship.toml'}: {exc}") from None
-    name = doc.get("name")
-    if not isinstance(name, str) or not name.strip():
-        raise DataError(f"{folder / 'ship.toml'}: 'name' is missing")
-    kind = doc.get("kind")
-    if kind not in ("tables", "hull"):
-        raise DataError(f"{folder / 'ship.toml'}: kind must be 'tables' or 'hull', got {kind!r}")
+    check_table(doc, TOP_SCHEMA, str(folder / "ship.toml"), error=DataError)
+    name, kind = doc["name"], doc["kind"]
     tables = None
     calibration = {}
     if kind == "tables":
         tables = (folder / str(doc.get("tables", "../.."))).resolve()
         calibration = dict(doc.get("calibration") or {})
         if calibration:
+            check_table(calibration, CALIBRATION_SCHEMA, f"{folder / 'ship.toml'} [calibration]", error=DataError)
             from .factors import check_factors
 
             try:

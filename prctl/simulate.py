@@ -7,7 +7,6 @@ what was computed up to that time is kept.
 
 from __future__ import annotations
 
-import csv
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,11 +16,12 @@ import casadi as ca
 import numpy as np
 
 from .errors import ConditionError
+from .formats import write_csv
 from .integrators import jit_function, rk4_step
 from .model import N_INPUTS, N_STATES, STATE_LABELS, STATE_UNITS, Condition, ShipModel
 from .threads import batch_threads
 
-__all__ = ["SimulationResult", "simulate", "simulate_batch", "METHODS"]
+__all__ = ["SimulationResult", "simulate", "simulate_batch", "METHODS", "step_count", "truncate_at_failure"]
 
 METHODS = ("rk4", "cvodes")
 #: status of a simulation
@@ -100,17 +100,14 @@ class SimulationResult:
         """Write the time series: header line only (metadata go to the caller's sidecar JSON), units in the
         column names: ``time_s, z_m, phi_deg, theta_deg, z_dot_m_s, phi_dot_rad_s, theta_dot_rad_s, psi_rad``
         (roll and pitch in degrees at this edge, everything else SI)."""
-        path = Path(path)
         cols = ["time_s", "z_m", "phi_deg", "theta_deg", "z_dot_m_s", "phi_dot_rad_s", "theta_dot_rad_s", "psi_rad"]
-        with path.open("w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(cols)
-            for t, x in zip(self.time, self.states, strict=True):
-                w.writerow([f"{t:.6g}", f"{x[0]:.9g}", f"{np.degrees(x[1]):.9g}", f"{np.degrees(x[2]):.9g}",
-                            *(f"{v:.12g}" for v in x[3:7])])
+        fmt = {"time_s": ".6g", "z_m": ".9g", "phi_deg": ".9g", "theta_deg": ".9g"} | dict.fromkeys(cols[4:], ".12g")
+        X = np.column_stack([self.time, self.states[:, 0], np.degrees(self.states[:, 1:3]), self.states[:, 3:7]])
+        write_csv(path, [dict(zip(cols, map(float, row), strict=True)) for row in X], cols, float_fmt=fmt)
 
 
-def _n_steps(t_final: float, h: float) -> int:
+def step_count(t_final: float, h: float) -> int:
+    """The number of fixed steps h [s] in t_final [s] (an error unless both are positive and h divides t_final)."""
     if not (np.isfinite(t_final) and np.isfinite(h)) or t_final <= 0 or h <= 0:
         raise ConditionError(f"t_final and h must be positive and finite, got t_final={t_final}, h={h}")
     n = int(round(t_final / h))
@@ -119,7 +116,7 @@ def _n_steps(t_final: float, h: float) -> int:
     return n
 
 
-def _truncate(time, X, capsize_rad):
+def truncate_at_failure(time, X, capsize_rad):
     """Cut a trajectory at the first capsize / non-finite state. Returns (time, X, status, msg, t_event)."""
     finite = np.all(np.isfinite(X), axis=1)
     over = np.abs(np.where(finite, X[:, 1], 0.0)) > capsize_rad
@@ -241,7 +238,7 @@ def simulate_batch(
         raise ConditionError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
     if not capsize_deg > 0:  # also rejects NaN; inf disables the capsize check
         raise ConditionError(f"capsize_deg must be positive, got {capsize_deg}")
-    n = _n_steps(t_final, h)
+    n = step_count(t_final, h)
     conds = list(conditions)
     if not conds:
         return []
@@ -257,7 +254,7 @@ def simulate_batch(
             traj = _rk4_batch(model, h, n, compiled)(X0, P)  # (7, n * ncases)
         for i, c in enumerate(conds):
             X = np.concatenate([x0s[i][:, None], traj[:, i * n : (i + 1) * n]], axis=1).T
-            t, X, st, msg, te = _truncate(time, X, cap)
+            t, X, st, msg, te = truncate_at_failure(time, X, cap)
             out.append(SimulationResult(t, X, st, msg, te, "rk4", c, params[i][1]))
         return out
     n_chunk = max(1, int(round(_CHUNK / h)))
@@ -282,7 +279,7 @@ def simulate_batch(
         X = np.array(xs)
         t = time[: X.shape[0]]
         if status == "ok":
-            t, X, status, msg, te = _truncate(t, X, cap)
+            t, X, status, msg, te = truncate_at_failure(t, X, cap)
         out.append(SimulationResult(t, X, status, msg, te, "cvodes", c, params[i][1]))
     return out
 

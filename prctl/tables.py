@@ -12,7 +12,6 @@ import io
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
-from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 from types import MappingProxyType
@@ -287,11 +286,6 @@ def _build(directory: Path | None) -> ShipData:
     )
 
 
-@lru_cache(maxsize=8)
-def _cached(directory: str | None) -> ShipData:
-    return _build(None if directory is None else Path(directory))
-
-
 def load_ship_data(directory: str | Path | None = None) -> ShipData:
     """Load the container-ship tables.
 
@@ -305,4 +299,4 @@ def load_ship_data(directory: str | Path | None = None) -> ShipData:
     DataError
         If a file is missing, malformed, or the tables disagree.
     """
-    return _cached(None if directory is None else str(Path(directory).resolve()))
+    return _build(None if directory is None else Path(directory).resolve())

@@ -13,8 +13,8 @@ import pytest
 
 from prctl.analysis.bifurcation import BifurcationSpec, bifurcation_diagram, edge_table, flip_points, ship_shooting_map
 from prctl.analysis.orbits import ShootingMap, continue_orbit, newton_orbit
-from prctl.analysis.ship_floquet import ship_floquet_batch
 from prctl.model import Condition
+from prctl.ship_floquet import ship_floquet_batch
 from prctl.simulate import simulate
 
 
@@ -188,7 +188,7 @@ def test_bistable_grid_agrees_with_the_continuation():
     grid from 7.5 to 9.5 m/s marks 8.25-9.5): the mask's edge within one grid step of the continuation's."""
     from prctl.analysis import BifurcationSpec, bifurcation_diagram
     from prctl.analysis.bistability import bistable_grid
-    from prctl.analysis.growth import floquet_grid
+    from prctl.growth import floquet_grid
     from prctl.model import ShipModel
 
     m = ShipModel()

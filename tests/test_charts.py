@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from prctl.analysis.charts import ChartSpec, amplitude_map, boundary, stability_chart, tuning_to_condition
-from prctl.analysis.ship_floquet import ship_floquet_batch
 from prctl.app.cli import main
 from prctl.errors import ConditionError, OutOfTableError, PrctlError
+from prctl.ship_floquet import ship_floquet_batch
 
 SMALL = ChartSpec(sweep="U", n_tuning=6, A_min=0.5, A_max=3.0, n_amp=5)
 
@@ -76,7 +76,7 @@ def test_resume_after_interruption(model, tmp_path):
     assert seen == [3, 4, 5]  # only the missing rows
     full = stability_chart(model, SMALL)
     np.testing.assert_array_equal(resumed.field("max_abs_multiplier"), full.field("max_abs_multiplier"))
-    with pytest.raises(PrctlError, match="other settings"):
+    with pytest.raises(PrctlError, match="holds another study"):
         stability_chart(model, ChartSpec(sweep="U", n_tuning=7, n_amp=5), out=tmp_path)
     stability_chart(model, ChartSpec(sweep="U", n_tuning=7, n_amp=2), out=tmp_path, resume=False)
 

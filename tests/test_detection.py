@@ -155,20 +155,20 @@ def test_memory_is_bounded():
 def test_simulated_ship_resonant_alarms_decaying_and_forced_silent(model):
     """Noisy records of the model: 1172 (resonant) alarms before 5°, 1173 (decaying) and a steady forced roll
     at ω_e in 1173's waves stay silent."""
-    from prctl.app.detect import FORCED_WARMUP_S, _forced_function, _measure
+    from prctl.analysis.monitor_eval import FORCED_WARMUP_S, forced_roll_function, measure_record
     from prctl.simulate import simulate
 
     out = {}
     for e in (1172, 1173):
         r = simulate(model, model.condition(e), t_final=1000, h=0.5)
-        out[e] = _measure(str(e), "experiment", r.time, r.states, seed=e)
+        out[e] = measure_record(str(e), "experiment", r.time, r.states, seed=e)
     c = model.condition(1173)
     n, nw = 2000, int(FORCED_WARMUP_S / 0.5)
     p, _ = model.parameters(c)
     x0 = np.r_[c.initial_state(), 0.0]
     x0[1] = 0.0
-    X = np.array(_forced_function(model, 0.5, n + nw)(x0, [3e8, c.omega_e], p)).T[nw:]
-    forced = _measure("forced", "forced", np.arange(1, n + 1) * 0.5, X, seed=9)
+    X = np.array(forced_roll_function(model, 0.5, n + nw)(x0, [3e8, c.omega_e], p)).T[nw:]
+    forced = measure_record("forced", "forced", np.arange(1, n + 1) * 0.5, X, seed=9)
     assert forced.true_max_roll_deg > 5  # a large roll, yet not parametric
     d = {k: detect_record(r.time_s, r.roll, r.pitch, r.heave) for k, r in {**out, "forced": forced}.items()}
     assert d[1172].first_alarm["combined"] is not None and d[1172].first_alarm["combined"] < out[1172].t5_s

@@ -5,9 +5,9 @@ import pytest
 from scipy.optimize import brentq
 from scipy.special import mathieu_a, mathieu_b
 
-from prctl.analysis.floquet import classify, floquet_multipliers, hill_monodromy
-from prctl.analysis.ship_floquet import ship_floquet, ship_floquet_batch
+from prctl.floquet import HillMap, classify, floquet_multipliers, hill_monodromy
 from prctl.model import Condition
+from prctl.ship_floquet import ship_floquet, ship_floquet_batch
 from prctl.simulate import simulate
 
 QS = (0.25, 1.0, 3.0)
@@ -34,8 +34,9 @@ def test_tongue_classification_on_both_sides(q):
     b1, a1, b2, a2 = (f(n, q) / 4 for n, f in ((1, mathieu_b), (1, mathieu_a), (2, mathieu_b), (2, mathieu_a)))
     expect = [(b1 - d, "stable"), (b1 + d, "flip"), (a1 - d, "flip"), (a1 + d, "stable"),
               (b2 - d, "stable"), (b2 + d, "fold"), (a2 - d, "fold"), (a2 + d, "stable")]
+    hill = HillMap()
     for delta, kind in expect:
-        M, _ = hill_monodromy(delta, q / 2, 0.0)
+        M, _ = hill(delta, q / 2, 0.0)
         v = classify(floquet_multipliers(M), 2 * np.pi, imag_tol=1e-6)
         # undamped stable multipliers lie on the unit circle: |μ| = 1 up to the integration error
         if kind == "stable":
@@ -49,12 +50,14 @@ def test_damped_principal_threshold(c):
     """With damping c, the principal tongue at δ = 1/4 opens at ε* = c to first order (ship form: h = 4ζ).
     ε* is found here by bisection on max|μ| = 1; perturbation theory gives ε*/c − 1 = O(c²), and we bound
     it by 0.5c². Liouville: det M = exp(−2πc)."""
+    hill = HillMap()
+
     def g(e):
-        return np.abs(np.linalg.eigvals(hill_monodromy(0.25, e, c)[0])).max() - 1
+        return np.abs(np.linalg.eigvals(hill(0.25, e, c)[0])).max() - 1
 
     eps = brentq(g, 1e-6, 1.0, xtol=1e-13)
     assert abs(eps / c - 1) < 0.5 * c**2
-    M, q_int = hill_monodromy(0.25, eps, c)
+    M, q_int = hill(0.25, eps, c)
     assert np.linalg.det(M) == pytest.approx(np.exp(-2 * np.pi * c), rel=1e-9)
     assert q_int == pytest.approx(-2 * np.pi * c, rel=1e-12)
     # ship form x'' + 2ζω0 x' + ω0²(1 + h cos ω_e t)x = 0 at ω_e = 2ω0: δ = 1/4, ε = h/4, c = ζ

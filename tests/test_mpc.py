@@ -8,17 +8,17 @@ import numpy as np
 import pytest
 import scipy.stats as st
 
+from prctl.actuated import ControlledShip
+from prctl.actuators import default_utank
 from prctl.app.cli import main
-from prctl.app.closed_loops import Loops, judge_run
 from prctl.errors import ConditionError, PrctlError
-from prctl.mpc.actuators import default_utank
 from prctl.mpc.closed_loop import Scenario, run_closed_loop
 from prctl.mpc.controllers import EKFObserver, NoControl
 from prctl.mpc.estimator import EKFTuning, WaveEKF
 from prctl.mpc.mismatch import draw_mismatch
 from prctl.mpc.nmpc import NMPCConfig
-from prctl.mpc.plant import ControlledShip
-from prctl.mpc.sensors import Measurement, SensorSuite
+from prctl.mpc.studies import Loops, judge_run
+from prctl.sensors import Measurement, SensorSuite
 from prctl.simulate import simulate
 from prctl.waves import encounter_frequency
 

@@ -34,9 +34,9 @@ def test_progress_lines_in_a_log():
 def test_floquet_grid_equals_single_calls(model):
     """The guidance's batched grid against ship_floquet at the same conditions (the same numbers), and its
     extrapolation flags against the table's speed range."""
-    from prctl.analysis.growth import floquet_grid
-    from prctl.analysis.ship_floquet import ship_floquet
+    from prctl.growth import floquet_grid
     from prctl.model import Condition
+    from prctl.ship_floquet import ship_floquet
 
     U = np.array([4.0, 5.4806, 7.0])
     g = floquet_grid(model, U_eff=U, omega=np.array([0.464]), A_w=np.array([0.0, 2.5]), n_steps=48)

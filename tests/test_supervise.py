@@ -9,19 +9,26 @@ import json
 import numpy as np
 import pytest
 
-from prctl.app.closed_loops import worker_loops
 from prctl.app.supervise import SuperviseSpec, summarise, supervise_realisation
+from prctl.engine import Workspace
 from prctl.errors import ConditionError
 from prctl.irregular import SeaRun, simulate_sea
 from prctl.model import ShipModel
 from prctl.mpc.closed_loop import Scenario, run_closed_loop
-from prctl.mpc.sea_plant import SeaPlant, sea_condition
-from prctl.mpc.sensors import Measurement
+from prctl.mpc.studies import Loops
 from prctl.mpc.supervisor import ForcedAlarm, Supervisor
+from prctl.sea_plant import SeaPlant, sea_condition
 from prctl.seas import Jonswap
+from prctl.sensors import Measurement
 
 U = 5.4806
 SHORT = dict(Hs=9.0, Tp=13.54, U=U, hours=0.1, components=12)  # 360 s, 12 components: cheap, still resonant
+
+
+@pytest.fixture(scope="module")
+def tank_loops():
+    """The tank's loops (compiled NMPC), shared by this module's tests."""
+    return Loops(ShipModel(), "tank", compiled=True)
 
 
 @pytest.fixture(scope="module")
@@ -29,10 +36,10 @@ def sea():
     return Jonswap(9.0, 13.54).realise(12, seed=3, band="extrapolate", table=ShipModel().coefficients.range)
 
 
-def test_sea_plant_equals_the_sea_simulator(sea):
+def test_sea_plant_equals_the_sea_simulator(sea, tank_loops):
     """The closed loop's sea plant with the actuator idle against prctl.irregular.simulate_sea (its own RK4 with
     rotated phasors, a separate implementation): the same physics, so equal to rounding (1e-8 deg)."""
-    loops = worker_loops("tank", True)
+    loops = tank_loops
     cond = sea_condition(sea, U, phi0=np.radians(0.5))
     sc = Scenario(condition=cond, sea=sea, t_final=400.0, noise="none")
     plant = SeaPlant(loops.plant(sc), sea)
@@ -45,14 +52,14 @@ def test_sea_plant_equals_the_sea_simulator(sea):
     assert np.abs(ref.z).max() > 1.0  # the sea does move the ship
 
 
-def test_sea_plant_refuses_what_it_cannot_model(sea):
-    loops = worker_loops("tank", True)
+def test_sea_plant_refuses_what_it_cannot_model(sea, tank_loops):
+    loops = tank_loops
     plant = SeaPlant(loops.plant(Scenario(condition=sea_condition(sea, U), sea=sea)), sea)
     from prctl.model import Condition
 
     with pytest.raises(ConditionError, match="not this sea's nominal"):
         plant.parameters(Condition(omega=0.46, U=U, A_w=2.5))
-    from prctl.mpc.plant import ControlledShip
+    from prctl.actuated import ControlledShip
 
     with pytest.raises(ConditionError, match="head seas"):
         SeaPlant(ControlledShip(loops.model, "heading"), sea)
@@ -64,9 +71,9 @@ def test_sea_plant_refuses_what_it_cannot_model(sea):
             Scenario(condition=sea_condition(sea, U), sea=sea, t_final=10.0))
 
 
-def test_forced_on_is_the_unsupervised_loop_and_forced_off_no_control(sea):
+def test_forced_on_is_the_unsupervised_loop_and_forced_off_no_control(sea, tank_loops):
     """Supervisor(alarm always on) = the bare controller, sample for sample; always off = the idle actuator."""
-    loops = worker_loops("tank", True)
+    loops = tank_loops
     cond = sea_condition(sea, U, phi0=np.radians(0.5))
     sc = Scenario(condition=cond, sea=sea, t_final=200.0, seed=4)
     plant = SeaPlant(loops.plant(sc), sea)
@@ -109,10 +116,10 @@ class _Spy:
         return np.zeros(1)
 
 
-def test_the_supervised_controller_reads_measurements_only(sea):
+def test_the_supervised_controller_reads_measurements_only(sea, tank_loops):
     """Inside the supervisor the controller gets Measurement samples of the sensor channels, never the plant's
     state, wave or sea."""
-    loops = worker_loops("tank", True)
+    loops = tank_loops
     sc = Scenario(condition=sea_condition(sea, U, phi0=np.radians(0.5)), sea=sea, t_final=20.0)
     plant = SeaPlant(loops.plant(sc), sea)
     spy = _Spy()
@@ -124,7 +131,8 @@ def test_the_supervised_controller_reads_measurements_only(sea):
 def test_stored_statistics_equal_the_time_series():
     """P from the stored per-realisation maxima equals P recomputed from the kept roll records."""
     spec = SuperviseSpec(**SHORT, realisations=3, actuator="tank", controller="lqr", quiet_s=60.0)
-    rows = [supervise_realisation(spec, r, keep_series=True) for r in range(3)]
+    ws = Workspace()  # the paper's ship; one monitor and one set of loops for the three realisations
+    rows = [supervise_realisation(spec, r, keep_series=True, workspace=ws) for r in range(3)]
     s = summarise(spec, rows)
     for key in ("uncontrolled", "supervised"):
         maxima = [np.abs(np.array(r["series"][f"roll_{key}_deg"])).max() for r in rows]

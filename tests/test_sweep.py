@@ -108,7 +108,7 @@ def test_resume_after_kill(serial, tmp_path):
 
 def test_other_sweep_in_folder_is_refused(tmp_path):
     run_sweep(SweepSpec("floquet", points=({"exp": 1172},)), tmp_path, scheduler="serial")
-    with pytest.raises(PrctlError, match="another sweep"):
+    with pytest.raises(PrctlError, match="another study"):
         run_sweep(SweepSpec("floquet", points=({"exp": 1173},)), tmp_path, scheduler="serial")
     with pytest.raises(PrctlError, match="unknown sweep parameters"):
         SweepSpec("floquet", points=({"speed": 3},)).expand()

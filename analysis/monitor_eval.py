@@ -5,7 +5,7 @@ Input of ``detect``: a CSV with a header naming ``time_s`` and ``roll_deg``, ``p
 names ``phi_deg``, ``theta_deg``, ``z_m`` that ``prctl simulate`` writes are accepted too; other columns are
 ignored), uniformly sampled at ≥ 1 Hz, times increasing, no missing values.
 
-Evaluation records (all with the ``imu`` sensor noise of :mod:`prctl.mpc.sensors`: 0.05° on roll and pitch,
+Evaluation records (all with the ``imu`` sensor noise of :mod:`prctl.sensors`: 0.05° on roll and pitch,
 0.05 m on heave, white; sampled at 2 Hz from RK4 runs with h = 0.5 s):
 
 * ``experiment``: the 22 tank conditions of Table 6 (regular waves, the experiments' initial roll), 1000 s;
@@ -38,7 +38,14 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from prctl.analysis.detection import (
+from prctl.errors import PrctlError
+from prctl.formats import write_csv
+from prctl.integrators import rk4_step
+from prctl.model import ShipModel
+from prctl.sensors import imu_sigma
+from prctl.simulate import simulate
+
+from .detection import (
     DETECTORS,
     AlarmLatch,
     MonitorConfig,
@@ -47,14 +54,9 @@ from prctl.analysis.detection import (
     glrt_threshold,
     null_indicator_samples,
 )
-from prctl.errors import PrctlError
-from prctl.formats import write_csv
-from prctl.integrators import rk4_step
-from prctl.model import ShipModel
-from prctl.mpc.sensors import imu_sigma
-from prctl.simulate import simulate
 
-__all__ = ["read_series", "check_series", "run_detect", "evaluate_monitor", "Record", "FORCED_WARMUP_S"]
+__all__ = ["read_series", "check_series", "run_detect", "evaluate_monitor", "Record", "FORCED_WARMUP_S",
+           "measure_record", "forced_roll_function"]
 
 #: forced-roll records start this long after the moment is switched on [s] (the free transient at ω_0 has
 #: decayed by then: a steadily forced roll, as the issue's "roll at ω_e")
@@ -132,11 +134,9 @@ def run_detect(path: str | Path, out: Path, *, config: MonitorConfig | None = No
     """Run the monitor over the record in ``path``; write alarms.csv, summary.json, detect.png into ``out``."""
     rec, cfg = check_series(path, config)
     res = detect_record(rec["time_s"], rec["roll"], rec["pitch"], rec["heave"], cfg)
-    with (out / "alarms.csv").open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["time_s", "detector", "statistic", "threshold"])
-        for a in res.alarms:
-            w.writerow([f"{a.time_s:.6g}", a.detector, f"{a.statistic:.6g}", f"{a.threshold:.6g}"])
+    write_csv(out / "alarms.csv", [{"time_s": float(a.time_s), "detector": a.detector, "statistic": float(a.statistic),
+                                    "threshold": float(a.threshold)} for a in res.alarms],
+              ["time_s", "detector", "statistic", "threshold"], float_fmt=".6g")
     summary = {
         "input": str(path), "samples": int(rec["time_s"].size), "sample_rate_hz": rec["fs_hz"],
         "duration_s": float(rec["time_s"][-1] - rec["time_s"][0]),
@@ -227,7 +227,9 @@ def _first(t, phi, deg):
     return float(t[idx[0]]) if idx.size else None
 
 
-def _measure(name, kind, t, X, seed) -> Record:
+def measure_record(name, kind, t, X, seed) -> Record:
+    """The noisy record (IMU noise of :mod:`prctl.sensors`, generator seeded with ``seed``) of the noise-free
+    states ``X`` [SI, radians] sampled at times ``t`` [s], with its truth (maximum roll, first passages)."""
     rng = np.random.default_rng(seed)
     n = len(t)
     roll = X[:, 1] + rng.normal(0, imu_sigma("phi"), n)
@@ -237,8 +239,8 @@ def _measure(name, kind, t, X, seed) -> Record:
                   _first(t, X[:, 1], 5.0), _first(t, X[:, 1], 10.0), float(np.degrees(abs(X[0, 1]))))
 
 
-def _forced_function(model: ShipModel, h: float, n: int) -> ca.Function:
-    """RK4 trajectory of the ship with an external roll moment K0 cos(ω_f t): args (x0, p, K0, ω_f)."""
+def forced_roll_function(model: ShipModel, h: float, n: int) -> ca.Function:
+    """RK4 trajectory of the ship with an external roll moment K0 cos(ω_f t) [N m]: args (x0, (K0, ω_f), p)."""
     def build():
         x = ca.SX.sym("x", 8)  # the 7 states and time
         p = ca.SX.sym("p", model.f.size1_in(2))
@@ -260,7 +262,7 @@ def _records(model: ShipModel, seed: int, *, h: float = 0.5) -> list[Record]:
     for k, e in enumerate(exps):
         c = model.condition(e)
         r = simulate(model, c, t_final=1000.0, h=h)
-        recs.append(_measure(f"exp {e}", "experiment", r.time, r.states, seed * 1000 + k))
+        recs.append(measure_record(f"exp {e}", "experiment", r.time, r.states, seed * 1000 + k))
     table = model.coefficients.range
     rng = np.random.default_rng(seed)
     groups = [((0.4530, 0.4764), 1.25), ((0.4425, 0.4640), 1.25), ((0.4640, 0.4893), 1.0), ((0.4530, 0.4640), 1.5),
@@ -268,17 +270,17 @@ def _records(model: ShipModel, seed: int, *, h: float = 0.5) -> list[Record]:
     for k, ((w1, w2), a) in enumerate(groups):
         s = seas.components([a, a], [w1, w2], rng.uniform(0, 2 * np.pi, 2), table=table)
         r = simulate_sea(model, SeaRun(s, 5.4806), t_final=1800.0, h=h, capsize_deg=1e3)
-        recs.append(_measure(f"bichromatic {w1}+{w2} rad/s, 2x{a} m", "wave-group", r.time, r.states,
+        recs.append(measure_record(f"bichromatic {w1}+{w2} rad/s, 2x{a} m", "wave-group", r.time, r.states,
                              seed * 1000 + 100 + k))
     J = [seas.Jonswap(Hs, 2 * np.pi / 0.464) for Hs in (5.0, 7.0, 9.0, 11.0)]
     for k, sp in enumerate(J):
         for j in range(2):
             s = sp.realise(30, seed=seed * 100 + 10 * k + j, band="truncate", table=table)
             r = simulate_sea(model, SeaRun(s, 5.4806), t_final=1800.0, h=h, capsize_deg=1e3)
-            recs.append(_measure(f"JONSWAP Hs={sp.Hs:g} m (truncated to the band), seed {s.parameters['seed']}",
+            recs.append(measure_record(f"JONSWAP Hs={sp.Hs:g} m (truncated to the band), seed {s.parameters['seed']}",
                                  "wave-group", r.time, r.states, seed * 1000 + 200 + 2 * k + j))
     n, n_warm = int(round(1000.0 / h)), int(round(FORCED_WARMUP_S / h))
-    F = _forced_function(model, h, n + n_warm)
+    F = forced_roll_function(model, h, n + n_warm)
     t = np.arange(1, n + 1) * h
     stable = [1173, 1175, 1179, 1181]  # the upright ship is stable in these waves (the model; validation.csv)
     for k, e in enumerate(stable):
@@ -288,14 +290,15 @@ def _records(model: ShipModel, seed: int, *, h: float = 0.5) -> list[Record]:
         x0[1] = 0.0
         for K0 in (1e8, 3e8):
             X = np.array(F(x0, [K0, c.omega_e], p)).T[n_warm:]
-            recs.append(_measure(f"forced at omega_e, exp {e} waves, K0={K0:.0e} N m", "forced", t, X,
+            recs.append(measure_record(f"forced at omega_e, exp {e} waves, K0={K0:.0e} N m", "forced", t, X,
                                  seed * 1000 + 300 + 2 * k + int(K0 > 2e8)))
         w0 = model.roll_natural_frequency(c.omega, c.U)
         X = np.array(F(x0, [3e7, w0], p)).T[n_warm:]
-        recs.append(_measure(f"forced at omega_0 (synchronous), exp {e} waves", "synchronous", t, X,
+        recs.append(measure_record(f"forced at omega_0 (synchronous), exp {e} waves", "synchronous", t, X,
                              seed * 1000 + 400 + k))
         r = simulate(model, c, t_final=1000.0, h=h, x0=[c.z0, np.radians(3.0), 0, 0, 0, 0])
-        recs.append(_measure(f"decay from 3 deg, exp {e} waves", "decay", r.time, r.states, seed * 1000 + 500 + k))
+        recs.append(measure_record(f"decay from 3 deg, exp {e} waves", "decay", r.time, r.states,
+                                   seed * 1000 + 500 + k))
     return recs
 
 

@@ -21,7 +21,7 @@ import numpy as np
 
 from prctl.integrators import jit_function
 
-__all__ = ["PeriodMap", "floquet_multipliers", "classify", "hill_system", "hill_monodromy", "Verdict"]
+__all__ = ["PeriodMap", "floquet_multipliers", "classify", "hill_system", "hill_monodromy", "HillMap", "Verdict"]
 
 
 class PeriodMap:
@@ -143,14 +143,20 @@ def hill_system() -> ca.Function:
     return ca.Function("hill", [x, p], [ca.vertcat(x[1], -c * x[1] - (d + e * ca.cos(x[2])) * x[0], 1)])
 
 
-_HILL: dict = {}
+class HillMap:
+    """The monodromy over τ ∈ [0, 2π] of x'' + c x' + (δ + ε cos τ) x = 0, built once and called per (δ, ε, c)."""
+
+    def __init__(self, *, method: str = "rk4", n_steps: int = 1000, rtol: float = 1e-12):
+        self.period_map = PeriodMap(hill_system(), method=method, n_steps=n_steps, rtol=rtol, atol=rtol * 1e-3)
+
+    def __call__(self, delta: float, eps: float, c: float = 0.0) -> tuple[np.ndarray, float]:
+        """(monodromy matrix, ∫ tr A dτ (= −2πc))."""
+        _, M, q = self.period_map(np.zeros(3), [delta, eps, c], 2 * np.pi)
+        return M, q
 
 
 def hill_monodromy(delta: float, eps: float, c: float = 0.0, *, method: str = "rk4", n_steps: int = 1000,
                    rtol: float = 1e-12) -> tuple[np.ndarray, float]:
-    """Monodromy matrix over τ ∈ [0, 2π] of x'' + c x' + (δ + ε cos τ) x = 0 and ∫ tr A dτ (= −2πc)."""
-    key = (method, n_steps, rtol)
-    if key not in _HILL:
-        _HILL[key] = PeriodMap(hill_system(), method=method, n_steps=n_steps, rtol=rtol, atol=rtol * 1e-3)
-    _, M, q = _HILL[key](np.zeros(3), [delta, eps, c], 2 * np.pi)
-    return M, q
+    """Monodromy matrix over τ ∈ [0, 2π] of x'' + c x' + (δ + ε cos τ) x = 0 and ∫ tr A dτ (= −2πc).
+    Builds the map on each call; a :class:`HillMap` reuses it."""
+    return HillMap(method=method, n_steps=n_steps, rtol=rtol)(delta, eps, c)

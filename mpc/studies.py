@@ -1,8 +1,8 @@
-"""Closed-loop studies behind ``prctl mpc``, ``prctl mpc-compare`` and ``prctl mpc-robust``.
+"""Closed-loop studies (library functions behind ``prctl mpc``, ``prctl mpc-compare`` and ``prctl mpc-robust``).
 
-The application layer joins the two libraries: :mod:`prctl.analysis` computes the Floquet map of the
-controller's model (for the speed/heading guidance and for judging where a run ends), :mod:`prctl.mpc`
-builds the plant (the true ship), the sensors and the controller (the paper's ship) and runs them.
+The Floquet map of the controller's model (:func:`prctl.growth.floquet_grid`, core) feeds the speed/heading
+guidance and judges where a run ends; :class:`Loops` builds the plant (the true ship, :mod:`prctl.actuated`),
+the sensors and the controller (the paper's ship) and runs them.
 
 One :class:`~prctl.mpc.closed_loop.Scenario` value carries a run's condition, mode, feedback, noise,
 mismatch and seed. Compiled NMPC solvers are shared across runs of the same actuator; everything that
@@ -12,39 +12,40 @@ run's own scenario.
 
 from __future__ import annotations
 
-import csv
 import json
 from dataclasses import dataclass
-from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
 
-from prctl.analysis.growth import floquet_grid
-from prctl.analysis.ship_floquet import ship_floquet
+from prctl.actuated import KINDS, ControlledShip
+from prctl.engine import Workspace, run_tasks
 from prctl.errors import ConditionError
+from prctl.formats import write_csv
+from prctl.growth import floquet_grid
 from prctl.model import Condition, ShipModel
-from prctl.mpc.closed_loop import ClosedLoopResult, Scenario, run_closed_loop, write_closed_loop
-from prctl.mpc.controllers import EKFObserver, LQRTank, NMPCController, NoControl, SpeedRule, StateObserver
-from prctl.mpc.guidance import StabilityMap
-from prctl.mpc.mismatch import draw_mismatch
-from prctl.mpc.nmpc import NMPC, NMPCConfig
-from prctl.mpc.plant import KINDS, ControlledShip
-from prctl.mpc.sensors import SensorSuite
+from prctl.sensors import SensorSuite
+from prctl.ship_floquet import ship_floquet
 
-from .engine import csv_cell, run_tasks, worker_model
+from .closed_loop import ClosedLoopResult, Scenario, run_closed_loop, write_closed_loop
+from .controllers import EKFObserver, LQRTank, NMPCController, NoControl, SpeedRule, StateObserver
+from .guidance import StabilityMap
+from .mismatch import draw_mismatch
+from .nmpc import NMPC, NMPCConfig
 
 __all__ = ["run_scenario", "compare_controllers", "robust_study", "CONTROLLERS", "ACTUATORS", "Loops",
-           "judge_run", "worker_loops"]
+           "judge_run", "stability_map", "shared_loops"]
 
 CONTROLLERS = ("nmpc", "lqr", "rule", "none")
 ACTUATORS = tuple(k for k in KINDS if k != "none")
 
 
-@lru_cache(maxsize=4)
-def _stability_map(model: ShipModel) -> StabilityMap:
-    g = floquet_grid(model)
-    return StabilityMap(g.U_eff, g.omega, g.A_w, g.log_mu, g.U_table)
+def stability_map(model: ShipModel) -> StabilityMap:
+    """The guidance's map of the upright ship's Floquet multipliers over (U_eff, ω, A_w), built once per model."""
+    def build():
+        g = floquet_grid(model)
+        return StabilityMap(g.U_eff, g.omega, g.A_w, g.log_mu, g.U_table)
+    return model.functions.get(("stability_map",), build)
 
 
 @dataclass
@@ -61,7 +62,7 @@ class Loops:
         self.ctl_model = ControlledShip(self.model, self.actuator)  # the controller's model: the paper's ship
         self.cfg = NMPCConfig.for_kind(self.actuator, compiled=self.compiled)
         self.guided = self.ctl_model.has_U or self.ctl_model.has_chi
-        self.map = _stability_map(self.model) if self.guided else None
+        self.map = stability_map(self.model) if self.guided else None
         self._nmpc = None
 
     @property
@@ -172,11 +173,7 @@ def _row(e, a, cname, s):
 
 
 def _write_rows(path: Path, rows, cols):
-    with path.open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(cols))
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: csv_cell(r.get(k), ".4g") for k in cols})
+    write_csv(path, rows, list(cols), float_fmt=".4g")
 
 
 def compare_controllers(out: str | Path, *, actuators=("tank", "speed"), exps=None, mode: str = "prevention",
@@ -247,11 +244,12 @@ ROBUST_COLUMNS = ("exp", "actuator", "controller", "feedback", "draw", "seed", "
 SUCCESS_DEG = 5.0
 
 
-def robust_point(params: dict) -> dict:
-    """One run of the robustness study (a sweep point): plant drawn from ``tank-test`` with the point's seed."""
-    model = worker_model()
+def robust_point(params: dict, ws: Workspace) -> dict:
+    """One run of the robustness study (a point of the engine): plant drawn from the point's mismatch profile
+    with the point's seed."""
+    model = ws.model(params.get("ship"))
     a, cname, fb = params["actuator"], params["controller"], params["feedback"]
-    loops = worker_loops(a, params.get("compiled", True))
+    loops = shared_loops(ws, a, params.get("compiled", True), params.get("ship"))
     sc = _scenario(model, params["exp"], mode=params.get("mode", "prevention"), t_final=params["t_final"],
                    t_engage=params.get("t_engage", 0.0), feedback=fb, noise=params.get("noise", "imu"),
                    mismatch=params.get("mismatch", "tank-test"), seed=int(params["seed"]))
@@ -274,16 +272,11 @@ def robust_point(params: dict) -> dict:
             **{f"f_{g}": f.get(g) for g in ("B44", "B44q", "K_ph", "K_zeta_phi", "A44", "K_phphph", "K_coupling")}}
 
 
-_W: dict = {}
-
-
-def worker_loops(a: str, compiled: bool, ship: str | None = None) -> Loops:
-    """The :class:`Loops` of an actuator, built once per (worker) process (its compiled NMPC is shared by the
+def shared_loops(ws: Workspace, a: str, compiled: bool, ship: str | None = None) -> Loops:
+    """The :class:`Loops` of an actuator, built once in the workspace (its compiled NMPC is shared by the
     points that process evaluates)."""
-    key = ("loops", a, compiled, ship)
-    if key not in _W:
-        _W[key] = Loops(worker_model(ship), a, compiled=compiled)
-    return _W[key]
+    return ws.get(("loops", a, compiled, ship or "container-2007"),
+                  lambda: Loops(ws.model(ship), a, compiled=compiled))
 
 
 def robust_points(*, actuators, exps, draws: int, seed: int, t_final: float, mode: str = "prevention",
@@ -352,6 +345,8 @@ def robust_study(out: str | Path, *, actuators=("tank", "utank", "speed"), exps=
 
     Writes ``runs.csv`` (one row a run, resumable), ``robust.csv``/``robust.md``/``robust.json`` (the summary).
     """
+    from prctl.hull.ship import load_model
+
     model = model or ShipModel()
     if exps is None:
         exps = [e.exp for e in model.require_experiments("the resonant experiments") if e.max_roll_exp_deg >= 5.0]
@@ -361,10 +356,12 @@ def robust_study(out: str | Path, *, actuators=("tank", "utank", "speed"), exps=
     pts = robust_points(actuators=actuators, exps=exps, draws=draws, seed=seed, t_final=t_final, mode=mode,
                         t_engage=t_engage, mismatch=mismatch)
     for i, p in enumerate(pts):
-        p["point"], p["compiled"] = i, compiled
+        p["point"], p["compiled"], p["ship"] = i, compiled, model.ship
+    ws = Workspace(load_model)
+    ws.get(("model", model.ship), lambda: model)  # a serial run uses the given model itself
     rows = run_tasks(robust_point, pts, Path(out), "runs.csv", list(ROBUST_COLUMNS),
                      meta={"kind": "mpc-robust", "points": pts}, workers=workers, scheduler=scheduler,
-                     progress=progress)
+                     loader=load_model, workspace=ws, progress=progress)
     summ = summarise_robust(rows)
     out = Path(out)
     cols = list(summ[0]) if summ else ["actuator"]

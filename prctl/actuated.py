@@ -92,7 +92,7 @@ class ControlledShip:
     kind : str
         One of :data:`KINDS`.
     utank, tank, speed, heading : actuator parameters (defaults sized for the paper's ship, see
-        :mod:`prctl.mpc.actuators`). A plant and its controller share the same actuator objects.
+        :mod:`prctl.actuators`). A plant and its controller share the same actuator objects.
     end_stop : bool
         U-tank only: the fluid meets a stiff end stop at |τ| = τ_stop (a reservoir runs empty), as in the
         real tank. For the plant; the controller's model leaves it out and keeps |τ| ≤ τ_max instead.
@@ -130,6 +130,15 @@ class ControlledShip:
         self.f = ca.Function("f", [x, u, p], [self.xdot_expr], ["x", "u", "p"], ["xdot"])
         self._x, self._u, self._p = x, u, p
         self._steps: dict = {}
+
+    def jacobians(self, x, u, p) -> tuple[np.ndarray, np.ndarray]:
+        """(∂ẋ/∂x, ∂ẋ/∂u) of the right-hand side at (x, u, p) [SI] (the function is built once)."""
+        if "jac" not in self._steps:
+            self._steps["jac"] = ca.Function("jac", [self._x, self._u, self._p],
+                                             [ca.jacobian(self.xdot_expr, self._x),
+                                              ca.jacobian(self.xdot_expr, self._u)])
+        A, B = self._steps["jac"](x, u, p)
+        return np.array(A), np.array(B)
 
     def actuators(self) -> dict:
         """The actuator objects, to build a twin (plant or controller model) with the same hardware."""

@@ -1,6 +1,6 @@
 """The plant of a closed loop in a sea of components (JONSWAP, Pierson-Moskowitz or given components).
 
-The ship with its actuator (:class:`~prctl.mpc.plant.ControlledShip`, the same dynamics as in regular
+The ship with its actuator (:class:`~prctl.actuated.ControlledShip`, the same dynamics as in regular
 waves) driven by the nine wave signals of eq. (2) summed over the sea's components (:mod:`prctl.seas`,
 :mod:`prctl.irregular`): component i's hull-wave coefficients are those of (ω_i, U) and its phase is
 
@@ -24,7 +24,7 @@ from prctl.model import Condition
 from prctl.seas import Sea
 from prctl.waves import HEAD_SEAS, G
 
-from .plant import ControlledShip
+from .actuated import ControlledShip
 
 __all__ = ["SeaPlant", "sea_condition"]
 

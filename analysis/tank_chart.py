@@ -1,18 +1,16 @@
 """Floquet chart of the ship with a passive U-tank (``prctl chart --tank passive``).
 
-The ship with the tank of :mod:`prctl.mpc.plant` (kind ``"utank"``, pump off, no end stop: the linear
+The ship with the tank of :mod:`prctl.actuated` (kind ``"utank"``, pump off, no end stop: the linear
 analysis) has 8 states besides the wave phase: z, φ, θ, ż, φ̇, θ̇, τ, τ̇. With φ = τ = 0 the heave-pitch
 orbit is that of the bare ship (the tank couples to roll only), so the upright orbit is the bare ship's
-(:func:`~prctl.analysis.ship_floquet.ship_floquet_batch`), and the 8 × 8 monodromy about it
-(:class:`~prctl.analysis.floquet.PeriodMap`, RK4, the same steps per period) gives the multipliers. A tank
+(:func:`~prctl.ship_floquet.ship_floquet_batch`), and the 8 × 8 monodromy about it
+(:class:`~prctl.floquet.PeriodMap`, RK4, the same steps per period) gives the multipliers. A tank
 tuned to ω_t = ω_0 splits the roll mode into two (ω_- < ω_0 < ω_+): the principal tongue splits into tongues
-near ω_e = 2ω_- and 2ω_+, with a combination tongue near ω_e = ω_- + ω_+. Sits in the application layer
-because it joins the analysis (Floquet) with the control layer's tank model.
+near ω_e = 2ω_- and 2ω_+, with a combination tongue near ω_e = ω_- + ω_+.
 """
 
 from __future__ import annotations
 
-import csv
 import json
 from dataclasses import asdict
 from pathlib import Path
@@ -20,11 +18,13 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from prctl.analysis.charts import ChartSpec, tuning_to_condition
-from prctl.analysis.floquet import PeriodMap, floquet_multipliers
-from prctl.analysis.ship_floquet import ship_floquet_batch
+from prctl.actuated import ControlledShip
+from prctl.floquet import PeriodMap, floquet_multipliers
+from prctl.formats import write_csv
 from prctl.model import ShipModel
-from prctl.mpc.plant import ControlledShip
+from prctl.ship_floquet import ship_floquet_batch
+
+from .charts import ChartSpec, tuning_to_condition
 
 __all__ = ["tank_chart", "write_tank_chart", "tank_modes"]
 
@@ -83,13 +83,12 @@ def write_tank_chart(model: ShipModel, spec: ChartSpec, out: Path, *, n_steps: i
 
     r = tank_chart(model, spec, n_steps=n_steps, progress=progress)
     sp = r["spec"]
-    with (out / "chart_tank.csv").open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["tuning", "A_w_m", "max_abs_multiplier_tank", "max_abs_multiplier_bare", "extrapolated"])
-        for i, A in enumerate(r["A_w"]):
-            for j, t in enumerate(r["tuning"]):
-                w.writerow([f"{t:.6g}", f"{A:.6g}", f"{r['tank'][i, j]:.8g}", f"{r['bare'][i, j]:.8g}",
-                            "true" if r["extrapolated"][i, j] else "false"])
+    write_csv(out / "chart_tank.csv",
+              [{"tuning": float(t), "A_w_m": float(A), "max_abs_multiplier_tank": float(r["tank"][i, j]),
+                "max_abs_multiplier_bare": float(r["bare"][i, j]), "extrapolated": bool(r["extrapolated"][i, j])}
+               for i, A in enumerate(r["A_w"]) for j, t in enumerate(r["tuning"])],
+              float_fmt={"tuning": ".6g", "A_w_m": ".6g", "max_abs_multiplier_tank": ".8g",
+                         "max_abs_multiplier_bare": ".8g"})
     xr.Dataset({"max_abs_multiplier_tank": (("A_w_m", "tuning"), r["tank"]),
                 "max_abs_multiplier_bare": (("A_w_m", "tuning"), r["bare"]),
                 "extrapolated": (("A_w_m", "tuning"), r["extrapolated"].astype("i1"))},
