@@ -50,7 +50,7 @@ def ship_shooting_map(model: ShipModel, n_steps: int = 96) -> ShootingMap:
     return model.functions.get(("shooting_2T", n_steps), build)
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class BifurcationSpec:
     """A one-parameter family of head-sea conditions.
 
@@ -97,7 +97,8 @@ class BifurcationSpec:
             raise ConditionError(f"need lam_min < lam_max, got {lam_min}, {lam_max}")
         if self.sweep != "A_w" and not (np.isfinite(self.A_w) and self.A_w > 0):
             raise ConditionError(f"A_w must be positive, got {self.A_w}")
-        out = BifurcationSpec(self.sweep, float(self.A_w), float(fixed), fixed2, lam_min, lam_max, self.extrapolate)
+        out = BifurcationSpec(sweep=self.sweep, A_w=float(self.A_w), fixed=float(fixed), fixed2=fixed2,
+                              lam_min=lam_min, lam_max=lam_max, extrapolate=self.extrapolate)
         for lam in (lam_min, lam_max):
             c = out.condition(lam)
             if c.U < 0 or c.omega <= 0 or c.A_w < 0:
@@ -107,16 +108,16 @@ class BifurcationSpec:
 
     def condition(self, lam: float) -> Condition:
         if self.sweep == "U":
-            return Condition(self.fixed, lam, self.A_w)
+            return Condition(omega=self.fixed, U=lam, A_w=self.A_w)
         if self.sweep == "omega":
-            return Condition(lam, self.fixed, self.A_w)
-        return Condition(self.fixed, self.fixed2, lam)
+            return Condition(omega=lam, U=self.fixed, A_w=self.A_w)
+        return Condition(omega=self.fixed, U=self.fixed2, A_w=lam)
 
     def label(self) -> str:
         return {"U": "U [m/s]", "omega": "omega [rad/s]", "A_w": "A_w [m]"}[self.sweep]
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class BifurcationResult:
     """Branches of one family.
 
@@ -266,7 +267,8 @@ def bifurcation_diagram(model: ShipModel, spec: BifurcationSpec, *, n_grid: int 
                                f"{parts[0].end}/{parts[1].end}"))
     bist = _bistable(branches, lambda v: ship_floquet_batch(model, [spec.condition(x) for x in v], n_steps=n_steps,
                                                            extrapolate=True))
-    return BifurcationResult(spec, lam, mu, tuple(flips), tuple(branches), tuple(bist), model.roll_natural_frequency())
+    return BifurcationResult(spec=spec, upright_lam=lam, upright_mu=mu, flips=tuple(flips), branches=tuple(branches),
+                             bistable=tuple(bist), omega_0=model.roll_natural_frequency())
 
 
 #: roll orbits smaller than this [rad] are not counted as folds or bistable (at a flip the branch meets the

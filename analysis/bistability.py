@@ -26,7 +26,8 @@ def bistable_grid(model: ShipModel, grid: FloquetGrid, *, phi0_deg: float = 20.0
     reached from φ0 = ``phi0_deg``."""
     stable = grid.log_mu <= 0.0
     idx = np.argwhere(stable)
-    conds = [Condition(float(grid.omega[j]), float(grid.U_eff[i]), float(grid.A_w[k]), phi0=float(np.radians(phi0_deg)))
+    conds = [Condition(omega=float(grid.omega[j]), U=float(grid.U_eff[i]), A_w=float(grid.A_w[k]),
+                       phi0=float(np.radians(phi0_deg)))
              for i, j, k in idx]
     out = np.zeros(grid.log_mu.shape, bool)
     if not conds:

@@ -239,7 +239,7 @@ class FactorBatch:
         return deg.reshape(2, K, n)
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class Fit:
     """One fit: the factors (by name), the objective's value and the optimiser's account."""
 
@@ -331,12 +331,12 @@ def fit_factors(problem: _Problem, tests: np.ndarray, *, seed: int, measured: np
         best.append((float(p.fun), tuple(p.x), int(p.nfev)))
     fun, x, _ = min(best)
     nfev = s.samples + n_de + sum(b[2] for b in best)
-    return Fit({n: float(v) for n, v in zip(s.factors, x, strict=True)}, fun, nfev,
-               f"Sobol sample of {s.samples} and differential evolution; Nelder-Mead from the best {s.starts} "
+    return Fit(factors={n: float(v) for n, v in zip(s.factors, x, strict=True)}, objective=fun, evaluations=nfev,
+               message=f"Sobol sample of {s.samples} and differential evolution; Nelder-Mead from the best {s.starts} "
                "sampled points and from the evolution's best")
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class CalibrationResult:
     """Everything :func:`calibrate` computed (labelled; :func:`write_calibration` writes it)."""
 
@@ -482,8 +482,9 @@ def calibrate(model: ShipModel | None = None, settings: CalibrationSettings | No
               "in_sample": _scores(fit_max, fit_res, meas, res)}
     if len(folds) == n:
         scores["loo"] = _scores(loo_max, loo_late >= threshold_deg, meas, res)
-    return CalibrationResult(model.ship, s, fit, tuple(rows), scores, holdout, tuple(boot), spread, corr,
-                             loo_factors, search)
+    return CalibrationResult(ship=model.ship, settings=s, fit=fit, rows=tuple(rows), scores=scores, holdout=holdout,
+                             bootstrap=tuple(boot), spread=spread, correlation=corr,
+                             loo_factors=loo_factors, search=search)
 
 
 def write_calibration(result: CalibrationResult, out: str | Path, *, ship_name: str | None = None,

@@ -31,7 +31,7 @@ __all__ = ["ChartSpec", "ChartResult", "stability_chart", "amplitude_map", "tuni
 KINDS = ("stable", "flip", "fold", "torus")
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class ChartSpec:
     """The grid of a chart.
 
@@ -86,8 +86,9 @@ class ChartSpec:
         tmax = hi / w0 if self.tuning_max is None else self.tuning_max
         if not (np.isfinite(tmin) and np.isfinite(tmax)) or tmin <= 0 or tmax <= tmin:
             raise ConditionError(f"tuning range must satisfy 0 < tuning_min < tuning_max, got {tmin}, {tmax}")
-        out = ChartSpec(self.sweep, float(fixed), float(tmin), float(tmax), int(self.n_tuning), float(self.A_min),
-                        float(self.A_max), int(self.n_amp), bool(self.extrapolate))
+        out = ChartSpec(sweep=self.sweep, fixed=float(fixed), tuning_min=float(tmin), tuning_max=float(tmax),
+                        n_tuning=int(self.n_tuning), A_min=float(self.A_min),
+                        A_max=float(self.A_max), n_amp=int(self.n_amp), extrapolate=bool(self.extrapolate))
         for t in (tmin, tmax):  # the ends of the line map to valid head-sea conditions (monotone in the tuning)
             tuning_to_condition(model, out, t, self.A_min)
         return out
@@ -119,7 +120,7 @@ def tuning_to_condition(model: ShipModel, spec: ChartSpec, tuning: float, A_w: f
     return Condition(omega=float(om), U=float(U), A_w=float(A_w), phi0=phi0, z0=z0)
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class ChartResult:
     """A chart: ``values[i_amp, i_tuning]`` and the grid."""
 
@@ -194,7 +195,7 @@ def _run_rows(model, spec, tag, cols, evaluate, out, resume, progress):
         model.coefficients.check(c.omega, c.U, extrapolate=spec.extrapolate)
 
     def row(p, ws=None):  # the result's own status is "result_status" in the file (the engine's is "status")
-        conds = [Condition(c.omega, c.U, amps[p["i_amp"]], z0=c.z0, phi0=c.phi0) for c in conds0]
+        conds = [Condition(omega=c.omega, U=c.U, A_w=amps[p["i_amp"]], z0=c.z0, phi0=c.phi0) for c in conds0]
         return [{"i_amp": p["i_amp"], "i_tuning": j, "tuning": tun[j], "omega": c.omega, "U": c.U, "A_w": c.A_w,
                  **{("result_status" if k == "status" else k): x for k, x in v.items()}}
                 for j, (c, v) in enumerate(zip(conds, evaluate(conds), strict=True))]
@@ -233,8 +234,8 @@ def _assemble(spec, rows, conds0, names, quantity, numeric):
             for n in names:
                 fields[n][i, j] = float(r[n]) if n in numeric else r[n]
             extrap |= str(r["extrapolated"]) in ("True", "true", "1")
-    return ChartResult(spec, spec.tunings, spec.amplitudes, np.array([c.omega for c in conds0]),
-                       np.array([c.U for c in conds0]), fields, extrap, quantity)
+    return ChartResult(spec=spec, tuning=spec.tunings, A_w=spec.amplitudes, omega=np.array([c.omega for c in conds0]),
+                       U=np.array([c.U for c in conds0]), fields=fields, extrapolated=extrap, quantity=quantity)
 
 
 def stability_chart(
@@ -277,7 +278,7 @@ def amplitude_map(
     counterpart of the Floquet chart (the paper's Figure 24 generalised)."""
 
     def evaluate(conds):
-        conds = [Condition(c.omega, c.U, c.A_w, phi0=phi0, z0=z0) for c in conds]
+        conds = [Condition(omega=c.omega, U=c.U, A_w=c.A_w, phi0=phi0, z0=z0) for c in conds]
         res = simulate_batch(model, conds, t_final=t_final, h=1.0, extrapolate=spec.extrapolate)
         return [{"steady_roll_deg": float(np.degrees(r.max_abs("phi", r.time[-1] - window))),
                  "max_roll_deg": float(np.degrees(r.max_abs("phi"))), "status": r.status,

@@ -62,7 +62,7 @@ __all__ = ["MonitorConfig", "Monitor", "Alarm", "AlarmLatch", "detect_record", "
 DETECTORS = ("spectral", "glrt", "combined")
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class MonitorConfig:
     """Settings of the monitor (units in the names). Defaults are for the paper's ship (encounter periods
     10-13 s, roll period ≈ 21-25 s); ``weibull_shape``/``weibull_scale`` are the maximum-likelihood fit to
@@ -264,7 +264,7 @@ def calibrate(indicators) -> tuple[float, float]:
 
 
 # ---------------------------------------------------------------------- the streaming monitor
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class Alarm:
     """A detector's alarm: time [s], detector, statistic and its threshold."""
 
@@ -331,7 +331,7 @@ class _Ring:
         return self.a[end - m: end]
 
 
-@dataclass
+@dataclass(kw_only=True)
 class _Trace:
     t: list = field(default_factory=list)
     indicator: list = field(default_factory=list)
@@ -382,7 +382,7 @@ class Monitor:
 
     def _raise(self, det: str, t: float, stat: float, thr: float, on: bool):
         if self._latch[det](t, on):
-            self.alarms.append(Alarm(t, det, stat, thr))
+            self.alarms.append(Alarm(time_s=t, detector=det, statistic=stat, threshold=thr))
             if self.first_alarm[det] is None:
                 self.first_alarm[det] = t
 
@@ -439,7 +439,7 @@ class Monitor:
         return self.alarms[n0:]
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class DetectionResult:
     """Alarms of a record and the monitor's trace (indicator, GLRT statistic, coherence at each test time)."""
 
@@ -464,6 +464,8 @@ def detect_record(time_s, roll_rad, pitch_rad, heave_m=None, config: MonitorConf
                           hv, strict=True):
         m.update(float(t), float(r), float(p), float(h))
     tr = m.trace
-    return DetectionResult(tuple(m.alarms), dict(m.first_alarm), np.array(tr.t), np.array(tr.indicator),
-                           np.array(tr.glrt), np.array(tr.coherence), np.array(tr.ratio_ok, bool),
-                           np.array(tr.sustained, bool), m.cfg.threshold, m.cfg)
+    return DetectionResult(alarms=tuple(m.alarms), first_alarm=dict(m.first_alarm), trace_time_s=np.array(tr.t),
+                           indicator=np.array(tr.indicator),
+                           glrt=np.array(tr.glrt), coherence=np.array(tr.coherence),
+                           ratio_ok=np.array(tr.ratio_ok, bool),
+                           sustained=np.array(tr.sustained, bool), threshold=m.cfg.threshold, config=m.cfg)

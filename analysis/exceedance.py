@@ -54,7 +54,7 @@ def poisson_interval(k, exposure, confidence: float = 0.95):
     return lo / exposure, hi / exposure
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class ExceedanceSpec:
     """One sea state and speed of an exceedance study.
 
@@ -113,7 +113,7 @@ class ExceedanceSpec:
         return Jonswap(self.Hs, self.Tp, self.gamma)
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class ExceedanceResult:
     """Exceedance statistics of one :class:`ExceedanceSpec` (see the module's notes).
 
@@ -174,7 +174,7 @@ def exceedance(model: ShipModel, spec: ExceedanceSpec, *, extrapolate: bool = Fa
             for i in range(R)]
     stats_parts = []
     for i in range(0, R, batch):
-        chunk = [SeaRun(s, spec.U) for s in seas[i: i + batch]]
+        chunk = [SeaRun(sea=s, U=spec.U) for s in seas[i: i + batch]]
         stats_parts.append(sea_statistics(model, chunk, duration=duration, h=spec.h, levels_deg=spec.levels_deg,
                                           extrapolate=extrapolate, compiled=compiled, threads=threads))
     first = np.concatenate([s.first_exceedance_s for s in stats_parts])
@@ -186,8 +186,11 @@ def exceedance(model: ShipModel, spec: ExceedanceSpec, *, extrapolate: bool = Fa
     live_h = np.where(np.isnan(cap), duration, cap).sum() / 3600
     up_tot = ups.sum(axis=0)
     rlo, rhi = poisson_interval(up_tot, live_h, spec.confidence)
-    return ExceedanceResult(spec, k / R, np.asarray(lo), np.asarray(hi), up_tot / live_h, np.asarray(rlo),
-                            np.asarray(rhi), float(np.median(mx)), float(np.percentile(mx, 90)),
-                            float(np.mean(~np.isnan(cap))), seas[0].band_energy_fraction,
-                            seas[0].represented_energy_fraction,
-                            bool(any(s.extrapolated for s in stats_parts)), first)
+    return ExceedanceResult(spec=spec, p_exceed=k / R, p_low=np.asarray(lo), p_high=np.asarray(hi),
+                            upcrossings_per_hour=up_tot / live_h, rate_low=np.asarray(rlo),
+                            rate_high=np.asarray(rhi), max_roll_median_deg=float(np.median(mx)),
+                            max_roll_p90_deg=float(np.percentile(mx, 90)),
+                            capsize_fraction=float(np.mean(~np.isnan(cap))),
+                            band_energy_fraction=seas[0].band_energy_fraction,
+                            represented_energy_fraction=seas[0].represented_energy_fraction,
+                            extrapolated=bool(any(s.extrapolated for s in stats_parts)), first_exceedance_s=first)

@@ -186,7 +186,7 @@ def plot_detection(rec: dict, res, path: Path, title: str = "") -> None:
 
 
 # ------------------------------------------------------------------------------------ evaluation records
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class Record:
     """One evaluation record: measured (noisy) channels and the noise-free truth."""
 
@@ -235,8 +235,10 @@ def measure_record(name, kind, t, X, seed) -> Record:
     roll = X[:, 1] + rng.normal(0, imu_sigma("phi"), n)
     pitch = X[:, 2] + rng.normal(0, imu_sigma("theta"), n)
     heave = X[:, 0] + rng.normal(0, imu_sigma("z"), n)
-    return Record(name, kind, t, roll, pitch, heave, float(np.degrees(np.max(np.abs(X[:, 1])))),
-                  _first(t, X[:, 1], 5.0), _first(t, X[:, 1], 10.0), float(np.degrees(abs(X[0, 1]))))
+    return Record(name=name, kind=kind, time_s=t, roll=roll, pitch=pitch, heave=heave,
+                  true_max_roll_deg=float(np.degrees(np.max(np.abs(X[:, 1])))),
+                  t5_s=_first(t, X[:, 1], 5.0), t10_s=_first(t, X[:, 1],
+                                                             10.0), start_roll_deg=float(np.degrees(abs(X[0, 1]))))
 
 
 def forced_roll_function(model: ShipModel, h: float, n: int) -> ca.Function:
@@ -269,14 +271,14 @@ def _records(model: ShipModel, seed: int, *, h: float = 0.5) -> list[Record]:
               ((0.4425, 0.4530), 0.75), ((0.4764, 0.4893), 1.0)]
     for k, ((w1, w2), a) in enumerate(groups):
         s = seas.components([a, a], [w1, w2], rng.uniform(0, 2 * np.pi, 2), table=table)
-        r = simulate_sea(model, SeaRun(s, 5.4806), t_final=1800.0, h=h, capsize_deg=1e3)
+        r = simulate_sea(model, SeaRun(sea=s, U=5.4806), t_final=1800.0, h=h, capsize_deg=1e3)
         recs.append(measure_record(f"bichromatic {w1}+{w2} rad/s, 2x{a} m", "wave-group", r.time, r.states,
                              seed * 1000 + 100 + k))
     J = [seas.Jonswap(Hs, 2 * np.pi / 0.464) for Hs in (5.0, 7.0, 9.0, 11.0)]
     for k, sp in enumerate(J):
         for j in range(2):
             s = sp.realise(30, seed=seed * 100 + 10 * k + j, band="truncate", table=table)
-            r = simulate_sea(model, SeaRun(s, 5.4806), t_final=1800.0, h=h, capsize_deg=1e3)
+            r = simulate_sea(model, SeaRun(sea=s, U=5.4806), t_final=1800.0, h=h, capsize_deg=1e3)
             recs.append(measure_record(f"JONSWAP Hs={sp.Hs:g} m (truncated to the band), seed {s.parameters['seed']}",
                                  "wave-group", r.time, r.states, seed * 1000 + 200 + 2 * k + j))
     n, n_warm = int(round(1000.0 / h)), int(round(FORCED_WARMUP_S / h))

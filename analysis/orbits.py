@@ -78,7 +78,7 @@ class ShootingMap:
         return np.array(xf).ravel(), np.array(J), np.array(Jp), np.array(tr)
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class OrbitPoint:
     """One orbit on a branch.
 
@@ -191,7 +191,8 @@ def continue_orbit(sm: ShootingMap, params: Callable[[float], np.ndarray], x0, l
         mu = np.linalg.eigvals(J)
         mu = mu[np.argsort(-np.abs(mu))]
         amp = np.max(np.abs(tr), axis=1)
-        pts.append(OrbitPoint(float(y[n] * lam_scale), y[:n] * sx, amp, mu, bool(np.max(np.abs(mu)) < 1), res))
+        pts.append(OrbitPoint(lam=float(y[n] * lam_scale), x0=y[:n] * sx, amplitude=amp, multipliers=mu,
+                              stable=bool(np.max(np.abs(mu)) < 1), residual=res))
 
     record(y, J, tr, float(np.max(np.abs(g * sx))))
     end = "max_points"

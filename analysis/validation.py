@@ -37,7 +37,7 @@ def is_resonant(res: SimulationResult, *, threshold_deg: float, window: float) -
     return bool(np.degrees(res.max_abs("phi", t_from=t_end - window)) >= threshold_deg)
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class ValidationRow:
     """One line of the validation table (angles in degrees at this edge, as in Table 8)."""
 
@@ -64,7 +64,7 @@ class ValidationRow:
     rk4_err_pitch_deg: float = float("nan")
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class ValidationResult:
     rows: tuple[ValidationRow, ...]
     rk4: tuple[SimulationResult, ...]
@@ -148,7 +148,8 @@ def run_validation(
     settings = dict(ship=model.ship, ship_notes=list(model.source.notes), t_final=t_final, h=h, method="rk4",
                     adaptive="cvodes" if adaptive else None, rtol=rtol, atol=atol, resonance_deg=resonance_deg,
                     window=window)
-    return ValidationResult(tuple(rows), tuple(rk), None if ad is None else tuple(ad), settings, w0)
+    return ValidationResult(rows=tuple(rows), rk4=tuple(rk), adaptive=None if ad is None else tuple(ad),
+                            settings=settings, omega_0=w0)
 
 
 

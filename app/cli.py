@@ -270,7 +270,7 @@ def _sea_run(args, model):
         sea = spec.realise(40 if args.components is None else args.components,
                            seed=0 if args.seed is None else args.seed, band=band, table=r)
     phi0 = np.radians(DEFAULT_PHI0_DEG if args.phi0_deg is None else args.phi0_deg)
-    return SeaRun(sea, args.U, np.radians(args.chi_deg), phi0, args.z0 or 0.0)
+    return SeaRun(sea=sea, U=args.U, chi=np.radians(args.chi_deg), phi0=phi0, z0=args.z0 or 0.0)
 
 
 def _cmd_simulate(args) -> int:
@@ -397,7 +397,7 @@ def _bifurcation_specs(args, model):
             conv = [tuning_to_condition(model, cs, t, A) if t is not None else None
                     for t in (args.tuning_min, args.tuning_max)]
             lo, hi = ((None if c is None else (c.U if args.sweep == "U" else c.omega)) for c in conv)
-        sp = BifurcationSpec(args.sweep, A_w=A, fixed=args.fixed, fixed2=args.fixed_U, lam_min=lo, lam_max=hi,
+        sp = BifurcationSpec(sweep=args.sweep, A_w=A, fixed=args.fixed, fixed2=args.fixed_U, lam_min=lo, lam_max=hi,
                              extrapolate=args.extrapolate)
         specs.append(sp.resolved(model))
         if args.sweep == "A_w":

@@ -32,10 +32,10 @@ _NUM, _INT = Key(kind="number"), Key(kind="integer", positive=True)
 SCHEMA: dict[str, dict[str, Key]] = {
     "model": {"omega": _ANY, "U": _ANY},
     "validation": {"t_final": _POS, "h": _POS, "adaptive": _BOOL, "figures": _BOOL},
-    "calibration": {"factors": Key(kind="list"), "samples": _INT, "starts": _INT, "generations": _INT,
+    "calibration": {"factors": Key(kind="list"), "samples": _INT, "starts": _INT, "generations": _SEED,
                     "bootstrap": _SEED, "seed": _SEED, "margin": _POS},
     "chart": {"sweep": Key(kind="string"), "fixed": _NUM, "tuning_min": _POS, "tuning_max": _POS, "n_tuning": _INT,
-              "A_min": _POS, "A_max": _POS, "n_amp": _INT, "extrapolate": _BOOL, "amplitude": _BOOL,
+              "A_min": _NUM, "A_max": _POS, "n_amp": _INT, "extrapolate": _BOOL, "amplitude": _BOOL,
               "t_final": _POS, "n_steps": _INT},
     "mpc": {"closed_loops": Key(kind="list"), "compare_actuators": Key(kind="list"), "compare_exps": _ANY,
             "mode": Key(kind="string", choices=("prevention", "recovery")), "t_final": _POS,
@@ -59,7 +59,7 @@ class Table:
     caption: str = ""
 
 
-@dataclass
+@dataclass(kw_only=True)
 class Section:
     key: str
     title: str
@@ -122,7 +122,7 @@ def _check_values(data: dict) -> None:
 
         c = data["nonlinear"]
         for A in c.get("A_w", [2.5]):
-            BifurcationSpec(c.get("sweep", "U"), A_w=float(A), fixed=c.get("fixed"), lam_min=c.get("lam_min"),
+            BifurcationSpec(sweep=c.get("sweep", "U"), A_w=float(A), fixed=c.get("fixed"), lam_min=c.get("lam_min"),
                             lam_max=c.get("lam_max"), extrapolate=bool(c.get("extrapolate", False))).resolved(model)
     if "hull" in data:
         from prctl.ships import load_ship
@@ -184,7 +184,7 @@ def _model_section(cfg, out: Path) -> Section:
 
     m = ShipModel()
     om, U = cfg.get("omega", 0.464), cfg.get("U", 5.4806)
-    s = Section("model", "Model summary", command=f"prctl modes --omega {om} --U {U}")
+    s = Section(key="model", title="Model summary", command=f"prctl modes --omega {om} --U {U}")
     d = m.data
     s.text.append("The 3-DOF heave-roll-pitch model of Holden et al. (2007), eq. (2) with (3)-(6), (20)-(21), "
                   "(31)-(35); coefficients from Tables 9-16 (data/*.csv, reconciliation in data/README.md).")
@@ -218,7 +218,7 @@ def _validation_section(cfg, out: Path) -> Section:
 
     t_final, h = cfg.get("t_final", 1000.0), cfg.get("h", 1.0)
     adaptive = cfg.get("adaptive", True)
-    s = Section("validation", "Validation on the 22 tank experiments",
+    s = Section(key="validation", title="Validation on the 22 tank experiments",
                 command=f"prctl validate --t-final {t_final:g} --h {h:g}{'' if adaptive else ' --no-adaptive'} "
                         "--out DIR")
     r = run_validation(t_final=t_final, h=h, adaptive=adaptive)
@@ -266,7 +266,7 @@ def _calibration_section(cfg, out: Path) -> Section:
     from prctl.analysis.calibration import calibrate, write_calibration
 
     st = _calibration_settings(cfg)
-    s = Section("calibration", "Calibration to the 22 tank tests, cross-validated",
+    s = Section(key="calibration", title="Calibration to the 22 tank tests, cross-validated",
                 command=f"prctl calibrate --factors {','.join(st.factors)} --samples {st.samples} --starts "
                         f"{st.starts} --generations {st.generations} --bootstrap {st.bootstrap} --seed {st.seed} "
                         f"--margin {st.margin:g} --out DIR")
@@ -332,7 +332,7 @@ def _chart_section(cfg, out: Path) -> Section:
     amp = cfg.get("amplitude", True)
     t_final, n_steps = cfg.get("t_final", 1500.0), cfg.get("n_steps", 96)
     opts = " ".join(f"--{k.replace('_', '-')} {cfg[k]}" for k in keys[:-1] if k in cfg)
-    s = Section("chart", "Floquet stability chart and nonlinear amplitude map",
+    s = Section(key="chart", title="Floquet stability chart and nonlinear amplitude map",
                 command=f"prctl chart {opts}{' --extrapolate' if cfg.get('extrapolate') else ''}"
                         f"{'' if amp else ' --no-amplitude'} --t-final {t_final:g} --n-steps {n_steps} --out DIR")
     summ = write_chart(spec, out / "chart", amplitude=amp, t_final=t_final, n_steps=n_steps, resume=False)
@@ -360,7 +360,7 @@ def _seas_section(cfg, out: Path) -> Section:
     fixed = {"gamma": cfg.get("gamma", 3.3), "hours": cfg.get("hours", 1.0),
              "realisations": cfg.get("realisations", 200), "components": cfg.get("components", 30)}
     bands = cfg.get("bands", ["extrapolate"])
-    s = Section("seas", "Irregular seas: roll exceedance in JONSWAP head seas",
+    s = Section(key="seas", title="Irregular seas: roll exceedance in JONSWAP head seas",
                 command=f"prctl exceedance --Hs {','.join(f'{v:g}' for v in Hs)} --Tp {Tp:g} "
                         f"--U {','.join(f'{v:g}' for v in U)} --hours {fixed['hours']:g} --realisations "
                         f"{fixed['realisations']} --components {fixed['components']} --band "
@@ -391,7 +391,7 @@ def _seas_section(cfg, out: Path) -> Section:
 def _detection_section(cfg, out: Path) -> Section:
     from prctl.analysis.monitor_eval import evaluate_monitor
 
-    s = Section("detection", "Early warning of parametric roll (monitor evaluation)",
+    s = Section(key="detection", title="Early warning of parametric roll (monitor evaluation)",
                 command="prctl detect-eval --out DIR")
     d = out / "detection"
     d.mkdir(parents=True, exist_ok=True)
@@ -419,11 +419,11 @@ def _nonlinear_section(cfg, out: Path) -> Section:
     model = ShipModel()
     A = [float(a) for a in cfg.get("A_w", [1.5, 2.5, 3.5])]
     sweep = cfg.get("sweep", "U")
-    specs = [BifurcationSpec(sweep, A_w=a, fixed=cfg.get("fixed"), lam_min=cfg.get("lam_min"),
+    specs = [BifurcationSpec(sweep=sweep, A_w=a, fixed=cfg.get("fixed"), lam_min=cfg.get("lam_min"),
                              lam_max=cfg.get("lam_max"), extrapolate=bool(cfg.get("extrapolate", False)))
              for a in A]
     opts = "".join(f" --{k.replace('_', '-')} {cfg[k]}" for k in ("fixed", "lam_min", "lam_max") if k in cfg)
-    s = Section("nonlinear", "Nonlinear dynamics: roll branches, bistability, edge experiments",
+    s = Section(key="nonlinear", title="Nonlinear dynamics: roll branches, bistability, edge experiments",
                 command=f"prctl bifurcation --sweep {sweep} --A-w {','.join(f'{a:g}' for a in A)}{opts}"
                         f"{' --extrapolate' if cfg.get('extrapolate') else ''} --out DIR; prctl stability --out DIR")
     d = out / "nonlinear"
@@ -451,7 +451,7 @@ def _nonlinear_section(cfg, out: Path) -> Section:
         from prctl.analysis.charts import ChartSpec
         from prctl.analysis.tank_chart import write_tank_chart
 
-        ts = write_tank_chart(model, ChartSpec("omega", tuning_min=1.5, tuning_max=2.6, n_tuning=45, A_max=4.5,
+        ts = write_tank_chart(model, ChartSpec(sweep="omega", tuning_min=1.5, tuning_max=2.6, n_tuning=45, A_max=4.5,
                                                n_amp=16, extrapolate=True), d)
         m = ts["modes_rad_s"]
         s.text.append(f"Passive U-tank (pump off): roll-tank modes {m['omega_minus']:.4f} and {m['omega_plus']:.4f} "
@@ -472,7 +472,7 @@ def _mpc_section(cfg, out: Path) -> Section:
     acts = cfg.get("compare_actuators", ["tank", "speed"])
     exps = cfg.get("compare_exps", "resonant")
     exp_opt = "" if exps == "resonant" else f" --exps {','.join(map(str, exps))}"
-    s = Section("mpc", "NMPC closed loops against the baselines",
+    s = Section(key="mpc", title="NMPC closed loops against the baselines",
                 command=f"prctl mpc-compare --actuators {','.join(acts)} --mode {mode} --t-final {t_final:g} "
                         f"--t-engage {t_engage:g}{exp_opt}" + ("" if compiled else " --no-compile") + " --out DIR")
     rows = compare_controllers(out / "mpc" / "compare", actuators=acts, exps=None if exps == "resonant" else exps,
@@ -513,7 +513,7 @@ def _hull_section(cfg, out: Path) -> Section:
     hs = HullShip(name)
     d = out / "hull" / name
     d.mkdir(parents=True, exist_ok=True)
-    s = Section("hull", f"A ship from its hull: {name}",
+    s = Section(key="hull", title=f"A ship from its hull: {name}",
                 command=f"prctl ship info|gz|gm-waves|coefficients --ship {name} --out DIR; prctl chart --ship {name} "
                         f"...; prctl exceedance --ship {name} ...")
     info = hs.info()
@@ -651,7 +651,7 @@ def build_report(study: str | Path | None, out: str | Path, *, progress=None) ->
         try:
             sec = _BUILDERS[key](cfg[key], out / "work")
         except Exception as exc:  # noqa: BLE001 - a failed section is reported in place
-            sec = Section(key, key, error=f"{type(exc).__name__}: {exc}\n" + traceback.format_exc(limit=3))
+            sec = Section(key=key, title=key, error=f"{type(exc).__name__}: {exc}\n" + traceback.format_exc(limit=3))
         sections.append(sec)
     if progress:
         progress(len(todo), len(todo))

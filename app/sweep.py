@@ -50,7 +50,7 @@ SWEEP_FILE_SCHEMA = {"evaluation": Key(kind="string", required=True, choices=EVA
                      "extrapolate": Key(kind="boolean")}
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class SweepSpec:
     """What to sweep: ``grid`` maps parameter names to lists of values (their product is swept), or
     ``points`` lists the parameter dicts explicitly. ``fixed`` values apply to every point."""
@@ -65,7 +65,7 @@ class SweepSpec:
     def from_toml(cls, path: str | Path) -> SweepSpec:
         """A sweep file: ``evaluation``, ``[grid]`` or ``points``, optional ``[fixed]`` and ``extrapolate``."""
         cfg = check_table(read_toml(path, "sweep file"), SWEEP_FILE_SCHEMA, f"sweep file {path}")
-        return cls(cfg["evaluation"], grid=cfg.get("grid"), points=tuple(cfg.get("points", ())) or None,
+        return cls(evaluation=cfg["evaluation"], grid=cfg.get("grid"), points=tuple(cfg.get("points", ())) or None,
                    fixed=cfg.get("fixed"), extrapolate=bool(cfg.get("extrapolate", False)))
 
     def expand(self) -> list[dict]:

@@ -23,19 +23,19 @@ from prctl.simulate import simulate_batch
 
 def main():
     m = ShipModel()
-    specs = [BifurcationSpec("U", A_w=A, lam_min=2.5, lam_max=12.0, extrapolate=True) for A in (1.5, 2.5, 3.5)]
-    bifurcation_diagram(m, BifurcationSpec("U", A_w=2.5))  # build the shooting map once (not timed)
+    specs = [BifurcationSpec(sweep="U", A_w=A, lam_min=2.5, lam_max=12.0, extrapolate=True) for A in (1.5, 2.5, 3.5)]
+    bifurcation_diagram(m, BifurcationSpec(sweep="U", A_w=2.5))  # build the shooting map once (not timed)
     t = time.perf_counter()
     res = [bifurcation_diagram(m, s) for s in specs]
     t_cont = time.perf_counter() - t
     n_orbits = sum(len(b.points) for r in res for b in r.branches)
     n_unst = sum(not q.stable for r in res for b in r.branches for q in b.points)
     U = np.linspace(2.5, 12.0, 200)
-    simulate_batch(m, [Condition(0.464, 5.0, 2.5, phi0=0.01)] * 400, t_final=3000, extrapolate=True)  # compile
+    simulate_batch(m, [Condition(omega=0.464, U=5.0, A_w=2.5, phi0=0.01)] * 400, t_final=3000, extrapolate=True)  # compile
     t = time.perf_counter()
     brute = {}
     for s in specs:
-        conds = [Condition(0.464, u, s.A_w, phi0=np.radians(p0), z0=0.05) for p0 in (0.5, 25.0) for u in U]
+        conds = [Condition(omega=0.464, U=u, A_w=s.A_w, phi0=np.radians(p0), z0=0.05) for p0 in (0.5, 25.0) for u in U]
         rs = simulate_batch(m, conds, t_final=3000, extrapolate=True, capsize_deg=1e3)
         amp = np.array([np.degrees(r.max_abs("phi", 2700)) for r in rs]).reshape(2, -1)
         brute[s.A_w] = amp

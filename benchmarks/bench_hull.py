@@ -63,8 +63,8 @@ def main(argv=None):
         def conds(model, n=200):
             om0, U0 = model.coefficients.centre
             r = model.coefficients.range
-            return [Condition(float(np.clip(om0 * (1 + 0.02 * rng.uniform(-1, 1)), r.omega_min, r.omega_max)),
-                              float(np.clip(U0, r.U_min, r.U_max)), 2.0, phi0=0.01) for _ in range(n)]
+            return [Condition(omega=float(np.clip(om0 * (1 + 0.02 * rng.uniform(-1, 1)), r.omega_min, r.omega_max)),
+                              U=float(np.clip(U0, r.U_min, r.U_max)), A_w=2.0, phi0=0.01) for _ in range(n)]
 
         out = {}
         for name, model in (("paper", paper), (args.ship, m)):

@@ -59,9 +59,9 @@ def main(argv=None):
     print(f"control step on exp 1172, prevention, {a.t_final:g} s (compiled NLP and EKF; compile cache warmed first)")
     for act in a.actuators.split(","):
         loops = Loops(model, act)
-        loops.run("nmpc", Scenario(c, t_final=loops.Ts * 5, seed=0))  # warm-up: build / load from the cache
-        _, st, _ = timed_run(loops, Scenario(c, t_final=a.t_final, feedback="state"))
-        r, of, ekf = timed_run(loops, Scenario(c, t_final=a.t_final, seed=1))
+        loops.run("nmpc", Scenario(condition=c, t_final=loops.Ts * 5, seed=0))  # warm-up: build / load from the cache
+        _, st, _ = timed_run(loops, Scenario(condition=c, t_final=a.t_final, feedback="state"))
+        r, of, ekf = timed_run(loops, Scenario(condition=c, t_final=a.t_final, seed=1))
         s = r.summary()
         print(f"  {act:6s} output feedback (EKF + NMPC): median {np.median(of):6.1f} ms  p95 {np.percentile(of, 95):6.1f}"
               f" ms | NMPC alone (state feedback): median {np.median(st):6.1f} ms  p95 {np.percentile(st, 95):6.1f} ms"

@@ -46,15 +46,15 @@ def main(argv=None):
     rng = np.random.default_rng(0)
     A = rng.uniform(1.0, 3.0, R)
     W = rng.uniform(table.omega_min, table.omega_max, R)
-    reg = [SeaRun(seas.regular(A[i], W[i], table=table), 5.4806) for i in range(R)]
+    reg = [SeaRun(sea=seas.regular(A[i], W[i], table=table), U=5.4806) for i in range(R)]
     t_c, _ = timed(lambda: sea_statistics(m, reg, duration=T))
     t1, _ = timed(lambda: sea_statistics(m, reg, duration=T))
-    conds = [Condition(W[i], 5.4806, A[i], phi0=np.radians(0.5)) for i in range(R)]
+    conds = [Condition(omega=W[i], U=5.4806, A_w=A[i], phi0=np.radians(0.5)) for i in range(R)]
     simulate_batch(m, conds[:2], t_final=T)
     tb_c, _ = timed(lambda: simulate_batch(m, conds, t_final=T))
     tb, _ = timed(lambda: simulate_batch(m, conds, t_final=T))
     J = seas.Jonswap(8.0, 2 * np.pi / 0.464)
-    irr = [SeaRun(J.realise(30, seed=i, band="extrapolate", table=table), 5.4806) for i in range(R)]
+    irr = [SeaRun(sea=J.realise(30, seed=i, band="extrapolate", table=table), U=5.4806) for i in range(R)]
     t30_c, _ = timed(lambda: sea_statistics(m, irr, duration=T))
     t30, _ = timed(lambda: sea_statistics(m, irr, duration=T))
     nb = min(a.baseline_subset, R)

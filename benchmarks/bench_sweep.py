@@ -22,7 +22,7 @@ def main(argv=None):
     ap.add_argument("--t-final", type=float, default=600.0)
     a = ap.parse_args(argv)
     exps = [1172, 1173, 1174, 1175, 1176, 1177, 1178, 1179, 1180, 1181, 1182, 1183, 1184, 1185, 1186, 1187]
-    spec = SweepSpec("closed_loop", grid={"exp": exps, "actuator": ["tank", "utank"]},
+    spec = SweepSpec(evaluation="closed_loop", grid={"exp": exps, "actuator": ["tank", "utank"]},
                      fixed={"controller": "lqr", "t_final": a.t_final})
     npts = len(spec.expand())
     res = []

@@ -105,7 +105,7 @@ def taylor_fit(S: np.ndarray, Y: np.ndarray, h, *, linear=None) -> dict[tuple[in
     return out
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class HullCoefficients:
     """Restoring (Table 12) and hull-wave/excitation (Tables 13-16) coefficients of a hull.
 
@@ -198,4 +198,5 @@ def compute_coefficients(H: Hydrostatics, eq_zG: float, eq_theta: float, omega, 
     for n, i in (("F3", 0), ("F5", 2)):
         wave[n + "_re"], wave[n + "_im"] = Q0[:, i].real.copy(), Q0[:, i].imag.copy()
         wave_err[n + "_re"] = wave_err[n + "_im"] = np.zeros_like(omega)
-    return HullCoefficients(restoring, restoring_error, omega, wave, wave_err, extra, tuple(steps), smith)
+    return HullCoefficients(restoring=restoring, restoring_error=restoring_error, omega=omega, wave=wave,
+                            wave_error=wave_err, extra=extra, steps=tuple(steps), smith=smith)

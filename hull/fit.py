@@ -86,4 +86,4 @@ def fit_container_hull(*, L: float, B: float, T: float, D: float, volume: float,
         secs.append(Section(float(xx), np.concatenate([yb, ya]), np.concatenate([zb, za])))
     report = {"p_fwd": pf, "p_aft": pa, "n_fwd": nf, "n_aft": na, "flare_per_m": f, "volume_m3": V,
               "A_wp_m2": Awp, "x_f_m": xf, "LCB_m": lcb_fit, "C_b": Cb, "C_wp": Cwp}
-    return Offsets(tuple(secs), name=name), report
+    return Offsets(sections=tuple(secs), name=name), report

@@ -57,7 +57,7 @@ class Section:
         return float(self.z[-1])
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class Offsets:
     """Stations ordered from aft to forward.
 
@@ -101,7 +101,7 @@ class Offsets:
             raise DataError(f"extend_sides_to = {depth:g} m must lie above the highest station top "
                             f"({max(s.top for s in self.sections):g} m)")
         secs = tuple(Section(s.x, np.append(s.y, s.y[-1]), np.append(s.z, depth)) for s in self.sections)
-        return Offsets(secs, self.name, self.source, depth)
+        return Offsets(sections=secs, name=self.name, source=self.source, extended_to=depth)
 
     def check_depth(self, depth: float) -> None:
         """Refuse geometry that stops below the deck edge ``depth`` [m]."""
@@ -203,13 +203,13 @@ def _tube_mesh(xs: np.ndarray, rings: np.ndarray, name: str = "", caps: str = "f
                 faces.append((ci, i * k + j, i * k + j2))
     if extra:
         V = np.vstack([V, np.array(extra)])
-    mesh = Mesh(V, np.array(faces, dtype=np.int64), name=name)
+    mesh = Mesh(vertices=V, faces=np.array(faces, dtype=np.int64), name=name)
     if mesh.volume() < 0:
-        mesh = Mesh(V, mesh.faces[:, ::-1].copy(), name=name)
+        mesh = Mesh(vertices=V, faces=mesh.faces[:, ::-1].copy(), name=name)
     return mesh  # zero-area triangles (sections of zero breadth) are kept: they close the surface, add nothing
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class Mesh:
     """A closed triangulated surface in the hull frame (x forward, y port, z up from the keel) [m].
 
@@ -249,7 +249,7 @@ class Mesh:
         t = self.triangles()
         area = 0.5 * np.linalg.norm(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]), axis=1)
         keep = area > tol * max(1.0, float(np.abs(self.vertices).max()) ** 2)
-        return Mesh(self.vertices, self.faces[keep], self.name, self.source)
+        return Mesh(vertices=self.vertices, faces=self.faces[keep], name=self.name, source=self.source)
 
     def check_closed(self, *, merge: bool = True) -> None:
         """Every edge shared by exactly two triangles with opposite directions (a closed, oriented surface),
@@ -306,7 +306,7 @@ def read_mgf(path: str | Path) -> Offsets:
     except (IndexError, ValueError):
         raise DataError(f"{p}: not a readable .mgf offsets file (truncated or non-numeric)") from None
     secs.sort(key=lambda s: s.x)
-    return Offsets(tuple(secs), name=name, source=str(p))
+    return Offsets(sections=tuple(secs), name=name, source=str(p))
 
 
 def read_offsets_csv(path: str | Path) -> Offsets:
@@ -332,7 +332,7 @@ def read_offsets_csv(path: str | Path) -> Offsets:
         order.append(x)
     if order != sorted(order):
         raise DataError(f"{p}: stations are not ordered from aft to forward")
-    return Offsets(tuple(secs), name=p.stem, source=str(p))
+    return Offsets(sections=tuple(secs), name=p.stem, source=str(p))
 
 
 def read_mesh(path: str | Path, *, scale: float = 1.0, offset=(0.0, 0.0, 0.0)) -> Mesh:
@@ -358,11 +358,11 @@ def read_mesh(path: str | Path, *, scale: float = 1.0, offset=(0.0, 0.0, 0.0)) -
     # merge coincident vertices (STL stores each triangle's own corners)
     key = np.round(V / 1e-7).astype(np.int64)
     _, first, inv = np.unique(key, axis=0, return_index=True, return_inverse=True)
-    mesh = Mesh(V[first], inv.reshape(-1)[np.concatenate(tris)], name=p.stem, source=str(p))
+    mesh = Mesh(vertices=V[first], faces=inv.reshape(-1)[np.concatenate(tris)], name=p.stem, source=str(p))
     mesh = mesh.without_degenerate()
     mesh.check_closed()
     if mesh.volume() < 0:
-        mesh = Mesh(mesh.vertices, mesh.faces[:, ::-1].copy(), mesh.name, mesh.source)
+        mesh = Mesh(vertices=mesh.vertices, faces=mesh.faces[:, ::-1].copy(), name=mesh.name, source=mesh.source)
     return mesh
 
 

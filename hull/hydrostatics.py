@@ -35,7 +35,7 @@ from .geometry import Mesh
 __all__ = ["Wave", "Pose", "Hydrostatics", "Equilibrium", "clip_below"]
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class Wave:
     """A long-crested head wave ζ(X) = A cos(k X + ψ) in the earth frame (X from G)."""
 
@@ -92,7 +92,7 @@ def clip_below(tri: np.ndarray, f: np.ndarray) -> np.ndarray:
     return np.concatenate(out, axis=0)
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class Equilibrium:
     """Calm-water equilibrium of the loading condition: G's height [m], trim [rad], draughts [m]."""
 
@@ -238,7 +238,8 @@ class Hydrostatics:
         Q = self.generalized_forces(Pose(zG, 0.0, th))
         vol, _ = self.volume_and_centre(Pose(zG, 0.0, th))
         d = self.draughts(Pose(zG, 0.0, th))
-        return Equilibrium(zG, th, *d, vol, (float(Q[0]), float(Q[2])))
+        return Equilibrium(zG=zG, theta=th, draught_mid_m=d[0], draught_ap_m=d[1], draught_fp_m=d[2], volume_m3=vol,
+                           residual=(float(Q[0]), float(Q[2])))
 
     def draughts(self, pose: Pose) -> tuple[float, float, float]:
         """Draught at the middle, aft end and forward end of the hull [m] (keel at the hull's lowest z)."""

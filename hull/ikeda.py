@@ -31,7 +31,7 @@ LIMITS = {"C_b": (0.5, 0.85), "B/d": (2.5, 4.5), "OG/d": (-1.5, 0.2), "C_mid": (
           "b_BK/B": (0.01, 0.06), "l_BK/L": (0.05, 0.4)}
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class IkedaInput:
     """Hull data for the simplified Ikeda method (SI; OG positive when G lies *below* the still water level)."""
 

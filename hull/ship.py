@@ -45,7 +45,7 @@ def hull_cache_dir() -> Path:
     return cache_folder("PRCTL_HULL_CACHE_DIR", "hull")
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class _Loading:
     mass: float
     KG: float
@@ -116,7 +116,7 @@ class HullShip:
             KG = draught + gm0 - float(ld["GM_t_m"])
         I_x = float(ld["I_x_kg_m2"]) if "I_x_kg_m2" in ld else mass * float(ld["r_x_m"]) ** 2
         I_y = float(ld["I_y_kg_m2"]) if "I_y_kg_m2" in ld else mass * float(ld["r_y_m"]) ** 2
-        return _Loading(mass, KG, LCG, I_x, I_y, draught)
+        return _Loading(mass=mass, KG=KG, LCG=LCG, I_x=I_x, I_y=I_y, draught=draught)
 
     @cached_property
     def hydrostatics(self) -> Hydrostatics:
@@ -376,8 +376,9 @@ class HullShip:
         lo = self.loading
         notes = tuple(self.notes) + ("excitation: Froude-Krylov only (no diffraction)",
                                      f"added mass and damping: {hy['source']}")
-        return ModelSource(self.ship.name, src, {"m": lo.mass, "I_x": lo.I_x, "I_y": lo.I_y}, dict(hc.restoring),
-                           (), None, notes)
+        return ModelSource(ship=self.ship.name, coefficients=src, rigid={"m": lo.mass, "I_x": lo.I_x, "I_y": lo.I_y},
+                           restoring=dict(hc.restoring),
+                           experiments=(), data=None, notes=notes)
 
     def _reference(self):
         gr = self.ship.grid
@@ -414,8 +415,9 @@ class HullShip:
             "correction of the coefficients",)
         if rd["outside_limits"]:
             notes += ("Ikeda's simplified method used OUTSIDE its limits: " + "; ".join(rd["outside_limits"]),)
-        return ModelSource(self.ship.name, src, {"m": lo.mass, "I_x": lo.I_x, "I_y": lo.I_y}, dict(hc.restoring),
-                           (), None, notes)
+        return ModelSource(ship=self.ship.name, coefficients=src, rigid={"m": lo.mass, "I_x": lo.I_x, "I_y": lo.I_y},
+                           restoring=dict(hc.restoring),
+                           experiments=(), data=None, notes=notes)
 
     def gz(self, heel_deg) -> np.ndarray:
         """GZ [m] at constant displacement with free sinkage and trim."""
@@ -448,7 +450,7 @@ class HullShip:
         start = (eq.zG, eq.theta)
         for xc in np.linspace(0.0, lam, n, endpoint=False) + 0.5 * (H.x_aft + H.x_fwd):
             xc_rel = xc - lo.LCG  # crest position in the earth frame (X from G)
-            wave = Wave(0.5 * Hh, k, -k * xc_rel, smith=smith)
+            wave = Wave(amplitude=0.5 * Hh, k=k, phase=-k * xc_rel, smith=smith)
             zG, th = H.balance(0.0, start, wave) if balance else start
             if balance:
                 start = (zG, th)
@@ -513,10 +515,11 @@ def _read_cached(path: Path) -> HullCoefficients | None:
     extra = {n[6:]: ds[n].values for n in ds.data_vars if n.startswith("extra_")}
     if set(extra) != {f"{t}_{p}" for t in EXTRA_WAVE_TERMS for p in "cs"}:
         return None
-    return HullCoefficients(dict(zip(terms, map(float, ds["restoring"].values), strict=True)),
-                            dict(zip(terms, map(float, ds["restoring_error"].values), strict=True)),
-                            ds["omega"].values, wave, err, extra, tuple(json.loads(ds.attrs["steps"])),
-                            bool(ds.attrs["smith"]))
+    return HullCoefficients(restoring=dict(zip(terms, map(float, ds["restoring"].values), strict=True)),
+                            restoring_error=dict(zip(terms, map(float, ds["restoring_error"].values), strict=True)),
+                            omega=ds["omega"].values, wave=wave, wave_error=err, extra=extra,
+                            steps=tuple(json.loads(ds.attrs["steps"])),
+                            smith=bool(ds.attrs["smith"]))
 
 
 def write_bem(path: Path, res: dict) -> None:
@@ -599,8 +602,9 @@ def paper_hybrid_model(hull: HullShip, *, data=None, x0: float | None = None) ->
                f"({hull.ship.geometry['file']}), phases moved to x0 = {x0:.1f} m from G (Table 16's reference)")
     name = f"container-2007 with {hull.ship.name} restoring and hull-wave coefficients"
     notes = tuple(hull.notes) + ("restoring and hull-wave coefficients from the hull, the rest the paper's",)
-    return ShipModel(source=ModelSource(name, cm, dict(paper.rigid), dict(hull.restoring()) | dict(hc.restoring),
-                                        paper.experiments, data, notes))
+    return ShipModel(source=ModelSource(ship=name, coefficients=cm, rigid=dict(paper.rigid),
+                                        restoring=dict(hull.restoring()) | dict(hc.restoring),
+                                        experiments=paper.experiments, data=data, notes=notes))
 
 
 

@@ -35,7 +35,7 @@ __all__ = ["Scenario", "ClosedLoopResult", "run_closed_loop", "write_closed_loop
 FEEDBACKS = ("output", "state")
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class Scenario:
     """One closed-loop run.
 
@@ -98,11 +98,11 @@ class Scenario:
         """What the controller is told: the orders and the sea prior (wrong by ``prior_error``)."""
         c = self.condition
         if self.feedback == "state":
-            return RunInfo(c.U, c.chi, c.omega_e, c.A_w)
+            return RunInfo(U_ord=c.U, chi_ord=c.chi, omega_e_prior=c.omega_e, A_w_prior=c.A_w)
         rng = np.random.default_rng([self.seed, 7])
         s1, s2 = rng.choice([-1.0, 1.0], size=2)
-        return RunInfo(c.U, c.chi, c.omega_e * (1 + s1 * self.prior_error[0]),
-                       c.A_w * (1 + s2 * self.prior_error[1]))
+        return RunInfo(U_ord=c.U, chi_ord=c.chi, omega_e_prior=c.omega_e * (1 + s1 * self.prior_error[0]),
+                       A_w_prior=c.A_w * (1 + s2 * self.prior_error[1]))
 
     def summary(self) -> dict:
         c = self.condition
@@ -116,7 +116,7 @@ class Scenario:
                               "chi_deg": float(np.degrees(c.chi)), "omega_e_rad_s": c.omega_e}}
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class ClosedLoopResult:
     """A closed-loop run.
 

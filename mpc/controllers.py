@@ -38,7 +38,7 @@ from .nmpc import NMPC, ControlStep
 __all__ = ["RunInfo", "EKFObserver", "StateObserver", "NMPCController", "NoControl", "LQRTank", "SpeedRule"]
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class RunInfo:
     """What a controller may know of a run: the ship's own orders and a prior of the sea (e.g. a forecast).
 
@@ -140,7 +140,7 @@ class NoControl(_Base):
     name = "none"
 
     def control(self, t, u_prev) -> ControlStep:
-        return ControlStep(self.idle(), "idle", 0.0)
+        return ControlStep(u=self.idle(), status="idle", solve_time=0.0)
 
 
 class NMPCController(_Base):
@@ -172,20 +172,21 @@ class NMPCController(_Base):
         x, om, A = self._sea()
         info = self.info
         m = self.model
-        cond = Condition(om, info.U_ord, A, info.chi_ord)
+        cond = Condition(omega=om, U=info.U_ord, A_w=A, chi=info.chi_ord)
         p = m.parameters(cond, extrapolate=True)
         line = self.map.line(om, A) if self.nmpc.guided else None
         ok, plan, dt, msg, it = self.nmpc.solve(x, p, u_prev, U_ord=info.U_ord, chi_ord=info.chi_ord, line=line)
         if ok:
             self._plan, self._age = plan, 0
-            return ControlStep(plan[:, 0].copy(), "ok", dt, msg, it)
+            return ControlStep(u=plan[:, 0].copy(), status="ok", solve_time=dt, message=msg, iterations=it)
         b = m.input_bounds()
         if self._plan is not None and self._age + 1 < min(self.nmpc.cfg.max_plan_age + 1, self.nmpc.N):
             self._age += 1
             u = np.clip(self._plan[:, self._age], b.lower, b.upper)
-            return ControlStep(u, "fallback_shifted", dt, msg, it)
+            return ControlStep(u=u, status="fallback_shifted", solve_time=dt, message=msg, iterations=it)
         self._plan = None
-        return ControlStep(self.safe_input(x, om, A), "fallback_safe", dt, msg, it)
+        return ControlStep(u=self.safe_input(x, om, A), status="fallback_safe", solve_time=dt, message=msg,
+                           iterations=it)
 
     def safe_input(self, x, om, A) -> np.ndarray:
         """No tank force; rudder amidships; speed: hold the present speed where the Floquet map says it is
@@ -226,7 +227,7 @@ class LQRTank(_Base):
         m = self.model
         # calm water (A_w = 0) at the ordered speed; the wave frequency enters only through the added mass
         # and damping, taken at the table centre (0.464 rad/s)
-        p = m.parameters(Condition(0.4640, info.U_ord, 0.0), extrapolate=True)
+        p = m.parameters(Condition(omega=0.4640, U=info.U_ord, A_w=0.0), extrapolate=True)
         idx = [1, 4] + ([7, 8] if m.actuator.u_tank else [])
         x0 = np.zeros(m.nx)
         A, B = m.jacobians(x0, np.zeros(m.nu), p)
@@ -242,7 +243,7 @@ class LQRTank(_Base):
     def control(self, t, u_prev) -> ControlStep:
         x, _, _ = self.observer.estimate()
         u = -self.K @ x[self.idx]
-        return ControlStep(self._limit(np.atleast_1d(u), u_prev), "ok", 0.0)
+        return ControlStep(u=self._limit(np.atleast_1d(u), u_prev), status="ok", solve_time=0.0)
 
 
 class SpeedRule(_Base):
@@ -270,4 +271,4 @@ class SpeedRule(_Base):
         if self.triggered:
             s = self.model.speed
             u[self.model.input_labels.index("U_c")] = float(np.clip(self.info.U_ord + self.dU, s.U_min, s.U_max))
-        return ControlStep(self._limit(u, u_prev), "ok", 0.0)
+        return ControlStep(u=self._limit(u, u_prev), status="ok", solve_time=0.0)

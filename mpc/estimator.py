@@ -39,7 +39,7 @@ def omega_from_encounter(omega_e: float, U: float, chi: float = np.pi) -> float:
     return float((-1 + np.sqrt(1 + 4 * a * omega_e)) / (2 * a))
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class EKFTuning:
     """Process-noise standard deviations per second of the random walks and of the model error.
 

@@ -27,7 +27,7 @@ __all__ = ["StabilityMap", "smooth_line", "MU_TARGET"]
 MU_TARGET = 0.97
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class StabilityMap:
     """ln max|μ| on (U_eff, ω, A_w); ``extrapolated[i]`` marks U_eff outside the tabulated speeds."""
 

@@ -35,7 +35,7 @@ from .guidance import MU_TARGET, smooth_line
 __all__ = ["NMPCConfig", "NMPC", "ControlStep", "StepStatus"]
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class NMPCConfig:
     """NMPC settings. Defaults depend on the actuator (:meth:`for_kind`).
 
@@ -81,7 +81,7 @@ class NMPCConfig:
 StepStatus = Literal["ok", "fallback_shifted", "fallback_safe", "idle"]
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class ControlStep:
     """What a controller did at one sample."""
 

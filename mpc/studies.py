@@ -44,7 +44,7 @@ def stability_map(model: ShipModel) -> StabilityMap:
     """The guidance's map of the upright ship's Floquet multipliers over (U_eff, ω, A_w), built once per model."""
     def build():
         g = floquet_grid(model)
-        return StabilityMap(g.U_eff, g.omega, g.A_w, g.log_mu, g.U_table)
+        return StabilityMap(U_eff=g.U_eff, omega=g.omega, A_w=g.A_w, log_mu=g.log_mu, U_table=g.U_table)
     return model.functions.get(("stability_map",), build)
 
 
@@ -114,7 +114,7 @@ def judge_run(res: ClosedLoopResult, model: ShipModel, smap: StabilityMap | None
     s = res.summary()
     U, chi = s["final_U_m_s"], np.radians(s["final_chi_deg"])
     Ueff = abs(U * np.cos(chi))
-    cond = Condition(c.omega, Ueff, c.A_w)
+    cond = Condition(omega=c.omega, U=Ueff, A_w=c.A_w)
     f = ship_floquet(model, cond, extrapolate=True)
     w0 = model.roll_natural_frequency()
     out = {"final_tuning": float(cond.omega_e / w0), "final_max_abs_multiplier": float(f.verdict.max_abs),
@@ -131,7 +131,7 @@ def judge_run(res: ClosedLoopResult, model: ShipModel, smap: StabilityMap | None
 def _scenario(model, exp, *, mode, t_final, t_engage, feedback="output", noise="imu", mismatch="none", seed=0):
     """The scenario of experiment ``exp`` (the paper's ship), or of the :class:`Condition` ``exp`` (any ship)."""
     cond = exp if isinstance(exp, Condition) else model.condition(exp)
-    return Scenario(cond, mode=mode, t_final=t_final, t_engage=t_engage if mode == "recovery" else 0.0,
+    return Scenario(condition=cond, mode=mode, t_final=t_final, t_engage=t_engage if mode == "recovery" else 0.0,
                     feedback=feedback, noise=noise, mismatch=draw_mismatch(mismatch, seed), seed=seed)
 
 

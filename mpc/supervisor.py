@@ -134,7 +134,7 @@ class Supervisor:
     def control(self, t, u_prev) -> ControlStep:
         if self.engaged:
             return self.inner.control(t, u_prev)
-        return ControlStep(self.inner.idle(), "standby", 0.0)
+        return ControlStep(u=self.inner.idle(), status="standby", solve_time=0.0)
 
     def idle(self) -> np.ndarray:
         return self.inner.idle()

@@ -40,7 +40,7 @@ __all__ = ["ControlledShip", "KINDS", "InputBounds", "ActuatorKind", "ACTUATOR_K
 _U, _CHI, _R = ("U", "m/s"), ("chi", "rad"), ("r", "rad/s")
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class ActuatorKind:
     """What an actuator does, as data (no substring tests): its extra states and inputs (name, unit), whether its
     input is a roll moment on the hull (ideal tank), whether it has the U-tank's fluid states, whether it changes
@@ -65,12 +65,13 @@ class ActuatorKind:
 
 
 ACTUATOR_KINDS = {k.name: k for k in (
-    ActuatorKind("none", (), (("K_u", "N m"),), roll_moment=True),
-    ActuatorKind("tank", (), (("K_u", "N m"),), roll_moment=True),
-    ActuatorKind("utank", (("tau", "rad"), ("tau_dot", "rad/s")), (("u_pump", "N m"),), u_tank=True),
-    ActuatorKind("speed", (_U,), (("U_c", "m/s"),), speed=True),
-    ActuatorKind("heading", (_CHI, _R), (("delta", "rad"),), heading=True),
-    ActuatorKind("speed+heading", (_U, _CHI, _R), (("U_c", "m/s"), ("delta", "rad")), speed=True, heading=True),
+    ActuatorKind(name="none", states=(), inputs=(("K_u", "N m"),), roll_moment=True),
+    ActuatorKind(name="tank", states=(), inputs=(("K_u", "N m"),), roll_moment=True),
+    ActuatorKind(name="utank", states=(("tau", "rad"), ("tau_dot", "rad/s")), inputs=(("u_pump", "N m"),), u_tank=True),
+    ActuatorKind(name="speed", states=(_U,), inputs=(("U_c", "m/s"),), speed=True),
+    ActuatorKind(name="heading", states=(_CHI, _R), inputs=(("delta", "rad"),), heading=True),
+    ActuatorKind(name="speed+heading", states=(_U, _CHI, _R), inputs=(("U_c", "m/s"), ("delta", "rad")), speed=True,
+                 heading=True),
 )}
 KINDS = tuple(ACTUATOR_KINDS)
 
@@ -134,7 +135,7 @@ class ControlledShip:
     def jacobians(self, x, u, p) -> tuple[np.ndarray, np.ndarray]:
         """(∂ẋ/∂x, ∂ẋ/∂u) of the right-hand side at (x, u, p) [SI] (the function is built once)."""
         if "jac" not in self._steps:
-            self._steps["jac"] = ca.Function("jac", [self._x, self._u, self._p],
+            self._steps["jac"] = ca.Function("jacobians", [self._x, self._u, self._p],
                                              [ca.jacobian(self.xdot_expr, self._x),
                                               ca.jacobian(self.xdot_expr, self._u)])
         A, B = self._steps["jac"](x, u, p)

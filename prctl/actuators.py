@@ -29,7 +29,7 @@ from prctl.waves import G
 __all__ = ["UTank", "IdealTank", "SpeedActuator", "HeadingActuator", "default_utank"]
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class UTank:
     """Active U-tank geometry [m], fluid density [kg/m³] and derived coefficients.
 
@@ -188,7 +188,7 @@ class IdealTank:
         return 2 * self.max_moment / self.rise_time if self.rise_time > 0 else float("inf")
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class SpeedActuator:
     """Surge as U' = (U_c − U)/T_U with −a_dec ≤ U' ≤ a_acc.
 
@@ -212,7 +212,7 @@ class SpeedActuator:
         return max(self.a_acc, self.a_dec)
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class HeadingActuator:
     """Heading by a first-order Nomoto yaw model: χ' = r, T_N r' + r = K_N δ, |δ| ≤ δ_max.
 
@@ -235,7 +235,7 @@ class HeadingActuator:
         return self.r_max / self.delta_max
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class ActuatorSet:
     """Actuator parameters for one closed loop."""
 

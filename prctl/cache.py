@@ -50,7 +50,7 @@ def _default_dir() -> Path:
     return cache_folder("PRCTL_CACHE_DIR", "jit")
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class CacheInfo:
     """What the compile cache holds: folder, number of shared objects and their total size [bytes]."""
 
@@ -247,7 +247,8 @@ class CompileCache:
         d = self._path()
         objs = sorted(d.glob("*.so")) if d.exists() else []
         cc = self.compiler()
-        return CacheInfo(d, len(objs), sum(p.stat().st_size for p in objs), None if cc is None else cc[1])
+        return CacheInfo(directory=d, entries=len(objs), size_bytes=sum(p.stat().st_size for p in objs),
+                         compiler=None if cc is None else cc[1])
 
     def clear(self) -> int:
         """Remove every cached object; returns how many were removed."""

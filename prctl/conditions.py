@@ -50,14 +50,15 @@ def resolve_condition(model: ShipModel, *, exp=None, omega=None, U=None, A_w=Non
         if any(v is not None for v in (omega, U, A_w)):
             raise ConditionError("give either an experiment or omega/U/A_w, not both")
         c = model.condition(exp)
-        cond = Condition(c.omega, c.U, c.A_w, chi, c.z0 if z0 is None else z0, c.phi0 if phi0 is None else phi0,
+        cond = Condition(omega=c.omega, U=c.U, A_w=c.A_w, chi=chi, z0=c.z0 if z0 is None else z0,
+                         phi0=c.phi0 if phi0 is None else phi0,
                          label=c.label)
     else:
         missing = [n for n, v in (("omega", omega), ("U", U), ("A_w", A_w)) if v is None]
         if missing:
             raise ConditionError(f"give an experiment, or all of omega, U, A_w (missing {', '.join(missing)})")
-        cond = Condition(float(omega), float(U), float(A_w), chi, 0.0 if z0 is None else float(z0),
-                         DEFAULT_PHI0 if phi0 is None else float(phi0), label="custom")
+        cond = Condition(omega=float(omega), U=float(U), A_w=float(A_w), chi=chi, z0=0.0 if z0 is None else float(z0),
+                         phi0=DEFAULT_PHI0 if phi0 is None else float(phi0), label="custom")
     check_heading(cond.chi, extrapolate)
     check_breaking(cond.A_w, cond.omega)
     if check_range:

@@ -97,7 +97,7 @@ def floquet_multipliers(M: np.ndarray) -> np.ndarray:
     return mu[np.argsort(-np.abs(mu), kind="stable")]
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class Verdict:
     """Stability of a periodic orbit from its Floquet multipliers.
 

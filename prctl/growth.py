@@ -19,7 +19,7 @@ from .ship_floquet import ship_floquet_batch
 __all__ = ["FloquetGrid", "floquet_grid"]
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class FloquetGrid:
     """ln max|μ| [-] on (U_eff [m/s], ω [rad/s], A_w [m]); ``extrapolated`` per U_eff."""
 
@@ -46,8 +46,9 @@ def floquet_grid(model: ShipModel, *, U_eff=None, omega=None, A_w=None, n_steps:
         omega = np.linspace(max(r.omega_min, oc - 0.05), min(r.omega_max, oc + 0.05), 5)
     omega = np.asarray(omega, float)
     A_w = np.arange(0.0, 4.5 + 1e-9, 0.5) if A_w is None else np.asarray(A_w, float)
-    conds = [Condition(float(om), float(u), float(a)) for u in U_eff for om in omega for a in A_w]
+    conds = [Condition(omega=float(om), U=float(u), A_w=float(a)) for u in U_eff for om in omega for a in A_w]
     res = ship_floquet_batch(model, conds, n_steps=n_steps, extrapolate=True)
     mu = np.array([f.verdict.max_abs for f in res]).reshape(len(U_eff), len(omega), len(A_w))
     ext = (U_eff < r.U_min - 1e-9) | (U_eff > r.U_max + 1e-9)
-    return FloquetGrid(U_eff, omega, A_w, np.log(mu), ext, (r.U_min, r.U_max))
+    return FloquetGrid(U_eff=U_eff, omega=omega, A_w=A_w, log_mu=np.log(mu), extrapolated=ext,
+                       U_table=(r.U_min, r.U_max))

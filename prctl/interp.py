@@ -104,7 +104,7 @@ class Spline1D:
         return ca.dot(ca.DM(self.power_coefficients()), self.power_basis(xq, self.x))
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class TableRange:
     """Tabulated range of the wave frequency [rad/s] and speed [m/s]."""
 
@@ -230,7 +230,8 @@ class CoefficientModel:
             else:
                 interps.append(_EncounterInterp(omega_e, encounter_values.get(n), U_grid, U_values.get(n), g))
         self._interps = interps
-        self.range = TableRange(float(omega_range[0]), float(omega_range[1]), float(U_range[0]), float(U_range[1]))
+        self.range = TableRange(omega_min=float(omega_range[0]), omega_max=float(omega_range[1]),
+                                U_min=float(U_range[0]), U_max=float(U_range[1]))
         self.omega_e_range = (float(omega_e[0]), float(omega_e[-1]))
         self.separable = False
         self.centre = (float(centre[0]), float(centre[1]))
@@ -251,7 +252,8 @@ class CoefficientModel:
         self.data = None
         self._interps = [_OmegaInterp(omega, np.broadcast_to(np.asarray(values[n], float), omega.shape))
                          for n in COEFFICIENT_NAMES]
-        self.range = TableRange(float(omega[0]), float(omega[-1]), float(U_range[0]), float(U_range[1]))
+        self.range = TableRange(omega_min=float(omega[0]), omega_max=float(omega[-1]), U_min=float(U_range[0]),
+                                U_max=float(U_range[1]))
         self.centre = (float(centre[0]), float(centre[1]))
         self.source = source
         return self
@@ -318,7 +320,8 @@ class CoefficientModel:
         self._interps = [interps[n] for n in COEFFICIENT_NAMES]
         om_lo = max(min(o for o, _ in om_series), data.heave_wave.grid[0])
         om_hi = min(max(o for o, _ in om_series), data.heave_wave.grid[-1])
-        self.range = TableRange(om_lo, om_hi, min(u for u, _ in U_series), max(u for u, _ in U_series))
+        self.range = TableRange(omega_min=om_lo, omega_max=om_hi, U_min=min(u for u, _ in U_series),
+                                U_max=max(u for u, _ in U_series))
 
     def check(self, omega: float, U: float, *, extrapolate: bool = False) -> bool:
         """Return True if (ω, U) needs extrapolation; raise unless ``extrapolate``."""

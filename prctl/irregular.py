@@ -40,7 +40,7 @@ __all__ = ["SeaRun", "simulate_sea", "sea_statistics", "SeaStatistics", "DEFAULT
 DEFAULT_LEVELS_DEG = (5.0, 10.0, 20.0, 30.0)
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class SeaRun:
     """A sea and a ship speed/heading: one value through a run.
 
@@ -212,12 +212,14 @@ def simulate_sea(model: ShipModel, run: SeaRun, *, t_final: float = 1000.0, h: f
     wep = float(encounter_frequency(run.sea.omega_peak, run.U, run.chi))
     X = np.concatenate([np.concatenate([x0[:6, None], traj], axis=1), (wep * time)[None, :]], axis=0).T
     t, X, st, msg, te = truncate_at_failure(time, X, np.radians(capsize_deg))
-    cond = Condition(run.sea.omega_peak, run.U, run.sea.significant_height / 2, run.chi, run.z0, run.phi0,
+    cond = Condition(omega=run.sea.omega_peak, U=run.U, A_w=run.sea.significant_height / 2, chi=run.chi, z0=run.z0,
+                     phi0=run.phi0,
                      label=run.sea.kind, extras={"sea": run.sea.to_dict()})
-    return SimulationResult(t, X, st, msg, te, "rk4", cond, bool(flagged or run.sea.extrapolated))
+    return SimulationResult(time=t, states=X, status=st, message=msg, t_event=te, method="rk4", condition=cond,
+                            extrapolated=bool(flagged or run.sea.extrapolated))
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class SeaStatistics:
     """Roll statistics of many realisations over one exposure (no time series kept).
 
@@ -326,7 +328,8 @@ def sea_statistics(model: ShipModel, runs: Sequence[SeaRun], *, duration: float,
     ab = S[o + 2 + K: o + 2 + 2 * K].T
     fi = S[o + 2 + 2 * K: o + 2 + 3 * K].T
     tc = S[o + 2 + 3 * K]
-    return SeaStatistics(levels, float(n_total * h), mx, up, ab, np.where(fi < 0, np.nan, fi),
-                         np.where(tc < 0, np.nan, tc), bool(flagged))
+    return SeaStatistics(levels_deg=levels, duration_s=float(n_total * h), max_roll_deg=mx, upcrossings=up,
+                         time_above_s=ab, first_exceedance_s=np.where(fi < 0, np.nan, fi),
+                         capsize_s=np.where(tc < 0, np.nan, tc), extrapolated=bool(flagged))
 
 

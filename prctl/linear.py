@@ -30,7 +30,7 @@ def linearize(model: ShipModel, omega: float, U: float, *, extrapolate: bool = F
                       outputs=list(_LIN_STATES), name="ship_calm_water")
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class NaturalMode:
     """One oscillatory mode of the calm-water linear model.
 
@@ -84,6 +84,6 @@ def natural_modes(model: ShipModel, omega: float, U: float, *, extrapolate: bool
             cand = [d for d in ("heave", "pitch") if d not in used]
             dof = min(cand, key=lambda d: abs(unc[d] - wn))
         used.add(dof)
-        modes.append(NaturalMode(dof, float(wn), float(zeta), float(unc[dof])))
+        modes.append(NaturalMode(dof=dof, omega_n=float(wn), zeta=float(zeta), omega_uncoupled=float(unc[dof])))
     order = {"heave": 0, "roll": 1, "pitch": 2}
     return sorted(modes, key=lambda mo: order[mo.dof])

@@ -37,7 +37,7 @@ PARAMETER_LABELS = (*COEFFICIENT_NAMES, "A_w", "omega_e")
 WAVE_SIGNALS = ("Z_z", "Z_th", "Z_phph", "Z_ext", "K_ph", "M_z", "M_th", "M_phph", "M_ext")
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class Condition:
     """A sea state and ship speed (regular waves).
 
@@ -91,7 +91,7 @@ class Condition:
         return x0
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class ModelSource:
     """Everything the model takes from a ship: the coefficient source and the constant coefficients.
 
@@ -124,8 +124,8 @@ class ModelSource:
     @classmethod
     def paper(cls, data: ShipData | None = None, name: str = "container-2007") -> ModelSource:
         data = data if data is not None else load_ship_data()
-        return cls(name, CoefficientModel(data), dict(data.rigid), dict(data.restoring), tuple(data.experiments),
-                   data)
+        return cls(ship=name, coefficients=CoefficientModel(data), rigid=dict(data.rigid),
+                   restoring=dict(data.restoring), experiments=tuple(data.experiments), data=data)
 
 
 #: restoring coefficients of eq. (34) that the paper's Table 12 does not list (zero for the paper's ship)

@@ -62,7 +62,7 @@ class BandError(ConditionError):
     """A sea has energy outside the tabulated frequency band and no band policy was chosen."""
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class Sea:
     """A long-crested head sea as a sum of components ζ(t) = Σ A_i cos(ω_e,i t + ε_i) at the ship.
 
@@ -170,7 +170,7 @@ def components(amplitude, omega, phase=None, *, band: BandPolicy | None = None, 
     a = np.atleast_1d(np.asarray(amplitude, float))
     w = np.atleast_1d(np.asarray(omega, float))
     e = np.zeros_like(a) if phase is None else np.atleast_1d(np.asarray(phase, float))
-    sea = Sea(a, w, e, kind)  # validates shapes and values
+    sea = Sea(amplitude=a, omega=w, phase=e, kind=kind)  # validates shapes and values
     inside = _band_split(sea.omega, table)
     energy = sea.amplitude**2 / 2
     frac = float(energy[inside].sum() / energy.sum()) if energy.sum() > 0 else float(np.all(inside))
@@ -185,9 +185,11 @@ def components(amplitude, omega, phase=None, *, band: BandPolicy | None = None, 
     if band == "truncate" and outside.any():
         if not inside.any():
             raise BandError("no component lies inside the tabulated band; nothing is left after truncation")
-        return Sea(sea.amplitude[inside], sea.omega[inside], sea.phase[inside], kind, params, band, frac,
+        return Sea(amplitude=sea.amplitude[inside], omega=sea.omega[inside], phase=sea.phase[inside], kind=kind,
+                   parameters=params, band_policy=band, band_energy_fraction=frac,
                    represented_energy_fraction=frac)
-    return Sea(sea.amplitude, sea.omega, sea.phase, kind, params, band, frac,
+    return Sea(amplitude=sea.amplitude, omega=sea.omega, phase=sea.phase, kind=kind, parameters=params,
+               band_policy=band, band_energy_fraction=frac,
                extrapolated=bool(outside.any()))
 
 
@@ -196,8 +198,9 @@ def regular(A_w: float, omega: float, phase: float = 0.0, *, band: BandPolicy | 
     """One regular wave of amplitude ``A_w`` [m] and frequency ``omega`` [rad/s]: today's model exactly."""
     s = components([A_w], [omega], [phase], band="extrapolate" if band == "extrapolate" else band,
                    table=table, kind="regular")
-    return Sea(s.amplitude, s.omega, s.phase, "regular", {"A_w_m": float(A_w), "omega_rad_s": float(omega),
-               "phase_rad": float(phase)}, s.band_policy, s.band_energy_fraction, extrapolated=s.extrapolated)
+    return Sea(amplitude=s.amplitude, omega=s.omega, phase=s.phase, kind="regular",
+               parameters={"A_w_m": float(A_w), "omega_rad_s": float(omega), "phase_rad": float(phase)},
+               band_policy=s.band_policy, band_energy_fraction=s.band_energy_fraction, extrapolated=s.extrapolated)
 
 
 def steepness_limit(Tp: float) -> float:
@@ -330,7 +333,8 @@ class Jonswap:
         outside = ~_band_split(omega, table)
         params = {"Hs_m": self.Hs, "Tp_s": self.Tp, "gamma": self.gamma, "seed": int(seed),
                   "discretisation": "equal-energy bins, uniform frequency jitter within each bin"}
-        return Sea(amp, omega, phase, self.kind, params, band, float(inside),
+        return Sea(amplitude=amp, omega=omega, phase=phase, kind=self.kind, parameters=params, band_policy=band,
+                   band_energy_fraction=float(inside),
                    represented_energy_fraction=float((Eb - Ea) / m0), extrapolated=bool(outside.any()),
                    omega_peak=self.omega_peak)
 

@@ -28,7 +28,7 @@ _HP = [0, 2, 3, 5]  # heave-pitch states z, theta, z_dot, theta_dot
 _N_NEWTON = 8
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class FloquetResult:
     """Floquet analysis of one condition.
 

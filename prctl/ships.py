@@ -44,7 +44,7 @@ def ship_names() -> tuple[str, ...]:
     return tuple(sorted(p.name for p in root.iterdir() if (p / "ship.toml").is_file())) if root.is_dir() else ()
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class Ship:
     """A ship definition (``ship.toml``).
 

@@ -30,7 +30,7 @@ SimStatus = Literal["ok", "capsized", "diverged", "failed"]
 _CHUNK = 100.0  # [s] adaptive runs are integrated in chunks so that a failure keeps what was computed
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class SimulationResult:
     """Time series of one simulation.
 
@@ -255,7 +255,8 @@ def simulate_batch(
         for i, c in enumerate(conds):
             X = np.concatenate([x0s[i][:, None], traj[:, i * n : (i + 1) * n]], axis=1).T
             t, X, st, msg, te = truncate_at_failure(time, X, cap)
-            out.append(SimulationResult(t, X, st, msg, te, "rk4", c, params[i][1]))
+            out.append(SimulationResult(time=t, states=X, status=st, message=msg, t_event=te, method="rk4",
+                                        condition=c, extrapolated=params[i][1]))
         return out
     n_chunk = max(1, int(round(_CHUNK / h)))
     for i, c in enumerate(conds):
@@ -280,7 +281,8 @@ def simulate_batch(
         t = time[: X.shape[0]]
         if status == "ok":
             t, X, status, msg, te = truncate_at_failure(t, X, cap)
-        out.append(SimulationResult(t, X, status, msg, te, "cvodes", c, params[i][1]))
+        out.append(SimulationResult(time=t, states=X, status=status, message=msg, t_event=te, method="cvodes",
+                                    condition=c, extrapolated=params[i][1]))
     return out
 
 

@@ -43,7 +43,7 @@ _FILES = {
 }
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class Experiment:
     """One tank experiment of Tables 6-8 (full scale, head seas).
 
@@ -78,7 +78,7 @@ class Experiment:
     max_roll_exp_deg: float
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class FrequencyTable:
     """A coefficient table with one row per frequency (Tables 10, 11, 13-16).
 
@@ -109,7 +109,7 @@ class FrequencyTable:
             raise DataError(f"table {self.table} has no column {name!r}") from None
 
 
-@dataclass(frozen=True)
+@dataclass(kw_only=True, frozen=True)
 class ShipData:
     """All tabulated data of the container ship (Tables 1, 6-16)."""
 

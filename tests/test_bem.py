@@ -21,7 +21,7 @@ def _hemisphere_hull(a=1.0):
         y = r * np.cos(t)
         y[[0, -1]] = 0.0
         secs.append(Section(x, np.clip(y, 0.0, None), a + r * np.sin(t)))
-    mesh = Offsets(tuple(secs)).mesh(n_side=24, n_x=41)
+    mesh = Offsets(sections=tuple(secs)).mesh(n_side=24, n_x=41)
     V = 2 / 3 * np.pi * a**3
     return Hydrostatics(mesh, mass=1000.0 * V, xG=0.0, KG=a, rho=1000.0, g=9.81), V
 

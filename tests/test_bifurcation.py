@@ -61,7 +61,7 @@ def test_mathieu_duffing_branch_matches_averaging_in_the_small_eps_limit():
 
 @pytest.fixture(scope="module")
 def omega_family(model):
-    return bifurcation_diagram(model, BifurcationSpec("omega", A_w=2.5))
+    return bifurcation_diagram(model, BifurcationSpec(sweep="omega", A_w=2.5))
 
 
 def test_branch_ends_at_the_floquet_flip(model, omega_family):
@@ -96,7 +96,8 @@ def test_stable_orbit_equals_a_long_adaptive_simulation(model, omega_family):
     amp = np.max(np.abs(sm(x, p)[3][1]))
     T2 = 4 * np.pi / c.omega_e
     h = T2 / 192
-    sim = simulate(model, Condition(c.omega, c.U, c.A_w, z0=c.z0, phi0=np.radians(1.0)), t_final=150 * T2, h=h,
+    sim = simulate(model, Condition(omega=c.omega, U=c.U, A_w=c.A_w, z0=c.z0, phi0=np.radians(1.0)), t_final=150 * T2,
+                   h=h,
                    method="cvodes")
     assert sim.ok
     last = sim.phi[-193:]
@@ -106,21 +107,23 @@ def test_stable_orbit_equals_a_long_adaptive_simulation(model, omega_family):
 def test_subcritical_edge_fold_and_bistability_seen_by_simulation(model):
     """A_w = 1.5 m, tuning by speed: the upper flip is subcritical, the branch folds back; inside the bistable
     band a plain simulation from 20° stays at large roll and from 0.5° returns upright."""
-    spec = BifurcationSpec("U", A_w=1.5, lam_min=4.0, lam_max=9.5, extrapolate=True)
+    spec = BifurcationSpec(sweep="U", A_w=1.5, lam_min=4.0, lam_max=9.5, extrapolate=True)
     r = bifurcation_diagram(model, spec)
     assert len(r.flips) == 2 and any(b.folds for b in r.branches)
     assert r.bistable
     lo, hi = r.bistable[0]
     U = 0.5 * (lo + hi)
     cond = r.spec.condition(U)
-    big = simulate(model, Condition(cond.omega, U, 1.5, phi0=np.radians(20)), t_final=3000, extrapolate=True)
-    small = simulate(model, Condition(cond.omega, U, 1.5, phi0=np.radians(0.5)), t_final=3000, extrapolate=True)
+    big = simulate(model, Condition(omega=cond.omega, U=U, A_w=1.5, phi0=np.radians(20)), t_final=3000,
+                   extrapolate=True)
+    small = simulate(model, Condition(omega=cond.omega, U=U, A_w=1.5, phi0=np.radians(0.5)), t_final=3000,
+                     extrapolate=True)
     assert big.max_abs("phi", 2500) > np.radians(5)
     assert small.max_abs("phi", 2500) < np.radians(0.5)
 
 
 def test_flip_points_bracket_sign_changes(model):
-    spec = BifurcationSpec("U", A_w=2.5).resolved(model)
+    spec = BifurcationSpec(sweep="U", A_w=2.5).resolved(model)
     lam = np.linspace(spec.lam_min, spec.lam_max, 9)
     mu = np.array([f.max_abs_multiplier for f in
                    ship_floquet_batch(model, [spec.condition(v) for v in lam], extrapolate=True)])
@@ -178,7 +181,8 @@ def test_amplitude_sweep_flip_is_the_chart_onset(model, run_cli, tmp_path):
     s = json.loads((out / "summary.json").read_text())["families"][0]
     assert s["sweep"] == "A_w" and len(s["flips_lam"]) == 1
     A = s["flips_lam"][0]
-    mu = [ship_floquet_batch(model, [Condition(0.464, 5.4806, a)])[0].max_abs_multiplier for a in (A - 1e-6, A + 1e-6)]
+    mu = [ship_floquet_batch(model, [Condition(omega=0.464, U=5.4806,
+                                               A_w=a)])[0].max_abs_multiplier for a in (A - 1e-6, A + 1e-6)]
     assert mu[0] < 1 < mu[1]
 
 
@@ -195,7 +199,7 @@ def test_bistable_grid_agrees_with_the_continuation():
     U = np.arange(7.5, 9.5 + 1e-9, 0.25)
     g = floquet_grid(m, U_eff=U, omega=np.array([0.4659]), A_w=np.array([2.0, 2.5]))
     mask = bistable_grid(m, g)[:, 0, 1]
-    bd = bifurcation_diagram(m, BifurcationSpec("U", A_w=2.5, fixed=0.4659, lam_min=7.0, lam_max=9.6,
+    bd = bifurcation_diagram(m, BifurcationSpec(sweep="U", A_w=2.5, fixed=0.4659, lam_min=7.0, lam_max=9.6,
                                                 extrapolate=True), n_grid=14, starts=1)
     assert len(bd.bistable) == 1
     lo, hi = bd.bistable[0]

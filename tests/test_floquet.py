@@ -86,7 +86,8 @@ def test_periodic_orbit_against_long_simulation(model, fl_1180):
     orbit's size (CVODES at rtol 1e-11 on both sides)."""
     c = model.condition(1180)
     T = fl_1180.period
-    r = simulate(model, Condition(c.omega, c.U, c.A_w), t_final=40 * T, h=T / 16, method="cvodes", rtol=1e-11,
+    r = simulate(model, Condition(omega=c.omega, U=c.U, A_w=c.A_w), t_final=40 * T, h=T / 16, method="cvodes",
+                 rtol=1e-11,
                  atol=1e-13)
     x_end = r.states[-1, :6]
     scale = np.abs(fl_1180.orbit_x0).max()
@@ -138,7 +139,7 @@ def test_floquet_exponent_against_linearised_simulation(model, exp):
     c = model.condition(exp)
     f = ship_floquet(model, c, method="cvodes")
     T = f.period
-    r = simulate(model, Condition(c.omega, c.U, c.A_w, z0=c.z0, phi0=1e-12), t_final=80 * T, h=T / 32,
+    r = simulate(model, Condition(omega=c.omega, U=c.U, A_w=c.A_w, z0=c.z0, phi0=1e-12), t_final=80 * T, h=T / 32,
                  method="cvodes", rtol=1e-10, atol=1e-22)
     sig = _growth_rate(r, 35 * T, 75 * T, T)
     tol = 0.05 if not f.verdict.unstable else 0.005
@@ -152,7 +153,7 @@ def test_verdict_against_full_nonlinear_simulation(model, exp, unstable):
     c = model.condition(exp)
     f = ship_floquet(model, c)
     assert f.verdict.unstable is unstable
-    r = simulate(model, Condition(c.omega, c.U, c.A_w, z0=c.z0, phi0=np.radians(1.0)), t_final=1000)
+    r = simulate(model, Condition(omega=c.omega, U=c.U, A_w=c.A_w, z0=c.z0, phi0=np.radians(1.0)), t_final=1000)
     late = np.degrees(r.max_abs("phi", 800))
     assert (late > 5) if unstable else (late < 0.5)
 
@@ -170,7 +171,7 @@ def test_calm_water_multipliers_are_free_decay(model):
     """A_w = 0: the orbit is rest and the roll multipliers are exp(λT) of the calm-water roll eigenvalues."""
     from prctl.linear import linearize
 
-    c = Condition(0.464, 5.4806, 0.0)
+    c = Condition(omega=0.464, U=5.4806, A_w=0.0)
     f = ship_floquet(model, c, method="cvodes")
     assert np.max(np.abs(f.orbit_x0)) < 1e-14
     lam = np.linalg.eigvals(linearize(model, c.omega, c.U).A[np.ix_([1, 4], [1, 4])])

@@ -26,7 +26,7 @@ L, B, D, T, KG = 100.0, 20.0, 12.0, 6.0, 5.0
 @pytest.fixture(scope="module")
 def box():
     secs = [Section(x, [B / 2, B / 2], [0.0, D]) for x in np.linspace(-L / 2, L / 2, 41)]
-    mesh = Offsets(tuple(secs)).mesh(n_side=16)
+    mesh = Offsets(sections=tuple(secs)).mesh(n_side=16)
     mesh.check_closed()
     H = Hydrostatics(mesh, mass=RHO * L * B * T, xG=0.0, KG=KG, rho=RHO, g=G)
     return H, H.equilibrium(5.0)
@@ -139,7 +139,7 @@ def test_wigley_volume_and_waterplane():
         z = np.linspace(0.0, Tw, 41)
         y = Bw / 2 * (1 - (2 * x / Lw) ** 2) * (1 - ((Tw - z) / Tw) ** 2)
         secs.append(Section(x, y, z))
-    off = Offsets(tuple(secs)).extended(1.5 * Tw)
+    off = Offsets(sections=tuple(secs)).extended(1.5 * Tw)
     mesh = off.mesh(n_side=48, n_x=81)
     mesh.check_closed(merge=False)  # the end sections have zero breadth: closed by index
     V = 4 / 9 * Lw * Bw * Tw
@@ -165,14 +165,14 @@ def test_open_mesh_is_refused(box):
     H, _ = box
     m = H.mesh
     with pytest.raises(DataError, match="not a closed"):
-        Mesh(m.vertices, m.faces[:-3]).check_closed()
+        Mesh(vertices=m.vertices, faces=m.faces[:-3]).check_closed()
 
 
 def test_unordered_sections_are_refused():
     with pytest.raises(DataError, match="not ordered from the keel up"):
         Section(0.0, [1.0, 2.0], [3.0, 1.0])
     with pytest.raises(DataError, match="aft to forward"):
-        Offsets((Section(1.0, [1, 1], [0, 1]), Section(0.0, [1, 1], [0, 1]), Section(2.0, [1, 1], [0, 1])))
+        Offsets(sections=(Section(1.0, [1, 1], [0, 1]), Section(0.0, [1, 1], [0, 1]), Section(2.0, [1, 1], [0, 1])))
 
 
 # ------------------------------------------------------------------------------------------------- S175
@@ -219,7 +219,7 @@ def test_gm_in_waves_matches_the_roll_wave_coefficient(s175):
 def test_wave_pressure_vanishes_for_zero_amplitude(s175):
     H, eq = s175.hydrostatics, s175.equilibrium
     p = Pose(eq.zG, 0.1, eq.theta)
-    np.testing.assert_allclose(H.generalized_forces(p, Wave(0.0, 0.1)), H.generalized_forces(p), rtol=1e-12)
+    np.testing.assert_allclose(H.generalized_forces(p, Wave(amplitude=0.0, k=0.1)), H.generalized_forces(p), rtol=1e-12)
 
 
 # ------------------------------------------------------------------------------------------------- bad input
@@ -242,7 +242,7 @@ def _ship_dir(tmp_path, **edits):
     ({"mass_kg = 24609620.0": ""}, "exactly one of mass_kg or displacement_m3"),
     ({"KG_m = 9.55": "KG_m = nan"}, "finite number"),
     ({'source = "bem"': 'source = "typed values"'}, r"\[hydrodynamics\] A33 is missing"),
-    ({"n_side = 14": "n_side = 2"}, r"\[bem\] n_side must be an integer"),
+    ({"n_side = 14": "n_side = 2"}, r"\[bem\]: n_side must be >= 4"),
     ({"omega_max = 1.8\nn_omega = 30": "omega_max = 3.0\nn_omega = 30"}, "too coarse"),
     ({"mass_kg = 24609620.0": "mass_kg = 2.0e9"}, "cannot float"),
     ({"KG_m = 9.55": "KG_m = 12.0"}, "GM_t"),

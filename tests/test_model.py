@@ -57,7 +57,7 @@ def test_roll_symmetry_of_trajectories(model):
     """Simulations from ±φ0 give φ(t) and −φ(t) with identical heave and pitch (exact in IEEE arithmetic
     up to round-off; 1e-12 of the signal size)."""
     c = model.condition(1172)
-    cm = Condition(c.omega, c.U, c.A_w, z0=c.z0, phi0=-c.phi0)
+    cm = Condition(omega=c.omega, U=c.U, A_w=c.A_w, z0=c.z0, phi0=-c.phi0)
     a, b = simulate_batch(model, [c, cm], t_final=600)
     assert a.ok and b.ok
     np.testing.assert_allclose(a.phi, -b.phi, atol=1e-12 * np.abs(a.phi).max())
@@ -67,14 +67,14 @@ def test_roll_symmetry_of_trajectories(model):
 
 def test_calm_water_at_rest_stays_at_rest(model):
     for method in ("rk4", "cvodes"):
-        r = simulate(model, Condition(0.464, 5.4806, 0.0), t_final=200, method=method)
+        r = simulate(model, Condition(omega=0.464, U=5.4806, A_w=0.0), t_final=200, method=method)
         assert r.ok
         assert np.all(r.states[:, :6] == 0.0)
 
 
 def test_roll_without_initial_roll_stays_zero(model):
     """φ = φ̇ = 0 is invariant (the roll equation is odd in φ): heave-pitch are excited, roll is not."""
-    r = simulate(model, Condition(0.464, 5.4806, 2.5, z0=0.05), t_final=500)
+    r = simulate(model, Condition(omega=0.464, U=5.4806, A_w=2.5, z0=0.05), t_final=500)
     assert np.all(r.phi == 0.0) and r.max_abs("z") > 0.1
 
 
@@ -94,7 +94,7 @@ def test_linear_roll_decay_closed_form_adaptive(model):
     CVODES at rtol 1e-11. So |error| ≤ 2e-6·φ0 is a test the linear solution must pass and a wrong
     ω_0 or ζ (e.g. the added inertia missing, 13 % in ω_n) would fail by orders of magnitude.
     """
-    cond = Condition(0.464, 5.4806, 0.0, phi0=1e-6)
+    cond = Condition(omega=0.464, U=5.4806, A_w=0.0, phi0=1e-6)
     r = simulate(model, cond, t_final=300, method="cvodes", rtol=1e-11, atol=1e-16)
     exact = _roll_decay_closed_form(model, cond, r.time, 1e-6)
     assert np.max(np.abs(r.phi - exact)) < 2e-6 * 1e-6
@@ -103,7 +103,7 @@ def test_linear_roll_decay_closed_form_adaptive(model):
 def test_rk4_is_exactly_the_discrete_map_on_linear_roll(model):
     """On the (almost) linear roll decay, h = 1 s RK4 equals x_n = R(hA)^n x_0 with
     R(Z) = I + Z + Z²/2 + Z³/6 + Z⁴/24: checks the integrator's coefficients, not just its order."""
-    cond = Condition(0.464, 5.4806, 0.0, phi0=1e-6)
+    cond = Condition(omega=0.464, U=5.4806, A_w=0.0, phi0=1e-6)
     r = simulate(model, cond, t_final=300, h=1.0)
     A = linearize(model, cond.omega, cond.U).A[np.ix_([1, 4], [1, 4])]
     Z = A * 1.0
@@ -173,13 +173,13 @@ def test_divergence_is_reported(model):
 
 def test_bad_conditions():
     with pytest.raises(ConditionError, match="non-negative"):
-        Condition(0.464, 5.0, -1.0)
+        Condition(omega=0.464, U=5.0, A_w=-1.0)
     with pytest.raises(ConditionError, match="finite"):
-        Condition(float("nan"), 5.0, 1.0)
+        Condition(omega=float("nan"), U=5.0, A_w=1.0)
     with pytest.raises(ConditionError, match="positive"):
-        Condition(0.0, 5.0, 1.0)
+        Condition(omega=0.0, U=5.0, A_w=1.0)
     with pytest.raises(ConditionError, match="non-negative"):
-        Condition(0.46, -1.0, 1.0)
+        Condition(omega=0.46, U=-1.0, A_w=1.0)
 
 
 def test_bad_simulation_options(model):
@@ -191,8 +191,8 @@ def test_bad_simulation_options(model):
     with pytest.raises(ConditionError, match="initial state"):
         simulate(model, c, x0=[0, np.nan, 0, 0, 0, 0])
     with pytest.raises(OutOfTableError, match="outside the tabulated range"):
-        simulate(model, Condition(0.30, 5.48, 2.5, phi0=0.01))
-    r = simulate(model, Condition(0.464, 9.0, 2.5, phi0=0.01), t_final=50, extrapolate=True)
+        simulate(model, Condition(omega=0.30, U=5.48, A_w=2.5, phi0=0.01))
+    r = simulate(model, Condition(omega=0.464, U=9.0, A_w=2.5, phi0=0.01), t_final=50, extrapolate=True)
     assert r.extrapolated and r.ok
 
 

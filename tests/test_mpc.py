@@ -229,7 +229,7 @@ def _refers_to(root, target, depth=6) -> bool:
 def test_output_feedback_loop_cannot_read_the_plant(model, cond, tank_loops):
     """Output feedback: the controller receives Measurement samples of the sensor channels only (no ψ, no
     wave, no heave rate), holds no reference to the plant or the plant's ship, and the plant differs."""
-    sc = Scenario(cond, t_final=60, mismatch=draw_mismatch("tank-test", 2), seed=2)
+    sc = Scenario(condition=cond, t_final=60, mismatch=draw_mismatch("tank-test", 2), seed=2)
     plant = tank_loops.plant(sc)
     ctl = tank_loops.controller("lqr", sc, plant)
     spy = _Spy(ctl)
@@ -245,7 +245,7 @@ def test_output_feedback_loop_cannot_read_the_plant(model, cond, tank_loops):
 def test_tank_nmpc_output_feedback_prevents_roll_within_bounds(model, cond, tank_loops):
     """Prevention, ideal tank, output feedback, 300 s: roll stays below 0.5° while the uncontrolled plant's
     grows past 1°; inputs within magnitude and rate bounds; the loop's sample time is the controller's."""
-    sc = Scenario(cond, t_final=300, seed=1)
+    sc = Scenario(condition=cond, t_final=300, seed=1)
     r = tank_loops.run("nmpc", sc)
     u0 = tank_loops.run("none", sc)
     s = r.summary()
@@ -260,7 +260,7 @@ def test_tank_nmpc_output_feedback_prevents_roll_within_bounds(model, cond, tank
 
 def test_tank_nmpc_with_mismatch(model, cond, tank_loops):
     """The done-when case: exp 1172, tank, tank-test mismatch, seed 1, output feedback: below 5°."""
-    sc = Scenario(cond, t_final=400, mismatch=draw_mismatch("tank-test", 1), seed=1)
+    sc = Scenario(condition=cond, t_final=400, mismatch=draw_mismatch("tank-test", 1), seed=1)
     assert tank_loops.run("nmpc", sc).summary()["max_roll_deg"] < 5.0
 
 
@@ -281,7 +281,7 @@ def test_fallback_path(model, cond, monkeypatch):
 
     flaky.stats = real.stats
     monkeypatch.setattr(nm, "solver", flaky)
-    r = loops.run("nmpc", Scenario(cond, t_final=40, seed=0))
+    r = loops.run("nmpc", Scenario(condition=cond, t_final=40, seed=0))
     st_ = list(r.status)
     assert len(st_) == 20 and st_[:3] == ["ok"] * 3
     assert st_[3:7] == ["fallback_shifted"] * 4  # max_plan_age = 4 moves of the last plan
@@ -310,7 +310,7 @@ def test_speed_fallback_orders_each_runs_own_stable_speed(model, monkeypatch):
     orders = {}
     for exp in (1172, 1188):
         c = model.condition(exp)
-        r = loops.run("nmpc", Scenario(c, t_final=20, feedback="state"))
+        r = loops.run("nmpc", Scenario(condition=c, t_final=20, feedback="state"))
         assert set(r.status) == {"fallback_safe"}
         U_c = r.inputs[0, 0]
         if loops.map.max_abs_multiplier(c.U, c.omega, c.A_w) <= 0.97:
@@ -327,7 +327,7 @@ def test_speed_nmpc_leaves_the_tongue_without_crossing(model):
     acceleration limits, ends at max|μ| < 0.99 (Floquet of the model) and never crosses the tongue."""
     loops = Loops(model, "speed", compiled=False)
     c = model.condition(1172)
-    r = loops.run("nmpc", Scenario(c, t_final=400, seed=1))
+    r = loops.run("nmpc", Scenario(condition=c, t_final=400, seed=1))
     U = r.state("U")
     sp = loops.ctl_model.speed
     assert np.all(np.diff(U) <= sp.a_acc * 1.0 * (1 + 1e-6)) and np.all(np.diff(U) >= -sp.a_dec * (1 + 1e-6))
@@ -342,7 +342,7 @@ def test_utank_end_stop_and_nmpc_angle_limit(model):
     U-tank NMPC keeps |τ| ≤ τ_max + 0.5° everywhere along the plant's trajectory."""
     loops = Loops(model, "utank", compiled=False)
     c = model.condition(1182)
-    sc = Scenario(c, mode="recovery", t_final=500, t_engage=300, seed=0)
+    sc = Scenario(condition=c, mode="recovery", t_final=500, t_engage=300, seed=0)
     passive = loops.run("none", sc)
     t = loops.ctl_model.utank
     tau = np.abs(passive.state("tau"))
@@ -355,36 +355,36 @@ def test_utank_end_stop_and_nmpc_angle_limit(model):
 
 def test_baselines_and_capsize(model, cond, tank_loops):
     spl = Loops(model, "speed", compiled=False)
-    rule = spl.run("rule", Scenario(cond, t_final=600, seed=0))
+    rule = spl.run("rule", Scenario(condition=cond, t_final=600, seed=0))
     assert rule.state("U").min() < cond.U - 1.0  # the rule fired and slowed the ship
-    lqr = tank_loops.run("lqr", Scenario(cond, t_final=600, seed=0))
+    lqr = tank_loops.run("lqr", Scenario(condition=cond, t_final=600, seed=0))
     assert lqr.summary()["max_roll_deg"] < 1.0
-    cap = tank_loops.run("none", Scenario(cond, t_final=800, capsize_deg=5.0))
+    cap = tank_loops.run("none", Scenario(condition=cond, t_final=800, capsize_deg=5.0))
     assert cap.plant_status == "capsized" and cap.t_event is not None
     assert cap.time[-1] == cap.t_event and abs(np.degrees(cap.state("phi")[-1])) > 5.0
     assert len(cap.inputs) == len(cap.sample_time) == int(np.ceil(cap.t_event / 2.0))
     with pytest.raises(ConditionError):
-        Scenario(cond, mode="sometimes")
+        Scenario(condition=cond, mode="sometimes")
     with pytest.raises(ConditionError):
-        Scenario(cond, mode="prevention", t_engage=100)
+        Scenario(condition=cond, mode="prevention", t_engage=100)
     with pytest.raises(ConditionError):
         ControlledShip(model, "sails")
 
 
 def test_recovery_mode_locks_utank_before_engagement(model, cond):
     loops = Loops(model, "utank", compiled=False)
-    r = loops.run("none", Scenario(cond, mode="recovery", t_final=500, t_engage=400))
+    r = loops.run("none", Scenario(condition=cond, mode="recovery", t_final=500, t_engage=400))
     tau = r.state("tau")
     assert np.all(tau[r.time <= 400] == 0) and np.abs(tau[r.time > 420]).max() > 0
     assert np.degrees(np.abs(r.state("phi")[r.time <= 400]).max()) > 5  # roll built up meanwhile
 
 
 def test_state_feedback_is_labelled(model, cond, tank_loops):
-    r = tank_loops.run("lqr", Scenario(cond, t_final=40, feedback="state"))
+    r = tank_loops.run("lqr", Scenario(condition=cond, t_final=40, feedback="state"))
     s = r.summary()
     assert s["feedback"] == "state" and s["estimator"] is None and "state" in s["noise"]
-    assert isinstance(tank_loops.controller("lqr", Scenario(cond, feedback="output"), tank_loops.plant(
-        Scenario(cond))).observer, EKFObserver)
+    assert isinstance(tank_loops.controller("lqr", Scenario(condition=cond, feedback="output"), tank_loops.plant(
+        Scenario(condition=cond))).observer, EKFObserver)
     assert NoControl(tank_loops.ctl_model, None, Ts=2.0).name == "none"
 
 

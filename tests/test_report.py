@@ -98,7 +98,7 @@ def test_bad_study_files(tmp_path, capsys):
     with pytest.raises(PrctlError, match="malformed"):
         load_study(bad)
     bad.write_text("[chart]\nn_tuning = 3\ncolour = 'red'\n")
-    with pytest.raises(PrctlError, match="unknown keys"):
+    with pytest.raises(PrctlError, match="unknown key colour"):
         load_study(bad)
     bad.write_text("[plots]\n")
     with pytest.raises(PrctlError, match="unknown section"):

@@ -106,7 +106,7 @@ def test_band_policies(table):
 def test_regular_sea_reproduces_the_regular_model(model, table):
     c = model.condition(1172)
     ref = simulate(model, c, t_final=600)
-    r = simulate_sea(model, SeaRun(seas.regular(c.A_w, c.omega, table=table), c.U, phi0=c.phi0, z0=c.z0),
+    r = simulate_sea(model, SeaRun(sea=seas.regular(c.A_w, c.omega, table=table), U=c.U, phi0=c.phi0, z0=c.z0),
                      t_final=600)
     # the same terms evaluated in another order and cos(ω_e t) by phasor rotation: round-off only
     scale = np.max(np.abs(ref.states), axis=0)
@@ -115,16 +115,16 @@ def test_regular_sea_reproduces_the_regular_model(model, table):
 
 def test_equal_frequencies_sum_to_one_wave(model, table):
     c = model.condition(1172)
-    one = simulate_sea(model, SeaRun(seas.regular(c.A_w, c.omega, table=table), c.U), t_final=400)
-    two = simulate_sea(model, SeaRun(seas.components([0.3 * c.A_w, 0.7 * c.A_w], [c.omega, c.omega], table=table),
-                                     c.U), t_final=400)
+    one = simulate_sea(model, SeaRun(sea=seas.regular(c.A_w, c.omega, table=table), U=c.U), t_final=400)
+    two = simulate_sea(model, SeaRun(sea=seas.components([0.3 * c.A_w, 0.7 * c.A_w], [c.omega, c.omega], table=table),
+                                     U=c.U), t_final=400)
     np.testing.assert_allclose(two.states[:, :6], one.states[:, :6], rtol=0, atol=1e-12)
 
 
 def test_roll_symmetry_in_an_irregular_sea(model, table):
     s = seas.Jonswap(8.0, TP).realise(30, seed=2, band="extrapolate", table=table)
-    a = simulate_sea(model, SeaRun(s, 5.4806, phi0=np.radians(1.0)), t_final=1200)
-    b = simulate_sea(model, SeaRun(s, 5.4806, phi0=np.radians(-1.0)), t_final=1200)
+    a = simulate_sea(model, SeaRun(sea=s, U=5.4806, phi0=np.radians(1.0)), t_final=1200)
+    b = simulate_sea(model, SeaRun(sea=s, U=5.4806, phi0=np.radians(-1.0)), t_final=1200)
     assert np.max(np.abs(a.phi)) > np.radians(5)  # the test is about a resonant record
     np.testing.assert_allclose(b.phi, -a.phi, atol=1e-12)
     np.testing.assert_allclose(b.z, a.z, atol=1e-12)
@@ -134,7 +134,7 @@ def test_roll_symmetry_in_an_irregular_sea(model, table):
 def test_batched_statistics_equal_those_of_the_time_series(model, table):
     """Running max, up-crossings of +a, time above a and first exceedance, recomputed in NumPy."""
     J = seas.Jonswap(9.0, TP)
-    runs = [SeaRun(J.realise(12, seed=k, band="extrapolate", table=table), 5.4806) for k in range(6)]
+    runs = [SeaRun(sea=J.realise(12, seed=k, band="extrapolate", table=table), U=5.4806) for k in range(6)]
     levels = (5.0, 10.0, 20.0)
     st = sea_statistics(model, runs, duration=1800, levels_deg=levels, chunk_s=700, capsize_deg=1e3)
     assert st.exceeded().any()  # non-trivial
@@ -152,7 +152,7 @@ def test_batched_statistics_equal_those_of_the_time_series(model, table):
 
 def test_capsize_freezes_and_is_timed(model, table):
     J = seas.Jonswap(12.0, TP)
-    runs = [SeaRun(J.realise(10, seed=k, band="extrapolate", table=table), 5.4806) for k in range(4)]
+    runs = [SeaRun(sea=J.realise(10, seed=k, band="extrapolate", table=table), U=5.4806) for k in range(4)]
     st = sea_statistics(model, runs, duration=3600, capsize_deg=25.0, levels_deg=(5.0,))
     ts = simulate_sea(model, runs[0], t_final=3600, capsize_deg=25.0)
     assert ts.status == "capsized"
@@ -233,7 +233,8 @@ def test_cli_exceedance_and_sweep_agree(run_cli, tmp_path):
     assert float(ds.band_energy_fraction.values.ravel()[0]) == pytest.approx(float(row["band_energy_fraction"]))
     ds.close()
     assert (out / "exceedance.png").stat().st_size > 1000
-    spec = SweepSpec("exceedance", points=({"Hs": 9.0, "Tp": TP, "U": 5.4806, "hours": 0.25, "realisations": 24,
+    spec = SweepSpec(evaluation="exceedance", points=({"Hs": 9.0, "Tp": TP, "U": 5.4806, "hours": 0.25,
+                                                       "realisations": 24,
                                             "components": 8, "band": "truncate"},))
     rows = run_sweep(spec, tmp_path / "s", scheduler="serial")
     assert rows[0]["status"] == "ok"
@@ -247,5 +248,5 @@ def test_speed_outside_the_tables_needs_extrapolate_even_with_a_band_policy(mode
 
     s = seas.Jonswap(6.0, TP).realise(5, band="extrapolate", table=table)
     with pytest.raises(OutOfTableError):
-        simulate_sea(model, SeaRun(s, 9.0), t_final=10)
-    assert simulate_sea(model, SeaRun(s, 9.0), t_final=10, extrapolate=True).extrapolated
+        simulate_sea(model, SeaRun(sea=s, U=9.0), t_final=10)
+    assert simulate_sea(model, SeaRun(sea=s, U=9.0), t_final=10, extrapolate=True).extrapolated

@@ -43,7 +43,7 @@ def test_floquet_grid_equals_single_calls(model):
     assert g.log_mu.shape == (3, 1, 2)
     assert list(g.extrapolated) == [True, False, False]
     for i, u in enumerate(U):
-        f = ship_floquet(model, Condition(0.464, float(u), 2.5), n_steps=48, extrapolate=True)
+        f = ship_floquet(model, Condition(omega=0.464, U=float(u), A_w=2.5), n_steps=48, extrapolate=True)
         assert g.log_mu[i, 0, 1] == pytest.approx(np.log(f.verdict.max_abs), abs=1e-9)
     assert np.all(g.log_mu[:, 0, 0] < 0)  # calm water: damped
 

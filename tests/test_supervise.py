@@ -45,7 +45,7 @@ def test_sea_plant_equals_the_sea_simulator(sea, tank_loops):
     plant = SeaPlant(loops.plant(sc), sea)
     ctl = loops.controller("none", sc, plant)
     r = run_closed_loop(plant, ctl, sc, sensors=ctl.observer.ekf.sensors)
-    ref = simulate_sea(loops.model, SeaRun(sea, U, phi0=np.radians(0.5)), t_final=400.0, h=0.25)
+    ref = simulate_sea(loops.model, SeaRun(sea=sea, U=U, phi0=np.radians(0.5)), t_final=400.0, h=0.25)
     np.testing.assert_allclose(np.degrees(r.state("phi")), np.degrees(np.interp(r.time, ref.time, ref.phi)),
                                rtol=0, atol=1e-8)
     np.testing.assert_allclose(r.state("z"), np.interp(r.time, ref.time, ref.z), rtol=0, atol=1e-9)
@@ -110,7 +110,7 @@ class _Spy:
     def control(self, t, u_prev):
         from prctl.mpc.nmpc import ControlStep
 
-        return ControlStep(np.zeros(1), "ok", 0.0)
+        return ControlStep(u=np.zeros(1), status="ok", solve_time=0.0)
 
     def idle(self):
         return np.zeros(1)

@@ -12,7 +12,7 @@ import pytest
 from prctl.app.sweep import SweepSpec, run_sweep
 from prctl.errors import PrctlError
 
-SPEC = SweepSpec("floquet", grid={"omega": [0.45, 0.47], "U": [5.0, 6.5], "A_w": [1.5, 3.0]})
+SPEC = SweepSpec(evaluation="floquet", grid={"omega": [0.45, 0.47], "U": [5.0, 6.5], "A_w": [1.5, 3.0]})
 KEY = ("max_abs_multiplier", "exponent_1_s", "kind")
 
 
@@ -37,7 +37,7 @@ def test_bad_points_are_refused_before_any_work(tmp_path):
                         (({"exp": 1172}, {"exp": 9}), "unknown experiment"),
                         (({"exp": 1172, "t_final": 100.5},), "whole number")):
         with pytest.raises(PrctlError, match=needle):
-            run_sweep(SweepSpec("simulate", points=pts), tmp_path / "x", scheduler="serial")
+            run_sweep(SweepSpec(evaluation="simulate", points=pts), tmp_path / "x", scheduler="serial")
         assert not (tmp_path / "x" / "points.csv").exists()
 
 
@@ -53,7 +53,7 @@ def test_failing_point_is_recorded(tmp_path, monkeypatch):
         return real(model, cond, **kw)
 
     monkeypatch.setattr(sw, "simulate", flaky)
-    spec = SweepSpec("simulate", points=({"exp": 1172}, {"exp": 1173}), fixed={"t_final": 200})
+    spec = SweepSpec(evaluation="simulate", points=({"exp": 1172}, {"exp": 1173}), fixed={"t_final": 200})
     rows = run_sweep(spec, tmp_path, scheduler="serial")
     assert [r["status"] for r in rows] == ["ok", "error"]
     assert "injected failure" in rows[1]["error"] and rows[0]["max_roll_deg"] > 0
@@ -84,7 +84,7 @@ def test_resume_after_kill(serial, tmp_path):
     Deterministic: the subprocess's third evaluation blocks and says so on stdout; the test waits for that
     line (no clock), then kills the process while it is inside that point.
     """
-    spec = SweepSpec("floquet", grid=SPEC.grid)
+    spec = SweepSpec(evaluation="floquet", grid=SPEC.grid)
     arg = json.dumps({"evaluation": spec.evaluation, "grid": spec.grid})
     proc = subprocess.Popen([sys.executable, "-c", _KILL_DRIVER.format(stop=2), arg, str(tmp_path)],
                             stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
@@ -107,11 +107,11 @@ def test_resume_after_kill(serial, tmp_path):
 
 
 def test_other_sweep_in_folder_is_refused(tmp_path):
-    run_sweep(SweepSpec("floquet", points=({"exp": 1172},)), tmp_path, scheduler="serial")
+    run_sweep(SweepSpec(evaluation="floquet", points=({"exp": 1172},)), tmp_path, scheduler="serial")
     with pytest.raises(PrctlError, match="another study"):
-        run_sweep(SweepSpec("floquet", points=({"exp": 1173},)), tmp_path, scheduler="serial")
+        run_sweep(SweepSpec(evaluation="floquet", points=({"exp": 1173},)), tmp_path, scheduler="serial")
     with pytest.raises(PrctlError, match="unknown sweep parameters"):
-        SweepSpec("floquet", points=({"speed": 3},)).expand()
+        SweepSpec(evaluation="floquet", points=({"speed": 3},)).expand()
 
 
 def test_dask_local_cluster(serial, tmp_path):
@@ -126,8 +126,8 @@ def test_sweep_file_errors(tmp_path, capsys):
 
     good = tmp_path / "ok.toml"
     good.write_text('evaluation = "floquet"\npoints = [{exp = 1172}]\n')
-    assert SweepSpec.from_toml(good) == SweepSpec("floquet", points=({"exp": 1172},))
-    for text, needle in (("evaluation = 'floquet'\ncolour = 1\n", "unknown keys: colour"), ("[grid\n", "malformed")):
+    assert SweepSpec.from_toml(good) == SweepSpec(evaluation="floquet", points=({"exp": 1172},))
+    for text, needle in (("evaluation = 'floquet'\ncolour = 1\n", "unknown key colour"), ("[grid\n", "malformed")):
         bad = tmp_path / "bad.toml"
         bad.write_text(text)
         rc = main(["sweep", str(bad), "--out", str(tmp_path / "o")])
@@ -140,7 +140,8 @@ def test_closed_loop_rows_are_the_conditions_that_ran(tmp_path):
     Floquet-stable one, so its roll stays small) and an experiment point with phi0_deg runs from that roll; before,
     all three ran experiment 1172 and printed the same maximum."""
     pts = ({"exp": 1172}, {"omega": 0.4425, "U": 5.4806, "A_w": 2.5, "phi0_deg": 0.2}, {"exp": 1172, "phi0_deg": 3.0})
-    spec = SweepSpec("closed_loop", points=pts, fixed={"actuator": "tank", "controller": "none", "t_final": 400.0})
+    spec = SweepSpec(evaluation="closed_loop", points=pts, fixed={"actuator": "tank", "controller": "none",
+                                                                  "t_final": 400.0})
     rows = sorted(run_sweep(spec, tmp_path, scheduler="serial"), key=lambda r: int(r["point"]))
     assert [r["status"] for r in rows] == ["ok"] * 3
     assert float(rows[1]["omega_rad_s"]) == pytest.approx(0.4425) and rows[1]["exp"] == ""

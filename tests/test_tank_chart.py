@@ -16,7 +16,7 @@ from prctl.floquet import floquet_multipliers
 def test_calm_water_multipliers_are_the_matrix_exponential(model):
     """A_w = 0: the system is autonomous and linear about rest, so the monodromy over T is expm(A T)."""
     pm, ship = _period_map(model, 96)
-    c = tuning_to_condition(model, ChartSpec("omega", fixed=5.4806).resolved(model), 2.0, 0.0)
+    c = tuning_to_condition(model, ChartSpec(sweep="omega", fixed=5.4806).resolved(model), 2.0, 0.0)
     p, _ = model.parameters(c)
     T = 2 * np.pi / c.omega_e
     _, M, _ = pm(np.zeros(9), p, T)
@@ -40,7 +40,7 @@ def test_split_tongues(model):
     ship is unstable at 2ω_0 for A_w = 1.5 m where the tank ship is stable."""
     m = tank_modes(model)
     t_plus = 2 * m["omega_plus"] / m["omega_0"]
-    spec = ChartSpec("omega", fixed=5.4806, tuning_min=1.99, tuning_max=t_plus + 0.01, n_tuning=2, A_min=1.5,
+    spec = ChartSpec(sweep="omega", fixed=5.4806, tuning_min=1.99, tuning_max=t_plus + 0.01, n_tuning=2, A_min=1.5,
                      A_max=4.5, n_amp=2, extrapolate=True)
     r = tank_chart(model, spec)
     assert r["bare"][0, 0] > 1 and r["tank"][0, 0] < 1  # 2 ω_0, A_w = 1.5 m
