@@ -23,7 +23,7 @@ re-exported here:
 * ``prctl.growth`` (core, re-exported): ``FloquetGrid``, ``floquet_grid``
 * ``monitor_eval``: ``read_series``, ``check_series``, ``run_detect``, ``evaluate_monitor``, ``Record``,
   ``measure_record``, ``forced_roll_function``, ``FORCED_WARMUP_S``
-* ``orbits``: ``ShootingMap``, ``OrbitPoint``, ``Branch``, ``newton_orbit``, ``continue_orbit``
+* ``orbits``: ``ShootingMap``, ``ArclengthSettings``, ``OrbitPoint``, ``Branch``, ``newton_orbit``, ``continue_orbit``
 * ``prctl.ship_floquet`` (core, re-exported): ``FloquetResult``, ``ship_period_map``, ``ship_floquet``,
   ``ship_floquet_batch``
 * ``stability``: ``floquet_cases``, ``write_floquet_cases``, ``write_chart``
@@ -102,6 +102,7 @@ _WHERE = {
     "forced_roll_function": "monitor_eval",
     "FORCED_WARMUP_S": "monitor_eval",
     "ShootingMap": "orbits",
+    "ArclengthSettings": "orbits",
     "OrbitPoint": "orbits",
     "Branch": "orbits",
     "newton_orbit": "orbits",

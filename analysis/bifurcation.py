@@ -28,7 +28,10 @@ from prctl.formats import write_csv
 from prctl.model import Condition, ShipModel
 from prctl.ship_floquet import ship_floquet_batch
 
-from .orbits import Branch, ShootingMap, continue_orbit, newton_orbit
+from .orbits import ArclengthSettings, Branch, ShootingMap, continue_orbit, newton_orbit
+
+#: the continuation's step control for the ship's roll branches
+_STEPS = ArclengthSettings(ds=0.02, ds_max=0.06, max_points=300)
 
 __all__ = ["BifurcationSpec", "BifurcationResult", "ship_shooting_map", "bifurcation_diagram", "SWEEPS",
            "flip_points", "branch_rows", "special_rows", "edge_table", "basin", "write_rows", "write_bifurcation"]
@@ -235,8 +238,7 @@ def bifurcation_diagram(model: ShipModel, spec: BifurcationSpec, *, n_grid: int 
         pts = []
         for d in (-1, 1):
             br = continue_orbit(sm, params, x0, lam0, lam_range=(spec.lam_min, spec.lam_max), direction=d,
-                                x_scale=_X_SCALE, lam_scale=lam_scale, ds=0.02, ds_max=0.06, trivial_state=1,
-                                max_points=300)
+                                x_scale=_X_SCALE, lam_scale=lam_scale, trivial_state=1, settings=_STEPS)
             pts.append(br)
         pts[0] = Branch(tuple(reversed(pts[0].points)), tuple(len(pts[0].points) - 1 - i for i in pts[0].folds),
                         pts[0].end)
@@ -258,8 +260,8 @@ def bifurcation_diagram(model: ShipModel, spec: BifurcationSpec, *, n_grid: int 
             continue
         x0, lam0 = start
         parts = [continue_orbit(sm, params, x0, lam0, lam_range=(spec.lam_min, spec.lam_max), direction=d,
-                                x_scale=_X_SCALE, lam_scale=lam_scale, ds=0.02, ds_max=0.06, trivial_state=1,
-                                max_points=300) for d in (-1, 1)]
+                                x_scale=_X_SCALE, lam_scale=lam_scale, trivial_state=1, settings=_STEPS)
+                 for d in (-1, 1)]
         pts = tuple(reversed(parts[0].points)) + parts[1].points[1:]
         n0 = len(parts[0].points)
         folds = tuple(n0 - 1 - i for i in parts[0].folds) + tuple(i + n0 - 1 for i in parts[1].folds)

@@ -28,7 +28,7 @@ import numpy as np
 
 from prctl.errors import PrctlError
 
-__all__ = ["ShootingMap", "OrbitPoint", "Branch", "newton_orbit", "continue_orbit"]
+__all__ = ["ArclengthSettings", "ShootingMap", "OrbitPoint", "Branch", "newton_orbit", "continue_orbit"]
 
 
 class ShootingMap:
@@ -142,11 +142,24 @@ def newton_orbit(sm: ShootingMap, x0, p, *, tol: float = 1e-10, max_iter: int = 
     return x, res
 
 
+@dataclass(frozen=True, kw_only=True)
+class ArclengthSettings:
+    """Step control of :func:`continue_orbit`: first step ``ds``, its bounds ``ds_min``/``ds_max`` (in scaled
+    arclength), at most ``max_points`` points, corrector tolerance ``tol`` (scaled residual), the trivial-orbit
+    threshold ``trivial_fraction`` and the central-difference step ``dlam`` of ∂p/∂λ."""
+
+    ds: float = 0.02
+    ds_min: float = 1e-5
+    ds_max: float = 0.08
+    max_points: int = 400
+    tol: float = 1e-9
+    trivial_fraction: float = 0.03
+    dlam: float = 1e-6
+
+
 def continue_orbit(sm: ShootingMap, params: Callable[[float], np.ndarray], x0, lam0: float, *,
                    lam_range: tuple[float, float], direction: int = 1, x_scale=None, lam_scale: float = 1.0,
-                   ds: float = 0.02, ds_min: float = 1e-5, ds_max: float = 0.08, max_points: int = 400,
-                   tol: float = 1e-9, trivial_state: int | None = None, trivial_fraction: float = 0.03,
-                   dlam: float = 1e-6) -> Branch:
+                   trivial_state: int | None = None, settings: ArclengthSettings = ArclengthSettings()) -> Branch:
     """Pseudo-arclength continuation of the k-periodic orbit through (x0, lam0) in ``direction`` of λ.
 
     Parameters
@@ -163,6 +176,9 @@ def continue_orbit(sm: ShootingMap, params: Callable[[float], np.ndarray], x0, l
         the orbit has merged into the trivial one (x_i ≡ 0, e.g. the upright ship) at a flip point, where it
         could otherwise turn onto that branch or onto its mirror image.
     """
+    st = settings
+    ds, ds_min, ds_max, max_points, tol, trivial_fraction, dlam = (st.ds, st.ds_min, st.ds_max, st.max_points,
+                                                                   st.tol, st.trivial_fraction, st.dlam)
     sx = np.ones(sm.n_x) if x_scale is None else np.asarray(x_scale, float)
     n = sm.n_x
 

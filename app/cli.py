@@ -622,7 +622,7 @@ def _cmd_mpc_sea(args) -> int:
 
 
 def _cmd_mpc(args) -> int:
-    from prctl.mpc.studies import run_scenario
+    from prctl.mpc.studies import run_scenario, scenario
 
     if args.sea == "jonswap":
         return _cmd_mpc_sea(args)
@@ -632,8 +632,8 @@ def _cmd_mpc(args) -> int:
     _condition_options(args)
     if args.exp is None:
         _check_breaking(args.A_w, args.omega)
-    scenario = resolve_condition(model, exp=args.exp, omega=args.omega, U=args.U, A_w=args.A_w, z0=args.z0,
-                                 phi0=None if args.phi0_deg is None else np.radians(args.phi0_deg))
+    cond = resolve_condition(model, exp=args.exp, omega=args.omega, U=args.U, A_w=args.A_w, z0=args.z0,
+                             phi0=None if args.phi0_deg is None else np.radians(args.phi0_deg))
     from prctl.actuated import ACTUATOR_KINDS
 
     if args.controller == "lqr" and not ACTUATOR_KINDS[args.actuator].tank:
@@ -642,10 +642,10 @@ def _cmd_mpc(args) -> int:
         raise PrctlError(f"the speed-change rule needs a speed actuator, not {args.actuator!r}")
     t_engage = _mpc_checks(args, [args.actuator], model)
     out = _out_dir(args.out)
-    s = run_scenario(scenario, args.actuator, mode=args.mode, controller=args.controller, t_final=args.t_final,
-                     t_engage=t_engage, feedback=args.feedback, noise=args.noise, mismatch=args.mismatch,
-                     seed=args.seed, out=out, compiled=not args.no_compile, model=model,
-                     progress=_progress(args, "mpc"))
+    sc = scenario(model, cond, mode=args.mode, t_final=args.t_final, t_engage=t_engage, feedback=args.feedback,
+                  noise=args.noise, mismatch=args.mismatch, seed=args.seed)
+    s = run_scenario(sc, args.actuator, controller=args.controller, model=model, compiled=not args.no_compile,
+                     out=out, progress=_progress(args, "mpc"))
     st = s.get("solve_time_ms", {})
     flag = " (coefficients EXTRAPOLATED: speed outside the tables)" if s["extrapolated"] else ""
     label = "STATE FEEDBACK (reads the plant's exact state and wave)" if s["feedback"] == "state" else (
@@ -659,7 +659,7 @@ def _cmd_mpc(args) -> int:
 
 
 def _cmd_mpc_compare(args) -> int:
-    from prctl.mpc.studies import compare_controllers
+    from prctl.mpc.studies import StudySpec, compare_controllers
 
     _paper_only(args, "mpc-compare (its scenarios are the tank experiments)")
     model = _model(args)
@@ -667,16 +667,17 @@ def _cmd_mpc_compare(args) -> int:
         model.condition(e)
     t_engage = _mpc_checks(args, args.actuators, model)
     out = _out_dir(args.out)
-    rows = compare_controllers(out, actuators=args.actuators, exps=args.exps, mode=args.mode,
-                               t_final=args.t_final, t_engage=t_engage, feedback=args.feedback, noise=args.noise,
-                               compiled=not args.no_compile, model=model, progress=_progress(args, "mpc-compare"))
+    spec = StudySpec(actuators=tuple(args.actuators), exps=None if args.exps is None else tuple(args.exps),
+                     mode=args.mode, t_final=args.t_final, t_engage=t_engage, feedback=args.feedback, noise=args.noise)
+    rows = compare_controllers(spec, out, compiled=not args.no_compile, model=model,
+                               progress=_progress(args, "mpc-compare"))
     bad = [r for r in rows if r.get("plant_status") not in ("ok",)]
     print(f"{len(rows)} closed loops ({len(bad)} capsized) -> {out / 'compare.md'}")
     return EXIT_OK
 
 
 def _cmd_mpc_robust(args) -> int:
-    from prctl.mpc.studies import robust_study
+    from prctl.mpc.studies import StudySpec, robust_study
 
     _paper_only(args, "mpc-robust (its scenarios are the tank experiments)")
     model = _model(args)
@@ -689,10 +690,11 @@ def _cmd_mpc_robust(args) -> int:
 
         calibrated_replicates()  # the replicates exist and are valid before any run
     out = _out_dir(args.out)
-    res = robust_study(out, actuators=args.actuators, exps=args.exps, draws=args.draws, seed=args.seed,
-                       t_final=args.t_final, mode=args.mode, t_engage=t_engage, mismatch=args.mismatch,
-                       workers=args.workers, scheduler=args.scheduler,
-                       compiled=not args.no_compile, model=model, progress=_progress(args, "mpc-robust"))
+    spec = StudySpec(actuators=tuple(args.actuators), exps=None if args.exps is None else tuple(args.exps),
+                     draws=args.draws, seed=args.seed, t_final=args.t_final, mode=args.mode, t_engage=t_engage,
+                     mismatch=args.mismatch)
+    res = robust_study(spec, out, workers=args.workers, scheduler=args.scheduler, compiled=not args.no_compile,
+                       model=model, progress=_progress(args, "mpc-robust"))
     print(open(out / "robust.md").read().rstrip())
     n, err = len(res["rows"]), res["errors"]
     print(f"mpc-robust: {n} runs, {err} failed -> {out / 'robust.md'}")

@@ -465,7 +465,10 @@ def _nonlinear_section(cfg, out: Path) -> Section:
 
 
 def _mpc_section(cfg, out: Path) -> Section:
-    from prctl.mpc.studies import compare_controllers, run_scenario
+    from prctl.model import ShipModel
+    from prctl.mpc.studies import StudySpec, compare_controllers, run_scenario, scenario
+
+    model = ShipModel()
 
     mode, t_final, t_engage = cfg.get("mode", "prevention"), cfg.get("t_final", 600.0), cfg.get("t_engage", 300.0)
     compiled = cfg.get("compiled", True)
@@ -475,8 +478,9 @@ def _mpc_section(cfg, out: Path) -> Section:
     s = Section(key="mpc", title="NMPC closed loops against the baselines",
                 command=f"prctl mpc-compare --actuators {','.join(acts)} --mode {mode} --t-final {t_final:g} "
                         f"--t-engage {t_engage:g}{exp_opt}" + ("" if compiled else " --no-compile") + " --out DIR")
-    rows = compare_controllers(out / "mpc" / "compare", actuators=acts, exps=None if exps == "resonant" else exps,
-                               mode=mode, t_final=t_final, t_engage=t_engage, compiled=compiled)
+    spec = StudySpec(actuators=tuple(acts), exps=None if exps == "resonant" else tuple(exps), mode=mode,
+                     t_final=t_final, t_engage=t_engage)
+    rows = compare_controllers(spec, out / "mpc" / "compare", compiled=compiled, model=model)
     cols = ["exp", "actuator", "controller", "max_roll_deg", "rms_roll_deg", "final_roll_amplitude_deg",
             "speed_loss_m_s", "failures", "extrapolated"]
     s.tables.append(Table(cols, [[_fmt(r.get(c)) for c in cols] for r in rows],
@@ -489,8 +493,8 @@ def _mpc_section(cfg, out: Path) -> Section:
     for item in cfg.get("closed_loops", []):
         e, a, md = item.get("exp", 1172), item.get("actuator", "tank"), item.get("mode", "prevention")
         d = out / "mpc" / f"{e}_{a}_{md}"
-        sm = run_scenario(e, a, mode=md, t_final=item.get("t_final", 800.0), t_engage=item.get("t_engage", 400.0),
-                          out=d, compiled=compiled)
+        sc = scenario(model, e, mode=md, t_final=item.get("t_final", 800.0), t_engage=item.get("t_engage", 400.0))
+        sm = run_scenario(sc, a, model=model, out=d, compiled=compiled)
         s.figures.append((d / "closed_loop.png", f"exp {e}, {a}, {md}: max roll {sm['max_roll_deg']:.2f}° "
                                                  f"(uncontrolled {sm['uncontrolled_max_roll_deg']:.2f}°)"))
     s.numbers = {"compare": [{k: r.get(k) for k in cols} for r in rows]}

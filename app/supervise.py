@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from prctl.actuated import ACTUATOR_KINDS
 from prctl.analysis.detection import Monitor, MonitorConfig, calibrate, null_indicator_samples
 from prctl.analysis.exceedance import clopper_pearson
 from prctl.engine import Workspace, run_tasks
@@ -106,9 +107,9 @@ class SuperviseSpec:
                                  f"changes leave the head-sea model), got {self.actuator!r}")
         if self.controller not in ("nmpc", "lqr", "rule"):
             raise ConditionError(f"unknown controller {self.controller!r}; choose nmpc, lqr or rule")
-        if self.controller == "lqr" and self.actuator == "speed":
+        if self.controller == "lqr" and not ACTUATOR_KINDS[self.actuator].tank:
             raise ConditionError("the LQR baseline is for the tank actuators")
-        if self.controller == "rule" and self.actuator != "speed":
+        if self.controller == "rule" and not ACTUATOR_KINDS[self.actuator].speed:
             raise ConditionError("the speed rule needs --actuator speed")
         if self.band not in ("extrapolate", "truncate"):
             raise ConditionError(f"--band must be extrapolate or truncate, got {self.band!r}")
@@ -267,7 +268,7 @@ def summarise(spec: SuperviseSpec, rows: list[dict]) -> dict:
     out["false_engagement_definition"] = (f"engagements in realisations whose uncontrolled max roll stays below "
                                           f"{FALSE_BELOW_DEG:g} deg ({quiet_runs} of {n}), per hour of all runs")
     out["time_engaged_fraction"] = tot("time_engaged_s") / (hours * 3600.0) if hours else None
-    if spec.actuator == "speed":
+    if ACTUATOR_KINDS[spec.actuator].speed:
         out["mean_speed_loss_m_s"] = tot("speed_loss_m_s") / n if n else None
         vals = given("speed_order_ratio")
         out["speed_order_ratio_mean"] = float(np.mean(vals)) if vals else None

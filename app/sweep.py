@@ -164,11 +164,11 @@ def evaluate_point(evaluation: str, params: dict, extrapolate: bool = False, *,
         res.update(ship=m.ship, omega_rad_s=cond.omega, U_m_s=cond.U, A_w_m=cond.A_w, z0_m=cond.z0,
                    phi0_deg=float(np.degrees(cond.phi0)), exp=cond.label if cond.label.isdigit() else "")
         if evaluation == "closed_loop":
-            from prctl.mpc.studies import run_scenario
+            from prctl.mpc.studies import run_scenario, scenario
 
-            s = run_scenario(cond, params.get("actuator", "tank"),
-                             mode=params.get("mode", "prevention"), controller=params.get("controller", "lqr"),
-                             t_final=settings["t_final"], model=m, compiled=False)
+            sc = scenario(m, cond, mode=params.get("mode", "prevention"), t_final=settings["t_final"])
+            s = run_scenario(sc, params.get("actuator", "tank"), controller=params.get("controller", "lqr"), model=m,
+                             compiled=False)
             res.update({k: s.get(k) for k in _RESULT_COLS["closed_loop"]}, extrapolated=bool(s["extrapolated"]))
         else:
             tuning = cond.omega_e / m.roll_natural_frequency()

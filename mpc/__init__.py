@@ -12,6 +12,8 @@ Modules (each name below is importable from this package; it is loaded on first 
 * ``guidance``: ``StabilityMap``, ``smooth_line``, ``MU_TARGET``
 * ``mismatch``: ``Mismatch``, ``PROFILES``, ``draw_mismatch``
 * ``nmpc``: ``NMPCConfig``, ``NMPC``, ``ControlStep``, ``StepStatus``
+* ``studies``: ``StudySpec``, ``scenario``, ``run_scenario``, ``compare_controllers``, ``robust_study``, ``Loops``,
+  ``judge_run``, ``stability_map``, ``shared_loops``, ``CONTROLLERS``, ``ACTUATORS``
 * ``supervisor``: ``Supervisor``, ``ForcedAlarm``
 """
 
@@ -46,6 +48,17 @@ _WHERE = {
     "NMPC": "nmpc",
     "ControlStep": "nmpc",
     "StepStatus": "nmpc",
+    "StudySpec": "studies",
+    "scenario": "studies",
+    "run_scenario": "studies",
+    "compare_controllers": "studies",
+    "robust_study": "studies",
+    "Loops": "studies",
+    "judge_run": "studies",
+    "stability_map": "studies",
+    "shared_loops": "studies",
+    "CONTROLLERS": "studies",
+    "ACTUATORS": "studies",
     "Supervisor": "supervisor",
     "ForcedAlarm": "supervisor",
 }

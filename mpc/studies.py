@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from prctl.actuated import KINDS, ControlledShip
+from prctl.actuated import ACTUATOR_KINDS, KINDS, ControlledShip
 from prctl.engine import Workspace, run_tasks
 from prctl.errors import ConditionError
 from prctl.formats import write_csv
@@ -33,8 +33,8 @@ from .guidance import StabilityMap
 from .mismatch import draw_mismatch
 from .nmpc import NMPC, NMPCConfig
 
-__all__ = ["run_scenario", "compare_controllers", "robust_study", "CONTROLLERS", "ACTUATORS", "Loops",
-           "judge_run", "stability_map", "shared_loops"]
+__all__ = ["StudySpec", "scenario", "run_scenario", "compare_controllers", "robust_study", "CONTROLLERS",
+           "ACTUATORS", "Loops", "judge_run", "stability_map", "shared_loops"]
 
 CONTROLLERS = ("nmpc", "lqr", "rule", "none")
 ACTUATORS = tuple(k for k in KINDS if k != "none")
@@ -128,23 +128,22 @@ def judge_run(res: ClosedLoopResult, model: ShipModel, smap: StabilityMap | None
     return out
 
 
-def _scenario(model, exp, *, mode, t_final, t_engage, feedback="output", noise="imu", mismatch="none", seed=0):
-    """The scenario of experiment ``exp`` (the paper's ship), or of the :class:`Condition` ``exp`` (any ship)."""
+def scenario(model: ShipModel, exp, *, mode: str = "prevention", t_final: float = 800.0, t_engage: float = 400.0,
+             feedback: str = "output", noise: str = "imu", mismatch: str = "none", seed: int = 0) -> Scenario:
+    """The :class:`~prctl.mpc.closed_loop.Scenario` of experiment ``exp`` (a ship with tank tests) or of the
+    :class:`Condition` ``exp`` (any ship), its plant drawn from the ``mismatch`` profile with ``seed``;
+    ``t_engage`` applies in recovery mode only."""
     cond = exp if isinstance(exp, Condition) else model.condition(exp)
     return Scenario(condition=cond, mode=mode, t_final=t_final, t_engage=t_engage if mode == "recovery" else 0.0,
                     feedback=feedback, noise=noise, mismatch=draw_mismatch(mismatch, seed), seed=seed)
 
 
-def run_scenario(exp, actuator: str, *, mode: str = "prevention", controller: str = "nmpc", t_final: float = 800.0,
-                 t_engage: float = 400.0, feedback: str = "output", noise: str = "imu", mismatch: str = "none",
-                 seed: int = 0, out: str | Path | None = None, compiled: bool = True,
-                 model: ShipModel | None = None, progress=None) -> dict:
-    """One closed loop for experiment ``exp`` or a :class:`Condition` (and its uncontrolled twin on the same plant);
-    writes into ``out``."""
+def run_scenario(sc: Scenario, actuator: str, *, controller: str = "nmpc", model: ShipModel | None = None,
+                 compiled: bool = True, out: str | Path | None = None, progress=None) -> dict:
+    """One closed loop of the scenario ``sc`` (:func:`scenario` builds one) and its uncontrolled twin on the same
+    plant; the summary (written into ``out`` with the time series and figure, if given)."""
     model = model or ShipModel()
     loops = Loops(model, actuator, compiled=compiled)
-    sc = _scenario(model, exp, mode=mode, t_final=t_final, t_engage=t_engage, feedback=feedback, noise=noise,
-                   mismatch=mismatch, seed=seed)
     base = loops.run("none", sc)
     res = loops.run(controller, sc, progress=progress)
     extra = judge_run(res, model, loops.map) | {"ship": model.ship, "ship_notes": list(model.source.notes)}
@@ -176,17 +175,41 @@ def _write_rows(path: Path, rows, cols):
     write_csv(path, rows, list(cols), float_fmt=".4g")
 
 
-def compare_controllers(out: str | Path, *, actuators=("tank", "speed"), exps=None, mode: str = "prevention",
-                        t_final: float = 600.0, t_engage: float = 300.0, feedback: str = "output",
-                        noise: str = "imu", compiled: bool = True, model: ShipModel | None = None,
+@dataclass(frozen=True, kw_only=True)
+class StudySpec:
+    """What a closed-loop study (:func:`compare_controllers`, :func:`robust_study`) runs: the actuators, the
+    experiments (``None`` = those that resonated in the tank, Table 8 ≥ 5°), the mode and its times [s], the
+    feedback and sensor noise; for the robustness study the plant draws per experiment, their seed and
+    mismatch profile."""
+
+    actuators: tuple = ("tank", "speed")
+    exps: tuple | None = None
+    mode: str = "prevention"
+    t_final: float = 600.0
+    t_engage: float = 300.0
+    feedback: str = "output"
+    noise: str = "imu"
+    draws: int = 5
+    seed: int = 1
+    mismatch: str = "tank-test"
+
+
+def _resonant_exps(model: ShipModel, exps) -> list:
+    if exps is not None:
+        return list(exps)
+    return [e.exp for e in model.require_experiments("the resonant experiments") if e.max_roll_exp_deg >= 5.0]
+
+
+def compare_controllers(spec: StudySpec, out: str | Path, *, compiled: bool = True, model: ShipModel | None = None,
                         progress=None) -> list[dict]:
-    """NMPC against the baselines on the experiments that resonated in the tank (Table 8 ≥ 5°).
+    """NMPC against the baselines (per actuator) on the spec's experiments, on the paper's ship as plant.
 
     Writes ``compare.csv``, ``compare.md`` and ``compare.json`` into ``out``.
     """
     model = model or ShipModel()
-    if exps is None:
-        exps = [e.exp for e in model.require_experiments("the resonant experiments") if e.max_roll_exp_deg >= 5.0]
+    actuators, exps, mode, t_final = spec.actuators, spec.exps, spec.mode, spec.t_final
+    t_engage, feedback, noise = spec.t_engage, spec.feedback, spec.noise
+    exps = _resonant_exps(model, exps)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     rows = []
@@ -194,7 +217,7 @@ def compare_controllers(out: str | Path, *, actuators=("tank", "speed"), exps=No
     for a in actuators:
         loops = Loops(model, a, compiled=compiled)
         for e in exps:
-            sc = _scenario(model, e, mode=mode, t_final=t_final, t_engage=t_engage, feedback=feedback, noise=noise)
+            sc = scenario(model, e, mode=mode, t_final=t_final, t_engage=t_engage, feedback=feedback, noise=noise)
             for cname in _COMPARE[a]:
                 r = loops.run(cname, sc)
                 s = {**r.summary(), **judge_run(r, model, loops.map)}
@@ -250,7 +273,7 @@ def robust_point(params: dict, ws: Workspace) -> dict:
     model = ws.model(params.get("ship"))
     a, cname, fb = params["actuator"], params["controller"], params["feedback"]
     loops = shared_loops(ws, a, params.get("compiled", True), params.get("ship"))
-    sc = _scenario(model, params["exp"], mode=params.get("mode", "prevention"), t_final=params["t_final"],
+    sc = scenario(model, params["exp"], mode=params.get("mode", "prevention"), t_final=params["t_final"],
                    t_engage=params.get("t_engage", 0.0), feedback=fb, noise=params.get("noise", "imu"),
                    mismatch=params.get("mismatch", "tank-test"), seed=int(params["seed"]))
     r = loops.run(cname, sc)
@@ -314,7 +337,7 @@ def summarise_robust(rows: list[dict]) -> list[dict]:
                     "success_pct": float(100 * succ.mean()),
                     "max_roll_median_deg": float(np.median(roll)) if roll.size else None,
                     "max_roll_p95_deg": float(np.percentile(roll, 95)) if roll.size else None,
-                    "speed_loss_mean_m_s": float(np.mean(col("speed_loss_m_s"))) if a == "speed" else None,
+                    "speed_loss_mean_m_s": float(np.mean(col("speed_loss_m_s"))) if ACTUATOR_KINDS[a].speed else None,
                     "max_tank_angle_deg": float(tank.max()) if tank.size else None,
                     "solve_median_ms": float(np.median(sm)) if sm.size else None,
                     "solve_p95_ms": float(np.median(sp)) if sp.size else None,
@@ -337,26 +360,30 @@ def robust_markdown(summary: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def robust_study(out: str | Path, *, actuators=("tank", "utank", "speed"), exps=None, draws: int = 5, seed: int = 1,
-                 t_final: float = 600.0, mode: str = "prevention", t_engage: float = 0.0,
-                 mismatch: str = "tank-test", workers: int | None = None, scheduler: str | None = None,
+def robust_study(spec: StudySpec, out: str | Path, *, workers: int | None = None, scheduler: str | None = None,
                  compiled: bool = True, model: ShipModel | None = None, progress=None) -> dict:
-    """The robustness study on the sweep engine: every (experiment, draw, controller, feedback) a point.
+    """The robustness study on the study engine: every (experiment, draw, controller, feedback) a point, the
+    plant drawn from ``spec.mismatch``; the feedback of each run is that of its variant in
+    :data:`ROBUST_VARIANTS` (so ``spec.feedback`` must be left at ``"output"``).
 
     Writes ``runs.csv`` (one row a run, resumable), ``robust.csv``/``robust.md``/``robust.json`` (the summary).
     """
     from prctl.hull.ship import load_model
 
     model = model or ShipModel()
-    if exps is None:
-        exps = [e.exp for e in model.require_experiments("the resonant experiments") if e.max_roll_exp_deg >= 5.0]
+    actuators, draws, seed, t_final, mode = spec.actuators, spec.draws, spec.seed, spec.t_final, spec.mode
+    t_engage, mismatch = (spec.t_engage if mode == "recovery" else 0.0), spec.mismatch
+    exps = _resonant_exps(model, spec.exps)
+    if spec.feedback != "output":
+        raise ConditionError("the robustness study runs each controller with output and state feedback itself "
+                             "(ROBUST_VARIANTS); leave feedback at 'output'")
     for a in actuators:
         if a not in ROBUST_VARIANTS:
             raise ConditionError(f"the robustness study covers {', '.join(ROBUST_VARIANTS)}, not {a!r}")
     pts = robust_points(actuators=actuators, exps=exps, draws=draws, seed=seed, t_final=t_final, mode=mode,
                         t_engage=t_engage, mismatch=mismatch)
     for i, p in enumerate(pts):
-        p["point"], p["compiled"], p["ship"] = i, compiled, model.ship
+        p["point"], p["compiled"], p["ship"], p["noise"] = i, compiled, model.ship, spec.noise
     ws = Workspace(load_model)
     ws.get(("model", model.ship), lambda: model)  # a serial run uses the given model itself
     rows = run_tasks(robust_point, pts, Path(out), "runs.csv", list(ROBUST_COLUMNS),
