@@ -1,0 +1,50 @@
+"""Command-line interface of prctl.
+
+Each subcommand parses, checks every argument (and the output folder) before any compile or computation,
+calls one library function and writes into ``--out``. Errors are one line ``prctl: error: ...`` on stderr,
+never a traceback. Exit codes: 0 ok, 1 runtime failure, 2 bad input, 3 partial (a sweep or report with
+failed points or sections; the count is in the last line).
+"""
+
+from __future__ import annotations
+
+import sys
+
+from prctl.errors import PrctlError
+
+from .common import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK, EXIT_PARTIAL, finish_builds
+from .parser import build_parser
+
+__all__ = ["main", "build_parser", "EXIT_OK", "EXIT_FAILURE", "EXIT_BAD_INPUT", "EXIT_PARTIAL"]
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return run_command(args)
+    finally:
+        finish_builds(wait=not getattr(args, "_interrupted", False))
+
+
+def run_command(args) -> int:
+    try:
+        return args.func(args)
+    except PrctlError as exc:
+        print(f"prctl: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except OSError as exc:
+        print(f"prctl: error: {exc.strerror or exc} ({exc.filename or ''})", file=sys.stderr)
+        return EXIT_FAILURE
+    except KeyboardInterrupt:
+        args._interrupted = True
+        print("prctl: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:  # noqa: BLE001 - a runtime failure is one line, never a traceback
+        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+        print(f"prctl: error: runtime failure: {type(exc).__name__}: {msg[:300]}", file=sys.stderr)
+        return EXIT_FAILURE
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

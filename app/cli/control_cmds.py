@@ -1,0 +1,164 @@
+"""Commands on closed loops: mpc (regular waves and seas), mpc-compare, mpc-robust, supervise."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from prctl.conditions import resolve_condition
+from prctl.errors import PrctlError
+
+from .common import (
+    DEFAULT_PHI0_DEG,
+    EXIT_FAILURE,
+    EXIT_OK,
+    EXIT_PARTIAL,
+    breaking_check,
+    condition_options,
+    mpc_checks,
+    out_dir,
+    paper_only,
+    progress_for,
+    scheduler_check,
+    ship_model,
+    whole_steps,
+)
+
+__all__ = ["cmd_mpc_sea", "cmd_mpc", "cmd_mpc_compare", "cmd_mpc_robust", "cmd_supervise"]
+
+
+def cmd_mpc_sea(args) -> int:
+    """``prctl mpc --sea jonswap --supervised``: one realisation, uncontrolled and supervised."""
+    from ..supervise import SuperviseSpec, supervise_realisation
+
+    bad = [o for o, v in (("--exp", args.exp), ("--omega", args.omega), ("--A-w", args.A_w), ("--z0", args.z0),
+                          ("--t-engage", args.t_engage)) if v is not None]
+    if bad or args.mode != "prevention" or args.mismatch != "none":
+        raise PrctlError(f"--sea jonswap takes --Hs, --Tp, --U (not {', '.join(bad) or '--mode/--mismatch'}); the "
+                         "supervisor engages the controller, so no --mode recovery")
+    if not args.supervised:
+        raise PrctlError("--sea jonswap runs supervised (--supervised); an unsupervised closed loop in a sea is "
+                         "'prctl supervise' with the alarm forced on")
+    if args.Hs is None or args.Tp is None or args.U is None:
+        raise PrctlError("--sea jonswap needs --Hs, --Tp and --U")
+    if args.controller == "none":
+        raise PrctlError("--supervised needs a controller to engage (nmpc, lqr or rule)")
+    whole_steps("--t-final", args.t_final, 1.0)
+    spec = SuperviseSpec(Hs=args.Hs, Tp=args.Tp, U=args.U, gamma=args.gamma, band=args.band or "extrapolate",
+                         actuator=args.actuator, controller=args.controller, realisations=1,
+                         hours=args.t_final / 3600.0, seed=args.seed, components=args.components,
+                         feedback=args.feedback, noise=args.noise,
+                         phi0_deg=DEFAULT_PHI0_DEG if args.phi0_deg is None else args.phi0_deg,
+                         compiled=not args.no_compile, ship=args.ship)
+    ship_model(args).coefficients.check_speed(spec.U, extrapolate=False)
+    out = out_dir(args.out)
+    row = supervise_realisation(spec, 0, out=out, progress=progress_for(args, "mpc"))
+    print(f"supervised {spec.controller} {spec.actuator} in JONSWAP Hs {spec.Hs:g} m, Tp {spec.Tp:g} s "
+          f"[output feedback unless --feedback state: {spec.feedback}]: max roll {row['max_roll_supervised_deg']:.2f} "
+          f"deg (uncontrolled {row['max_roll_uncontrolled_deg']:.2f}), {row['engagements']} engagement(s), "
+          f"{row['time_engaged_s']:.0f} s engaged -> {out}")
+    return EXIT_OK
+
+
+def cmd_mpc(args) -> int:
+    from prctl.mpc.studies import run_scenario, scenario
+
+    if args.sea == "jonswap":
+        return cmd_mpc_sea(args)
+    if args.supervised or any(v is not None for v in (args.Hs, args.Tp)):
+        raise PrctlError("--supervised, --Hs and --Tp need --sea jonswap")
+    model = ship_model(args)
+    condition_options(args)
+    if args.exp is None:
+        breaking_check(args.A_w, args.omega)
+    cond = resolve_condition(model, exp=args.exp, omega=args.omega, U=args.U, A_w=args.A_w, z0=args.z0,
+                             phi0=None if args.phi0_deg is None else np.radians(args.phi0_deg))
+    from prctl.actuated import ACTUATOR_KINDS
+
+    if args.controller == "lqr" and not ACTUATOR_KINDS[args.actuator].tank:
+        raise PrctlError(f"the LQR baseline is for the tank actuators, not {args.actuator!r}")
+    if args.controller == "rule" and not ACTUATOR_KINDS[args.actuator].speed:
+        raise PrctlError(f"the speed-change rule needs a speed actuator, not {args.actuator!r}")
+    t_engage = mpc_checks(args, [args.actuator], model)
+    out = out_dir(args.out)
+    sc = scenario(model, cond, mode=args.mode, t_final=args.t_final, t_engage=t_engage, feedback=args.feedback,
+                  noise=args.noise, mismatch=args.mismatch, seed=args.seed)
+    s = run_scenario(sc, args.actuator, controller=args.controller, model=model, compiled=not args.no_compile,
+                     out=out, progress=progress_for(args, "mpc"))
+    st = s.get("solve_time_ms", {})
+    flag = " (coefficients EXTRAPOLATED: speed outside the tables)" if s["extrapolated"] else ""
+    label = "STATE FEEDBACK (reads the plant's exact state and wave)" if s["feedback"] == "state" else (
+        f"output feedback, noise {s['noise']}")
+    print(f"{s['controller']} {s['actuator']} {s['mode']} [{label}; mismatch {s['mismatch']['profile']}]: "
+          f"max roll {s['max_roll_deg']:.2f} deg "
+          f"(uncontrolled {s['uncontrolled_max_roll_deg']:.2f}), "
+          f"final amplitude {s['final_roll_amplitude_deg']:.2f} deg,"
+          f" failures {s['failures']}" + (f", solve median {st['median']:.1f} ms" if st else "") + f"{flag} -> {out}")
+    return EXIT_OK
+
+
+def cmd_mpc_compare(args) -> int:
+    from prctl.mpc.studies import StudySpec, compare_controllers
+
+    paper_only(args, "mpc-compare (its scenarios are the tank experiments)")
+    model = ship_model(args)
+    for e in args.exps or ():
+        model.condition(e)
+    t_engage = mpc_checks(args, args.actuators, model)
+    out = out_dir(args.out)
+    spec = StudySpec(actuators=tuple(args.actuators), exps=None if args.exps is None else tuple(args.exps),
+                     mode=args.mode, t_final=args.t_final, t_engage=t_engage, feedback=args.feedback, noise=args.noise)
+    rows = compare_controllers(spec, out, compiled=not args.no_compile, model=model,
+                               progress=progress_for(args, "mpc-compare"))
+    bad = [r for r in rows if r.get("plant_status") not in ("ok",)]
+    print(f"{len(rows)} closed loops ({len(bad)} capsized) -> {out / 'compare.md'}")
+    return EXIT_OK
+
+
+def cmd_mpc_robust(args) -> int:
+    from prctl.mpc.studies import StudySpec, robust_study
+
+    paper_only(args, "mpc-robust (its scenarios are the tank experiments)")
+    model = ship_model(args)
+    for e in args.exps or ():
+        model.condition(e)
+    t_engage = mpc_checks(args, args.actuators, model)
+    scheduler_check(args)
+    if args.mismatch == "calibrated":
+        from prctl.mpc.mismatch import calibrated_replicates
+
+        calibrated_replicates()  # the replicates exist and are valid before any run
+    out = out_dir(args.out)
+    spec = StudySpec(actuators=tuple(args.actuators), exps=None if args.exps is None else tuple(args.exps),
+                     draws=args.draws, seed=args.seed, t_final=args.t_final, mode=args.mode, t_engage=t_engage,
+                     mismatch=args.mismatch)
+    res = robust_study(spec, out, workers=args.workers, scheduler=args.scheduler, compiled=not args.no_compile,
+                       model=model, progress=progress_for(args, "mpc-robust"))
+    print(open(out / "robust.md").read().rstrip())
+    n, err = len(res["rows"]), res["errors"]
+    print(f"mpc-robust: {n} runs, {err} failed -> {out / 'robust.md'}")
+    return EXIT_OK if err == 0 else (EXIT_FAILURE if err == n else EXIT_PARTIAL)
+
+
+def cmd_supervise(args) -> int:
+    from ..supervise import SuperviseSpec, supervise_study
+
+    scheduler_check(args)
+    spec = SuperviseSpec(Hs=args.Hs, Tp=args.Tp, U=args.U, gamma=args.gamma, band=args.band, actuator=args.actuator,
+                         controller=args.controller, realisations=args.realisations, hours=args.hours, seed=args.seed,
+                         components=args.components, feedback=args.feedback, noise=args.noise, quiet_s=args.quiet_s,
+                         quiet_roll_deg=args.quiet_roll_deg, engage_roll_deg=args.engage_roll_deg,
+                         alarm_min_roll_deg=args.alarm_min_roll_deg,
+                         phi0_deg=args.phi0_deg, compiled=not args.no_compile, ship=args.ship, alarm=args.alarm)
+    ship_model(args).coefficients.check_speed(spec.U, extrapolate=False)
+    out = out_dir(args.out)
+    s = supervise_study(spec, out, workers=args.workers, scheduler=args.scheduler, resume=not args.restart,
+                        progress=progress_for(args, "supervise"))
+    lv = ", ".join(f">{a:g} deg {u:.3f} -> {v:.3f}" for a, u, v in zip(s["levels_deg"], s["p_uncontrolled"],
+                                                                           s["p_supervised"], strict=True))
+    print(f"supervise {spec.actuator}/{spec.controller}, Hs {spec.Hs:g} m, Tp {spec.Tp:g} s, U {spec.U:g} m/s, "
+          f"{s['realisations']} x {spec.hours:g} h: P(max roll) uncontrolled -> supervised: {lv}; "
+          f"{s['engagements_per_hour']:.2f} engagements/h, {s['false_engagements_per_hour']:.2f} false/h "
+          f"-> {out / 'summary.json'}")
+    if s["errors"]:
+        return EXIT_FAILURE if s["errors"] == spec.realisations else EXIT_PARTIAL
+    return EXIT_OK

@@ -1,0 +1,301 @@
+"""Commands on the ship's model: validate, calibrate, simulate, modes, chart, stability, bifurcation, basin."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import numpy as np
+
+from prctl.conditions import resolve_condition
+from prctl.errors import PrctlError
+from prctl.linear import natural_modes
+from prctl.simulate import simulate
+from prctl.waves import HEAD_SEA_RANGE, TESTED_A_W_MAX, heading_offset
+
+from ..progress import Progress
+from .common import (
+    DEFAULT_PHI0_DEG,
+    EXIT_OK,
+    SEA_ONLY,
+    breaking_check,
+    condition_from_args,
+    condition_options,
+    out_dir,
+    paper_only,
+    progress_for,
+    sea_run_from_args,
+    ship_model,
+    whole_steps,
+)
+
+__all__ = ["cmd_validate", "cmd_calibrate", "cmd_simulate", "bifurcation_specs", "cmd_bifurcation", "cmd_basin",
+           "cmd_modes", "cmd_chart", "cmd_stability"]
+
+
+def cmd_validate(args) -> int:
+    from prctl.analysis.validation import run_validation, write_validation
+
+    paper_only(args, "validate")
+    whole_steps("--t-final", args.t_final, args.h)
+    out = out_dir(args.out)
+    model = ship_model(args)
+    res = run_validation(model, t_final=args.t_final, h=args.h, adaptive=not args.no_adaptive,
+                         resonance_deg=args.resonance_deg)
+    write_validation(res, out, figures=not args.no_figures)
+    c = res.confusion
+    print(f"{model.ship}: validated 22 experiments: {c['true_positive']} TP, {c['false_positive']} FP, "
+          f"{c['true_negative']} TN, {c['false_negative']} FN -> {out / 'validation.csv'}")
+    return EXIT_OK
+
+
+def cmd_calibrate(args) -> int:
+    from prctl.analysis.calibration import DEFAULT_BOUNDS, CalibrationSettings, calibrate, write_calibration
+
+    paper_only(args, "calibrate")
+    bounds = dict(DEFAULT_BOUNDS)
+    for item in args.bound or ():
+        name, _, rng = item.partition("=")
+        lo, _, hi = rng.partition(":")
+        try:
+            bounds[name] = (float(lo), float(hi))
+        except ValueError:
+            raise PrctlError(f"--bound {item!r}: expected NAME=LOWER:UPPER, e.g. B44=0.2:2") from None
+        if name not in args.factors:
+            raise PrctlError(f"--bound {name}: {name} is not one of the fitted --factors ({', '.join(args.factors)})")
+    settings = CalibrationSettings(factors=tuple(args.factors), bounds=bounds, margin=args.margin,
+                                   samples=args.samples, starts=args.starts, generations=args.generations,
+                                   bootstrap=args.bootstrap, seed=args.seed)
+    model = ship_model(args)
+    if not model.is_nominal:
+        raise PrctlError(f"ship {model.ship!r} is already calibrated; calibrate the paper's tables (container-2007)")
+    out = out_dir(args.out)
+    progress = None if args.quiet else (lambda text: print(f"calibrate: {text}", file=sys.stderr, flush=True))
+    res = calibrate(model, settings, progress=progress)
+    write_calibration(res, out, ship_name=args.name, figures=not args.no_figures)
+    sc = res.scores
+    line = "; ".join(f"{k}: {v['mean_abs_error_pct']:.1f} % mean |error|, {v['false_positives']} FP, "
+                     f"{v['false_negatives']} FN" for k, v in sc.items())
+    print(f"calibrated {', '.join(f'{k} x {v:.3f}' for k, v in res.fit.factors.items())} ({line}) -> "
+          f"{out / 'summary.json'}")
+    return EXIT_OK
+
+
+def cmd_simulate(args) -> int:
+    from prctl import seas
+    from prctl.analysis.plots import plot_time_series
+
+    whole_steps("--t-final", args.t_final, args.h)
+    model = ship_model(args)
+    if args.sea == "regular":
+        given = [f"--{n.replace('_', '-')}" for n in SEA_ONLY if getattr(args, n) is not None]
+        if given:
+            raise PrctlError(f"{', '.join(given)} describe an irregular sea: add --sea jonswap|pm|components")
+        cond = condition_from_args(args, model)
+        run = None
+    else:
+        if args.method != "rk4":
+            raise PrctlError(f"--sea {args.sea} runs with the fixed-step RK4 only (--method rk4)")
+        run = sea_run_from_args(args, model)
+    out = out_dir(args.out)
+    if run is None:
+        res = simulate(model, cond, t_final=args.t_final, h=args.h, method=args.method,
+                       extrapolate=args.extrapolate, capsize_deg=args.capsize_deg)
+        sea = seas.regular(cond.A_w, cond.omega, band="extrapolate" if res.extrapolated else None,
+                           table=model.coefficients.range if not res.extrapolated else None)
+        sea_d = {**sea.to_dict(), "band_energy_fraction": 0.0 if res.extrapolated else 1.0,
+                 "extrapolated": bool(res.extrapolated)}
+    else:
+        from prctl.irregular import simulate_sea
+
+        res = simulate_sea(model, run, t_final=args.t_final, h=args.h, extrapolate=args.extrapolate,
+                           capsize_deg=args.capsize_deg)
+        cond = res.condition
+        sea_d = run.sea.to_dict()
+    res.to_csv(out / "simulation.csv")
+    plot_time_series(res, out / "simulation.png", title=f"{cond.label}")
+    notes = []
+    if cond.phi0 == 0.0:
+        notes.append("phi0 = 0: the upright state is an equilibrium of the model; roll stays 0 whether or not it "
+                     "is stable (give --phi0-deg to test stability)")
+    if args.exp is None and args.phi0_deg is None:
+        notes.append(f"phi0 not given: started at the default {DEFAULT_PHI0_DEG} deg")
+    if run is None and cond.A_w > TESTED_A_W_MAX:
+        notes.append(f"A_w = {cond.A_w:g} m is above the tank tests' largest amplitude ({TESTED_A_W_MAX} m)")
+    if run is not None:
+        notes.append(f"{100 * sea_d['band_energy_fraction']:.1f} % of the sea's energy lies inside the coefficients' "
+                     f"band omega in [{model.coefficients.range.omega_min}, {model.coefficients.range.omega_max}] "
+                     f"rad/s (band policy {sea_d['band_policy']}); radiation coefficients at the peak "
+                     f"{sea_d['omega_peak_rad_s']:.4f} rad/s")
+    off = heading_offset(cond.chi)
+    summary = {
+        "ship": model.ship,
+        "experiment": int(cond.label) if cond.label.isdigit() else None,
+        "condition": {"omega_rad_s": cond.omega, "U_m_s": cond.U, "A_w_m": cond.A_w,
+                      "chi_deg": float(np.degrees(cond.chi)), "omega_e_rad_s": cond.omega_e, "z0_m": cond.z0,
+                      "phi0_deg": float(np.degrees(cond.phi0))},
+        "sea": sea_d, "band_energy_fraction": sea_d["band_energy_fraction"], "n_components": sea_d["n_components"],
+        "tuning": cond.omega_e / model.roll_natural_frequency(
+            *((cond.omega, cond.U) if model.coefficients.range.contains(cond.omega, cond.U) else (None, None))),
+        "method": res.method, "status": res.status, "message": res.message, "t_event_s": res.t_event,
+        "extrapolated": bool(res.extrapolated),
+        "heading_offset_deg": float(np.degrees(off)), "heading_extrapolated": bool(off > HEAD_SEA_RANGE + 1e-12),
+        "amplitude_beyond_tests": bool(run is None and cond.A_w > TESTED_A_W_MAX),
+        "max_roll_deg": float(np.degrees(res.max_abs("phi"))), "max_heave_m": res.max_abs("z"),
+        "max_pitch_deg": float(np.degrees(res.max_abs("theta"))), "notes": notes,
+        "ship_notes": list(model.source.notes),
+    }
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    flag = " (coefficients EXTRAPOLATED, clamped to the table edge)" if res.extrapolated else ""
+    print(f"{model.ship}: {res.status}: max roll {summary['max_roll_deg']:.2f} deg, {res.message}{flag} -> {out}")
+    for n in notes:
+        print(f"note: {n}")
+    return EXIT_OK
+
+
+def bifurcation_specs(args, model):
+    from prctl.analysis.bifurcation import BifurcationSpec
+    from prctl.analysis.charts import ChartSpec, tuning_to_condition
+
+    specs = []
+    for A in args.A_w:
+        if not (np.isfinite(A) and A > 0):
+            raise PrctlError(f"--A-w must be positive, got {A:g}")
+        lo, hi = args.lam_min, args.lam_max
+        if args.sweep != "A_w" and (args.tuning_min is not None or args.tuning_max is not None):
+            if lo is not None or hi is not None:
+                raise PrctlError("give --tuning-min/--tuning-max or --lam-min/--lam-max, not both")
+            om0, U0 = model.coefficients.centre
+            cs = ChartSpec(sweep=args.sweep, fixed=args.fixed if args.fixed is not None else
+                           (om0 if args.sweep == "U" else U0))
+            conv = [tuning_to_condition(model, cs, t, A) if t is not None else None
+                    for t in (args.tuning_min, args.tuning_max)]
+            lo, hi = ((None if c is None else (c.U if args.sweep == "U" else c.omega)) for c in conv)
+        sp = BifurcationSpec(sweep=args.sweep, A_w=A, fixed=args.fixed, fixed2=args.fixed_U, lam_min=lo, lam_max=hi,
+                             extrapolate=args.extrapolate)
+        specs.append(sp.resolved(model))
+        if args.sweep == "A_w":
+            break
+    return specs
+
+
+def cmd_bifurcation(args) -> int:
+    from prctl.analysis.bifurcation import write_bifurcation
+
+    model = ship_model(args)
+    specs = bifurcation_specs(args, model)
+    out = out_dir(args.out)
+    s = write_bifurcation(model, specs, out, progress=progress_for(args, "bifurcation"))
+    for f in s["families"]:
+        if f["sweep"] == "A_w":
+            print(f"sweep A_w at omega = {f['fixed']:g} rad/s, U = {f['fixed_U']:g} m/s: flips at A_w = "
+                  f"{', '.join(f'{v:.4f}' for v in f['flips_lam']) or '-'} m"
+                  f"{' (extrapolated)' if f['extrapolated'] else ''}")
+            continue
+        print(f"A_w = {f['A_w_m']:g} m: flips at tuning {', '.join(f'{v:.4f}' for v in f['flips_tuning']) or '-'}; "
+              f"folds {', '.join(f'{v:.4f}' for v in f['folds_tuning']) or '-'}; bistable "
+              f"{', '.join(f'{a:.4f}-{b:.4f}' for a, b in f['bistable_tuning']) or '-'}"
+              f"{' (extrapolated)' if f['extrapolated'] else ''}")
+    print(f"-> {out / 'branches.csv'}")
+    return EXIT_OK
+
+
+def cmd_basin(args) -> int:
+    from prctl.analysis.bifurcation import basin, write_basin
+
+    model = ship_model(args)
+    condition_options(args)
+    if args.exp is None:
+        breaking_check(args.A_w, args.omega)
+    cond = resolve_condition(model, exp=args.exp, omega=args.omega, U=args.U, A_w=args.A_w,
+                             extrapolate=args.extrapolate)
+    whole_steps("--t-final", args.t_final, 1.0)
+    if not args.phi0_max_deg > 0 or not args.phidot0_max_deg_s > 0:
+        raise PrctlError("--phi0-max-deg and --phidot0-max-deg-s must be positive")
+    out = out_dir(args.out)
+    b = basin(model, cond, phi0_deg=np.linspace(0, args.phi0_max_deg, args.n), t_final=args.t_final,
+              phidot0_deg_s=np.linspace(-args.phidot0_max_deg_s, args.phidot0_max_deg_s, args.n),
+              extrapolate=args.extrapolate)
+    write_basin(b, cond, model, out)
+    s = b["smallest_resonant_phi0_deg"]
+    print(f"basin: {100 * b['resonant_fraction']:.1f} % of the starts end in parametric roll; smallest resonant "
+          f"phi0 (phidot0 = 0): {'none' if s is None else f'{s:g} deg'} -> {out / 'basin.csv'}")
+    return EXIT_OK
+
+
+def cmd_modes(args) -> int:
+    model = ship_model(args)
+    if args.omega is None or args.U is None:
+        om0, U0 = model.coefficients.centre
+        args.omega, args.U = (om0 if args.omega is None else args.omega), (U0 if args.U is None else args.U)
+    model.coefficients.check(args.omega, args.U, extrapolate=args.extrapolate)
+    out = out_dir(args.out) if args.out is not None else None
+    modes = natural_modes(model, args.omega, args.U, extrapolate=args.extrapolate)
+    lines = ["dof,omega_n_rad_s,period_s,zeta,omega_uncoupled_rad_s"]
+    print(f"calm-water natural modes (coefficients at omega={args.omega} rad/s, U={args.U} m/s):")
+    for m in modes:
+        print(f"  {m.dof:5s}  omega_n = {m.omega_n:.4f} rad/s  T = {m.period:6.2f} s  zeta = {m.zeta:.4f}"
+              f"  (uncoupled {m.omega_uncoupled:.4f} rad/s)")
+        lines.append(f"{m.dof},{m.omega_n:.6g},{m.period:.6g},{m.zeta:.6g},{m.omega_uncoupled:.6g}")
+    if out is not None:
+        (out / "modes.csv").write_text("\n".join(lines) + "\n")
+    return EXIT_OK
+
+
+def cmd_chart(args) -> int:
+    from prctl.analysis.charts import ChartSpec
+    from prctl.analysis.stability import write_chart
+
+    spec = ChartSpec(sweep=args.sweep, fixed=args.fixed, tuning_min=args.tuning_min, tuning_max=args.tuning_max,
+                     n_tuning=args.n_tuning, A_min=args.A_min, A_max=args.A_max, n_amp=args.n_amp,
+                     extrapolate=args.extrapolate)
+    spec.resolved(ship_model(args))  # all checks before any work
+    whole_steps("--t-final", args.t_final, 1.0)
+    if args.tank == "passive":
+        from prctl.analysis.tank_chart import write_tank_chart
+
+        out = out_dir(args.out)
+        s = write_tank_chart(ship_model(args), spec, out, n_steps=args.n_steps,
+                             progress=None if args.quiet else Progress("chart tank"))
+        m = s["modes_rad_s"]
+        print(f"chart with a passive U-tank: {s['n_unstable_tank']}/{s['n_points']} points unstable (bare ship "
+              f"{s['n_unstable_bare']}); roll-tank modes {m['omega_minus']:.4f}, {m['omega_plus']:.4f} rad/s; "
+              f"{s['extrapolated_points']} points extrapolated -> {out / 'chart_tank.csv'}")
+        return EXIT_OK
+    out = out_dir(args.out)
+    stages: dict = {}
+
+    def prog(stage, k, n):
+        stages.setdefault(stage, Progress(f"chart {stage}"))(k, n)
+
+    try:
+        s = write_chart(spec, out, model=ship_model(args), amplitude=not args.no_amplitude, resume=not args.restart,
+                        t_final=args.t_final,
+                        n_steps=args.n_steps, progress=None if args.quiet else prog)
+    except KeyboardInterrupt:
+        print(f"prctl: interrupted; finished rows are kept in {out / 'partial'}; rerun the same command to resume",
+              file=sys.stderr)
+        return 130
+    flag = " (coefficients EXTRAPOLATED)" if s["extrapolated"] else ""
+    print(f"chart: {s['n_unstable']}/{s['n_points']} grid points unstable, lowest onset A_w = "
+          f"{s['min_onset_A_w']}{flag} -> {out}")
+    return EXIT_OK
+
+
+def cmd_stability(args) -> int:
+    from prctl.analysis.bifurcation import edge_table, write_rows
+    from prctl.analysis.stability import floquet_cases, write_floquet_cases
+
+    paper_only(args, "stability (its table is of the tank experiments; use 'prctl chart --ship' for a chart)")
+    out = out_dir(args.out)
+    rows = floquet_cases(ship_model(args), n_steps=args.n_steps)
+    p = write_floquet_cases(rows, out)
+    agree = sum(r["unstable"] == r["experimental_resonance"] for r in rows)
+    edge = edge_table(ship_model(args), t_test=args.test_duration, n_steps=args.n_steps)
+    write_rows(out / "edge_experiments.csv", edge)
+    dis = [r for r in edge if not r["model_agrees_with_tank"]]
+    slow = [r for r in dis if not r["grows_to_5deg_within_test"]]
+    print(f"Floquet verdict agrees with the tank in {agree}/22 experiments -> {p}")
+    print(f"model and tank disagree in {len(dis)} experiments; in {len(slow)} of them the roll would need longer than "
+          f"{args.test_duration:g} s to grow to 5 deg -> {out / 'edge_experiments.csv'}")
+    return EXIT_OK

@@ -1,0 +1,85 @@
+"""Commands on seas and onset: exceedance, detect, detect-eval."""
+
+from __future__ import annotations
+
+import sys
+
+from prctl.errors import PrctlError
+
+from .common import EXIT_FAILURE, EXIT_OK, EXIT_PARTIAL, out_dir, paper_only, progress_for, scheduler_check, ship_model
+
+__all__ = ["cmd_detect", "cmd_detect_eval", "cmd_exceedance"]
+
+
+def cmd_detect(args) -> int:
+    from dataclasses import replace
+
+    from prctl.analysis.detection import MonitorConfig
+    from prctl.analysis.monitor_eval import check_series, run_detect
+
+    if args.ship is not None:
+        raise PrctlError("--ship does not apply to prctl detect: the monitor reads a measured record, not a model")
+
+    cfg = replace(MonitorConfig(), p_false_alarm=args.p_false_alarm, reference=args.reference)
+    check_series(args.series, cfg)  # every check of the input before any output
+    out = out_dir(args.out)
+    s = run_detect(args.series, out, config=cfg)
+    fa = s["first_alarm_s"]
+    first = "no alarm" if fa is None else f"first alarm (combined) at t = {fa:g} s"
+    print(f"detect: {s['samples']} samples at {s['sample_rate_hz']:g} Hz, {first}, {s['alarms']} alarms in all "
+          f"-> {out / 'alarms.csv'}")
+    return EXIT_OK
+
+
+def cmd_detect_eval(args) -> int:
+    from prctl.analysis.monitor_eval import evaluate_monitor
+
+    paper_only(args, "detect-eval (its records are simulated at the experiments' conditions)")
+    out = out_dir(args.out)
+    r = evaluate_monitor(out, progress=progress_for(args, "detect-eval"))
+    row = r["summary"]["table"][-1]
+    lead = row["median_lead_5deg_s"]
+    print(f"detect-eval: {row['detected_before_5deg']}/{row['resonant']} resonant records alarmed before 5 deg "
+          f"(median lead {'-' if lead is None else f'{lead:.0f} s'}), {row['non_resonant_silent']}/"
+          f"{row['non_resonant']} non-resonant records silent -> {out / 'detect_eval_summary.csv'}")
+    return EXIT_OK
+
+
+def cmd_exceedance(args) -> int:
+    from ..exceedance import exceedance_points, run_exceedance, write_convergence
+
+    scheduler_check(args)
+    if args.band is None:
+        from prctl import seas
+
+        J = seas.Jonswap(args.Hs[0], args.Tp[0], args.gamma)
+        r = ship_model(args).coefficients.range
+        frac = J.energy_between(r.omega_min, r.omega_max) / J.m0
+        raise PrctlError(f"{100 * (1 - frac):.0f} % of the spectrum's energy (Hs={args.Hs[0]:g} m, Tp={args.Tp[0]:g} s)"
+                         f" lies outside the coefficients' band [{r.omega_min}, {r.omega_max}] rad/s: choose "
+                         f"--band truncate (drop it) or --band extrapolate (clamped coefficients, flagged)")
+    fixed = {"gamma": args.gamma, "hours": args.hours, "realisations": args.realisations,
+             "components": args.components, "band": args.band, "seed": args.seed}
+    if args.ship is not None:
+        fixed["ship"] = args.ship
+    pts = exceedance_points({"Hs": args.Hs, "Tp": args.Tp, "U": args.U}, fixed, extrapolate=args.extrapolate)
+    out = out_dir(args.out)
+    try:
+        rows = run_exceedance(pts, out, extrapolate=args.extrapolate, workers=args.workers or 1,
+                              scheduler=args.scheduler, resume=not args.restart, progress=progress_for(args,
+                                                                                                       "exceedance"))
+    except KeyboardInterrupt:
+        print(f"prctl: interrupted; finished points are in {out / 'exceedance.csv'}; rerun to resume", file=sys.stderr)
+        return 130
+    ok = [r for r in rows if r.get("status") == "ok"]
+    if args.convergence and ok:
+        from ..exceedance import spec_from_point
+
+        best = min(ok, key=lambda r: abs(float(r["p_exceed_10deg"]) - 0.5))
+        p = {k: v for k, v in pts[int(best["point"])].items() if k != "point"}
+        write_convergence(spec_from_point(p), out, model=ship_model(args), extrapolate=args.extrapolate)
+    err = len(rows) - len(ok)
+    bf = sorted({round(float(r["band_energy_fraction"]), 3) for r in ok})
+    print(f"exceedance: {len(rows)} points x {args.realisations} realisations x {args.hours:g} h, {err} failed; "
+          f"band energy fraction {', '.join(f'{v:.3f}' for v in bf)} ({args.band}) -> {out / 'exceedance.csv'}")
+    return EXIT_OK if err == 0 else (EXIT_FAILURE if err == len(rows) else EXIT_PARTIAL)
