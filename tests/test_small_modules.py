@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from prctl.app.progress import Progress
+from prctl.errors import PrctlError
 from prctl.formats import csv_cell, write_csv
 
 
@@ -81,3 +82,60 @@ def test_one_thread_policy(monkeypatch):
     monkeypatch.setenv(ENV, "2")
     worker_initializer()
     assert batch_threads() == 1
+
+
+def test_csv_table_appends_with_per_column_formats(tmp_path):
+    """CsvTable (the engine's writer) keeps the header of an existing file and formats columns as told."""
+    from prctl.formats import CsvTable
+
+    p = tmp_path / "a.csv"
+    with CsvTable(p, ["t_s", "x_m"], float_fmt={"t_s": ".3g"}) as t:
+        t.write({"t_s": 1.23456, "x_m": 0.5})
+    with CsvTable(p, ["t_s", "x_m"], float_fmt=".2f", append=True, sync=True) as t:
+        t.write({"t_s": 2.0, "x_m": 1 / 3, "ignored": 1})
+    assert p.read_text().splitlines() == ["t_s,x_m", "1.23,0.5", "2.00,0.33"]
+
+
+def test_schema_refuses_unknown_keys_and_wrong_types():
+    from prctl.errors import PrctlError
+    from prctl.schema import Key, check_table, exactly_one
+
+    schema = {"n": Key(kind="integer", minimum=4), "x_m": Key(kind="number", positive=True, required=True),
+              "mode": Key(kind="string", choices=("a", "b"))}
+    assert check_table({"x_m": 1.5, "n": 4, "mode": "a"}, schema, "f.toml: [t]")["n"] == 4
+    for doc, msg in (({"x_m": 1.0, "colour": 1}, "unknown key colour"), ({}, "x_m is missing"),
+                     ({"x_m": True}, "finite number"), ({"x_m": float("nan")}, "finite number"),
+                     ({"x_m": -1.0}, "positive"), ({"x_m": 1.0, "n": 3}, ">= 4"), ({"x_m": 1.0, "n": 4.0}, "integer"),
+                     ({"x_m": 1.0, "mode": "c"}, "one of 'a', 'b'")):
+        with pytest.raises(PrctlError, match=msg):
+            check_table(doc, schema, "f.toml: [t]")
+    assert check_table({"x_m": 1.0, "note": "kept"}, schema, "w", open_table=True)["note"] == "kept"
+    with pytest.raises(PrctlError, match="exactly one of a or b"):
+        exactly_one({"a": 1, "b": 2}, ("a", "b"), "w")
+
+
+def test_engine_workspace_is_per_run_and_rows_resume(tmp_path):
+    """A serial run builds in a fresh workspace (nothing kept in the calling process between runs); a point
+    may return several rows; a re-run skips the finished points; a failing point is a row with its error."""
+    from prctl.engine import Workspace, run_tasks
+
+    built = []
+
+    def fn(p, ws):
+        obj = ws.get("thing", lambda: built.append(1) or object())
+        if p["point"] == 2:
+            raise ValueError("bad point")
+        return [{"v": p["point"], "id": id(obj)}, {"v": -p["point"], "id": id(obj)}]
+
+    pts = [{"point": i} for i in range(3)]
+    rows = run_tasks(fn, pts, tmp_path, "r.csv", ["v", "id"], meta={"k": 1}, scheduler="serial")
+    assert [r["v"] for r in rows if r["status"] == "ok"] == [0, 0, 1, -1] and len(built) == 1
+    assert [r["error"] for r in rows if r["status"] == "error"] == ["ValueError: bad point"]
+    again = run_tasks(fn, pts, tmp_path, "r.csv", ["v", "id"], meta={"k": 1}, scheduler="serial")
+    assert len(built) == 1 and len(again) == len(rows)  # nothing recomputed, from the file
+    run_tasks(fn, pts[:1], tmp_path / "b", "r.csv", ["v", "id"], meta={"k": 1}, scheduler="serial")
+    assert len(built) == 2  # a new run, a new workspace
+    ws = Workspace()
+    assert ws.model() is ws.model(None) is ws.model("container-2007")
+    with pytest.raises(PrctlError, match="no ship loader"):
+        ws.model("s175")
