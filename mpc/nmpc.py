@@ -41,6 +41,13 @@ class NMPCConfig:
 
     ``max_plan_age``: after a failed solve the previous plan is used for at most this many samples (its
     later moves), each counted as a fallback; then the safe input.
+
+    ``expand``: expand the NLP's MX graph into SX before IPOPT (the speed/heading kinds, whose RK4 steps
+    evaluate the coefficient splines in U). Measured on exp 1172 (``benchmarks/bench_output_feedback.py``, 2
+    cores): the constraint Jacobian costs 1.9 ms expanded against 6.6 ms as MX (interpreted), and the speed
+    step's median fell from 82 ms (compiled MX) to 30-34 ms. An expanded NLP runs on CasADi's SX virtual
+    machine and is never compiled, whatever ``compiled`` says: its C code is 17 MB and took gcc 8-9 min at -O1
+    for a 12 % gain (speed: 34 → 30 ms). ``compiled`` applies to the other kinds' NLP.
     """
 
     Ts: float = 2.0
@@ -62,6 +69,7 @@ class NMPCConfig:
     print_level: int = 0
     compiled: bool = True
     hessian: str = "gauss-newton"  # or "exact"
+    expand: bool = False
     extra_opts: dict = field(default_factory=dict)
 
     @classmethod
@@ -70,8 +78,9 @@ class NMPCConfig:
 
         if ACTUATOR_KINDS[kind].guided:
             # 60 s: the Floquet constraint guides the speed out of the tongue, the horizon need not see the exit;
-            # N = 12 and at most 40 IPOPT iterations keep the median solve below 50 ms on 2 cores
-            base = dict(Ts=5.0, N=12, max_iter=40)
+            # N = 12, at most 40 IPOPT iterations and the expanded (SX) NLP keep the speed step's median below 50
+            # ms on 2 cores
+            base = dict(Ts=5.0, N=12, max_iter=40, expand=True)
         else:
             base = dict(Ts=2.0, N=30)  # 60 s: three roll periods
         base.update(kw)
@@ -213,6 +222,8 @@ class NMPC:
                 "ipopt.mu_init": 1e-3, "ipopt.warm_start_bound_push": 1e-6, "ipopt.warm_start_mult_bound_push": 1e-6,
                 "ipopt.nlp_scaling_method": "gradient-based", "error_on_fail": False,
                 "show_eval_warnings": False}  # IPOPT backtracks from trial points where the model overflows
+        if cfg.expand:
+            opts["expand"] = True
         opts.update(cfg.extra_opts)
         nlp = {"x": w, "f": J, "g": ca.vertcat(*g), "p": P}
         if cfg.hessian == "gauss-newton":
@@ -225,7 +236,7 @@ class NMPC:
             opts["hess_lag"] = ca.Function("hess_gn", [w, P, lam_f, lam_g], [ca.triu(lam_f * Hc)],
                                            ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
         self._so = None
-        if cfg.compiled and jit_available():
+        if cfg.compiled and not cfg.expand and jit_available():
             # the NLP's functions and derivatives from the persistent compile cache; on a cold cache the
             # interpreted solver runs while a background compiler fills the cache, and reset() switches to
             # the compiled one between runs (never within a run, so a run is solved by one solver throughout)
