@@ -4,8 +4,9 @@ A :class:`StabilityMap` holds ln max|μ| (μ: Floquet multipliers of the upright
 on a grid of the effective head-sea speed U_eff = −U cos χ [m/s], the wave frequency ω [rad/s] and the
 amplitude A_w [m]. In this model the coefficients and ω_e depend on speed and heading only through U cos χ
 (head-sea coefficients at U|cos χ|, ω_e = ω − ω² U cos χ / g), so one map serves the speed, the heading
-and the combined actuator. It is computed by the application layer from :mod:`prctl.analysis` (the
-Floquet analysis of the controller's model) and handed to the controller as plain data.
+and the combined actuator. It is computed from the core's Floquet grid of the controller's model
+(:func:`prctl.growth.floquet_grid`, :func:`prctl.mpc.studies.stability_map`) and handed to the controller as
+plain data.
 
 In the OCP, :meth:`StabilityMap.line` at the estimated (ω̂, Â_w) gives the values on the U_eff grid (a
 parameter of the compiled NLP), and :func:`smooth_line` interpolates them smoothly (Gaussian kernel

@@ -191,7 +191,7 @@ def test_bistable_grid_agrees_with_the_continuation():
     continuation's bistable band at A_w = 2.5 m, ω = 0.4659 rad/s (measured: 8.05-9.58 m/s; the mask on a 0.25 m/s
     grid from 7.5 to 9.5 m/s marks 8.25-9.5): the mask's edge within one grid step of the continuation's."""
     from prctl.analysis import BifurcationSpec, bifurcation_diagram
-    from prctl.analysis.bistability import bistable_grid
+    from prctl.bistability import bistable_grid
     from prctl.growth import floquet_grid
     from prctl.model import ShipModel
 

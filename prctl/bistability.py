@@ -13,9 +13,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from prctl.growth import FloquetGrid
-from prctl.model import Condition, ShipModel
-from prctl.simulate import simulate_batch
+from .growth import FloquetGrid
+from .model import Condition, ShipModel
+from .simulate import simulate_batch
 
 __all__ = ["bistable_grid"]
 
