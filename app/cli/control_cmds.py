@@ -96,14 +96,19 @@ def cmd_mpc(args) -> int:
     return EXIT_OK
 
 
-def cmd_mpc_compare(args) -> int:
-    from prctl.mpc.studies import StudySpec, compare_controllers
-
-    paper_only(args, "mpc-compare (its scenarios are the tank experiments)")
+def _study_checks(args, command: str):
+    """The paper's ship, its experiments and the closed-loop options of a study command: (model, t_engage)."""
+    paper_only(args, f"{command} (its scenarios are the tank experiments)")
     model = ship_model(args)
     for e in args.exps or ():
         model.condition(e)
-    t_engage = mpc_checks(args, args.actuators, model)
+    return model, mpc_checks(args, args.actuators, model)
+
+
+def cmd_mpc_compare(args) -> int:
+    from prctl.mpc.studies import StudySpec, compare_controllers
+
+    model, t_engage = _study_checks(args, "mpc-compare")
     out = out_dir(args.out)
     spec = StudySpec(actuators=tuple(args.actuators), exps=None if args.exps is None else tuple(args.exps),
                      mode=args.mode, t_final=args.t_final, t_engage=t_engage, feedback=args.feedback, noise=args.noise)
@@ -117,11 +122,7 @@ def cmd_mpc_compare(args) -> int:
 def cmd_mpc_robust(args) -> int:
     from prctl.mpc.studies import StudySpec, robust_study
 
-    paper_only(args, "mpc-robust (its scenarios are the tank experiments)")
-    model = ship_model(args)
-    for e in args.exps or ():
-        model.condition(e)
-    t_engage = mpc_checks(args, args.actuators, model)
+    model, t_engage = _study_checks(args, "mpc-robust")
     scheduler_check(args)
     if args.mismatch == "calibrated":
         from prctl.mpc.mismatch import calibrated_replicates
