@@ -420,3 +420,17 @@ def test_mpc_cli_runs(tmp_path, capsys):
     assert s["feedback"] == "output" and s["mismatch"]["profile"] == "tank-test" and s["mismatch"]["seed"] == 3
     assert set(s["estimator"]) == {"omega_e_error_pct_final", "A_w_error_pct_final", "phase_error_deg_rms_last_200s"}
     assert (tmp_path / "closed_loop.csv").exists() and (tmp_path / "closed_loop.png").exists()
+
+
+def test_study_options_that_would_be_ignored_are_errors(model, tmp_path):
+    """The robustness study runs its own feedback variants: a spec asking for state feedback is refused
+    before any run (nothing written); a scenario keeps t_engage only in recovery mode."""
+    from prctl.errors import ConditionError
+    from prctl.mpc.studies import StudySpec, robust_study, scenario
+
+    with pytest.raises(ConditionError, match="leave feedback"):
+        robust_study(StudySpec(actuators=("tank",), exps=(1172,), feedback="state"), tmp_path / "r", model=model)
+    assert not (tmp_path / "r").exists()
+    assert scenario(model, 1172, mode="prevention", t_engage=400.0).t_engage == 0.0
+    sc = scenario(model, 1172, mode="recovery", t_final=800.0, t_engage=400.0, mismatch="tank-test", seed=3)
+    assert sc.t_engage == 400.0 and sc.mismatch.profile == "tank-test" and sc.seed == 3
