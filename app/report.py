@@ -466,7 +466,7 @@ def _nonlinear_section(cfg, out: Path) -> Section:
 
 def _mpc_section(cfg, out: Path) -> Section:
     from prctl.model import ShipModel
-    from prctl.mpc.studies import StudySpec, compare_controllers, run_scenario, scenario
+    from prctl.mpc.studies import CompareSpec, compare_controllers, run_scenario, scenario
 
     model = ShipModel()
 
@@ -478,8 +478,8 @@ def _mpc_section(cfg, out: Path) -> Section:
     s = Section(key="mpc", title="NMPC closed loops against the baselines",
                 command=f"prctl mpc-compare --actuators {','.join(acts)} --mode {mode} --t-final {t_final:g} "
                         f"--t-engage {t_engage:g}{exp_opt}" + ("" if compiled else " --no-compile") + " --out DIR")
-    spec = StudySpec(actuators=tuple(acts), exps=None if exps == "resonant" else tuple(exps), mode=mode,
-                     t_final=t_final, t_engage=t_engage)
+    spec = CompareSpec(actuators=tuple(acts), exps=None if exps == "resonant" else tuple(exps), mode=mode,
+                       t_final=t_final, t_engage=t_engage)
     rows = compare_controllers(spec, out / "mpc" / "compare", compiled=compiled, model=model)
     cols = ["exp", "actuator", "controller", "max_roll_deg", "rms_roll_deg", "final_roll_amplitude_deg",
             "speed_loss_m_s", "failures", "extrapolated"]

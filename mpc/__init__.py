@@ -12,8 +12,8 @@ Modules (each name below is importable from this package; it is loaded on first 
 * ``guidance``: ``StabilityMap``, ``smooth_line``, ``MU_TARGET``
 * ``mismatch``: ``Mismatch``, ``PROFILES``, ``draw_mismatch``
 * ``nmpc``: ``NMPCConfig``, ``NMPC``, ``ControlStep``, ``StepStatus``
-* ``studies``: ``StudySpec``, ``scenario``, ``run_scenario``, ``compare_controllers``, ``robust_study``, ``Loops``,
-  ``judge_run``, ``stability_map``, ``shared_loops``, ``CONTROLLERS``, ``ACTUATORS``
+* ``studies``: ``CompareSpec``, ``RobustSpec``, ``scenario``, ``run_scenario``, ``compare_controllers``,
+  ``robust_study``, ``Loops``, ``judge_run``, ``stability_map``, ``shared_loops``, ``CONTROLLERS``, ``ACTUATORS``
 * ``supervisor``: ``Supervisor``, ``ForcedAlarm``
 """
 
@@ -48,7 +48,8 @@ _WHERE = {
     "NMPC": "nmpc",
     "ControlStep": "nmpc",
     "StepStatus": "nmpc",
-    "StudySpec": "studies",
+    "CompareSpec": "studies",
+    "RobustSpec": "studies",
     "scenario": "studies",
     "run_scenario": "studies",
     "compare_controllers": "studies",

@@ -33,8 +33,8 @@ from .guidance import StabilityMap
 from .mismatch import draw_mismatch
 from .nmpc import NMPC, NMPCConfig
 
-__all__ = ["StudySpec", "scenario", "run_scenario", "compare_controllers", "robust_study", "CONTROLLERS",
-           "ACTUATORS", "Loops", "judge_run", "stability_map", "shared_loops"]
+__all__ = ["CompareSpec", "RobustSpec", "scenario", "run_scenario", "compare_controllers", "robust_study",
+           "CONTROLLERS", "ACTUATORS", "Loops", "judge_run", "stability_map", "shared_loops"]
 
 CONTROLLERS = ("nmpc", "lqr", "rule", "none")
 ACTUATORS = tuple(k for k in KINDS if k != "none")
@@ -176,11 +176,10 @@ def _write_rows(path: Path, rows, cols):
 
 
 @dataclass(frozen=True, kw_only=True)
-class StudySpec:
-    """What a closed-loop study (:func:`compare_controllers`, :func:`robust_study`) runs: the actuators, the
-    experiments (``None`` = those that resonated in the tank, Table 8 ≥ 5°), the mode and its times [s], the
-    feedback and sensor noise; for the robustness study the plant draws per experiment, their seed and
-    mismatch profile."""
+class CompareSpec:
+    """What :func:`compare_controllers` runs: the actuators, the experiments (``None`` = those that resonated
+    in the tank, Table 8 ≥ 5°), the mode and its times [s], the feedback and the sensor noise; the plant is
+    the controller's ship (no mismatch)."""
 
     actuators: tuple = ("tank", "speed")
     exps: tuple | None = None
@@ -189,9 +188,23 @@ class StudySpec:
     t_engage: float = 300.0
     feedback: str = "output"
     noise: str = "imu"
+
+
+@dataclass(frozen=True, kw_only=True)
+class RobustSpec:
+    """What :func:`robust_study` runs: the actuators, the experiments (``None`` = the resonant ones), the plant
+    draws per experiment, their seed and mismatch profile, the mode and its times [s] (``t_engage``: recovery
+    only) and the sensor noise; the feedback of each run is that of its variant in :data:`ROBUST_VARIANTS`."""
+
+    actuators: tuple = ("tank", "utank", "speed")
+    exps: tuple | None = None
     draws: int = 5
     seed: int = 1
     mismatch: str = "tank-test"
+    mode: str = "prevention"
+    t_final: float = 600.0
+    t_engage: float = 0.0
+    noise: str = "imu"
 
 
 def _resonant_exps(model: ShipModel, exps) -> list:
@@ -200,24 +213,23 @@ def _resonant_exps(model: ShipModel, exps) -> list:
     return [e.exp for e in model.require_experiments("the resonant experiments") if e.max_roll_exp_deg >= 5.0]
 
 
-def compare_controllers(spec: StudySpec, out: str | Path, *, compiled: bool = True, model: ShipModel | None = None,
-                        progress=None) -> list[dict]:
+def compare_controllers(spec: CompareSpec, out: str | Path, *, compiled: bool = True,
+                        model: ShipModel | None = None, progress=None) -> list[dict]:
     """NMPC against the baselines (per actuator) on the spec's experiments, on the paper's ship as plant.
 
     Writes ``compare.csv``, ``compare.md`` and ``compare.json`` into ``out``.
     """
     model = model or ShipModel()
-    actuators, exps, mode, t_final = spec.actuators, spec.exps, spec.mode, spec.t_final
-    t_engage, feedback, noise = spec.t_engage, spec.feedback, spec.noise
-    exps = _resonant_exps(model, exps)
+    exps = _resonant_exps(model, spec.exps)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     rows = []
-    total = sum(len(_COMPARE[a]) for a in actuators) * len(exps)
-    for a in actuators:
+    total = sum(len(_COMPARE[a]) for a in spec.actuators) * len(exps)
+    for a in spec.actuators:
         loops = Loops(model, a, compiled=compiled)
         for e in exps:
-            sc = scenario(model, e, mode=mode, t_final=t_final, t_engage=t_engage, feedback=feedback, noise=noise)
+            sc = scenario(model, e, mode=spec.mode, t_final=spec.t_final, t_engage=spec.t_engage,
+                          feedback=spec.feedback, noise=spec.noise)
             for cname in _COMPARE[a]:
                 r = loops.run(cname, sc)
                 s = {**r.summary(), **judge_run(r, model, loops.map)}
@@ -360,28 +372,23 @@ def robust_markdown(summary: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def robust_study(spec: StudySpec, out: str | Path, *, workers: int | None = None, scheduler: str | None = None,
+def robust_study(spec: RobustSpec, out: str | Path, *, workers: int | None = None, scheduler: str | None = None,
                  compiled: bool = True, model: ShipModel | None = None, progress=None) -> dict:
     """The robustness study on the study engine: every (experiment, draw, controller, feedback) a point, the
-    plant drawn from ``spec.mismatch``; the feedback of each run is that of its variant in
-    :data:`ROBUST_VARIANTS` (so ``spec.feedback`` must be left at ``"output"``).
+    plant drawn from ``spec.mismatch``.
 
     Writes ``runs.csv`` (one row a run, resumable), ``robust.csv``/``robust.md``/``robust.json`` (the summary).
     """
     from prctl.hull.ship import load_model
 
     model = model or ShipModel()
-    actuators, draws, seed, t_final, mode = spec.actuators, spec.draws, spec.seed, spec.t_final, spec.mode
-    t_engage, mismatch = (spec.t_engage if mode == "recovery" else 0.0), spec.mismatch
     exps = _resonant_exps(model, spec.exps)
-    if spec.feedback != "output":
-        raise ConditionError("the robustness study runs each controller with output and state feedback itself "
-                             "(ROBUST_VARIANTS); leave feedback at 'output'")
-    for a in actuators:
+    for a in spec.actuators:
         if a not in ROBUST_VARIANTS:
             raise ConditionError(f"the robustness study covers {', '.join(ROBUST_VARIANTS)}, not {a!r}")
-    pts = robust_points(actuators=actuators, exps=exps, draws=draws, seed=seed, t_final=t_final, mode=mode,
-                        t_engage=t_engage, mismatch=mismatch)
+    pts = robust_points(actuators=spec.actuators, exps=exps, draws=spec.draws, seed=spec.seed,
+                        t_final=spec.t_final, mode=spec.mode,
+                        t_engage=spec.t_engage if spec.mode == "recovery" else 0.0, mismatch=spec.mismatch)
     for i, p in enumerate(pts):
         p["point"], p["compiled"], p["ship"], p["noise"] = i, compiled, model.ship, spec.noise
     ws = Workspace(load_model)

@@ -423,14 +423,15 @@ def test_mpc_cli_runs(tmp_path, capsys):
 
 
 def test_study_options_that_would_be_ignored_are_errors(model, tmp_path):
-    """The robustness study runs its own feedback variants: a spec asking for state feedback is refused
-    before any run (nothing written); a scenario keeps t_engage only in recovery mode."""
-    from prctl.errors import ConditionError
-    from prctl.mpc.studies import StudySpec, robust_study, scenario
+    """Each study's spec holds only what it uses: the robustness study runs its own feedback variants, so its
+    spec has no feedback (asking for one is a TypeError), and the comparison has no plant draws; a scenario
+    keeps t_engage only in recovery mode."""
+    from prctl.mpc.studies import CompareSpec, RobustSpec, scenario
 
-    with pytest.raises(ConditionError, match="leave feedback"):
-        robust_study(StudySpec(actuators=("tank",), exps=(1172,), feedback="state"), tmp_path / "r", model=model)
-    assert not (tmp_path / "r").exists()
+    with pytest.raises(TypeError, match="feedback"):
+        RobustSpec(actuators=("tank",), exps=(1172,), feedback="state")
+    with pytest.raises(TypeError, match="mismatch"):
+        CompareSpec(actuators=("tank",), mismatch="tank-test")
     assert scenario(model, 1172, mode="prevention", t_engage=400.0).t_engage == 0.0
     sc = scenario(model, 1172, mode="recovery", t_final=800.0, t_engage=400.0, mismatch="tank-test", seed=3)
     assert sc.t_engage == 400.0 and sc.mismatch.profile == "tank-test" and sc.seed == 3

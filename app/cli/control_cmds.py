@@ -106,12 +106,13 @@ def _study_checks(args, command: str):
 
 
 def cmd_mpc_compare(args) -> int:
-    from prctl.mpc.studies import StudySpec, compare_controllers
+    from prctl.mpc.studies import CompareSpec, compare_controllers
 
     model, t_engage = _study_checks(args, "mpc-compare")
     out = out_dir(args.out)
-    spec = StudySpec(actuators=tuple(args.actuators), exps=None if args.exps is None else tuple(args.exps),
-                     mode=args.mode, t_final=args.t_final, t_engage=t_engage, feedback=args.feedback, noise=args.noise)
+    spec = CompareSpec(actuators=tuple(args.actuators), exps=None if args.exps is None else tuple(args.exps),
+                       mode=args.mode, t_final=args.t_final, t_engage=t_engage, feedback=args.feedback,
+                       noise=args.noise)
     rows = compare_controllers(spec, out, compiled=not args.no_compile, model=model,
                                progress=progress_for(args, "mpc-compare"))
     bad = [r for r in rows if r.get("plant_status") not in ("ok",)]
@@ -120,7 +121,7 @@ def cmd_mpc_compare(args) -> int:
 
 
 def cmd_mpc_robust(args) -> int:
-    from prctl.mpc.studies import StudySpec, robust_study
+    from prctl.mpc.studies import RobustSpec, robust_study
 
     model, t_engage = _study_checks(args, "mpc-robust")
     scheduler_check(args)
@@ -129,9 +130,9 @@ def cmd_mpc_robust(args) -> int:
 
         calibrated_replicates()  # the replicates exist and are valid before any run
     out = out_dir(args.out)
-    spec = StudySpec(actuators=tuple(args.actuators), exps=None if args.exps is None else tuple(args.exps),
-                     draws=args.draws, seed=args.seed, t_final=args.t_final, mode=args.mode, t_engage=t_engage,
-                     mismatch=args.mismatch)
+    spec = RobustSpec(actuators=tuple(args.actuators), exps=None if args.exps is None else tuple(args.exps),
+                      draws=args.draws, seed=args.seed, mismatch=args.mismatch, mode=args.mode, t_final=args.t_final,
+                      t_engage=t_engage)
     res = robust_study(spec, out, workers=args.workers, scheduler=args.scheduler, compiled=not args.no_compile,
                        model=model, progress=progress_for(args, "mpc-robust"))
     print(open(out / "robust.md").read().rstrip())
