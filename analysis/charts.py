@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from prctl.engine import run_tasks
-from prctl.errors import ConditionError, PrctlError
+from prctl.errors import ConditionError
 from prctl.model import Condition, ShipModel
 from prctl.ship_floquet import ship_floquet_batch
 from prctl.simulate import simulate_batch
@@ -212,10 +212,7 @@ def _run_rows(model, spec, tag, cols, evaluate, out, resume, progress):
                 "data": model.data.source if model.data is not None else model.coefficients.source}
         rows = run_tasks(row, points, Path(out), f"{tag}.points.csv",
                          [("result_status" if c == "status" else c) for c in cols],
-                         meta=meta, scheduler="serial", resume=resume, progress=progress)
-        bad = [r for r in rows if r.get("error")]
-        if bad:
-            raise PrctlError(f"chart row {bad[0]['point']} failed: {bad[0]['error']}")
+                         meta=meta, scheduler="serial", resume=resume, record_errors=False, progress=progress)
     by_amp: dict[int, list[dict]] = {}
     for r in rows:
         by_amp.setdefault(int(r["i_amp"]), []).append({**r, "status": r["result_status"]})

@@ -22,6 +22,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
+from .cache import FunctionCache
 from .errors import PrctlError
 from .formats import CsvTable
 from .model import ShipModel
@@ -48,13 +49,11 @@ class Workspace:
 
     def __init__(self, loader: Callable[[str | None], ShipModel] | None = None):
         self.loader = loader or _default_loader
-        self._items: dict = {}
+        self._items = FunctionCache()  # thread-safe: a dask worker runs its tasks in threads
 
     def get(self, key, build: Callable[[], object]):
         """The object under ``key``, built by ``build()`` on first use."""
-        if key not in self._items:
-            self._items[key] = build()
-        return self._items[key]
+        return self._items.get(key, build)
 
     def model(self, ship: str | None = None) -> ShipModel:
         """The ship's model (default: the paper's), built once in this workspace."""
@@ -72,10 +71,10 @@ def _init_worker(loader) -> None:
     _WORKER = Workspace(loader)
 
 
-def _in_worker(fn, loader, p: dict):
+def _in_worker(fn, loader, record_errors: bool, p: dict):
     if _WORKER is None:  # a dask worker: no initializer ran
         _init_worker(loader)
-    return _guarded(fn, _WORKER, p)
+    return _guarded(fn, _WORKER, p, record_errors)
 
 
 def _done(path: Path) -> dict[int, list[dict]]:
@@ -89,9 +88,9 @@ def _done(path: Path) -> dict[int, list[dict]]:
     return rows
 
 
-def _guarded(fn, ws: Workspace, p: dict) -> list[dict]:
+def _guarded(fn, ws: Workspace, p: dict, record_errors: bool = True) -> list[dict]:
     """``fn(p, ws)`` as rows with the time taken; an exception becomes a row with status=error (the study goes
-    on)."""
+    on), or propagates (``record_errors=False``: nothing of the point is written)."""
     t0 = time.perf_counter()
     try:
         out = fn(p, ws)
@@ -100,6 +99,8 @@ def _guarded(fn, ws: Workspace, p: dict) -> list[dict]:
             r.setdefault("status", "ok")
             r.setdefault("error", "")
     except Exception as exc:  # noqa: BLE001 - a failing point is recorded and the study goes on
+        if not record_errors:
+            raise
         rows = [{"point": p["point"], **{k: v for k, v in p.items() if k != "compiled"}, "status": "error",
                  "error": f"{type(exc).__name__}: {str(exc).splitlines()[0][:300] if str(exc) else ''}"}]
     dt = time.perf_counter() - t0
@@ -111,7 +112,7 @@ def _guarded(fn, ws: Workspace, p: dict) -> list[dict]:
 def run_tasks(fn, points: list[dict], out: Path, filename: str, columns: list[str], *, meta: dict,
               workers: int | None = None, scheduler: str | None = None, resume: bool = True,
               loader: Callable[[str | None], ShipModel] | None = None, workspace: Workspace | None = None,
-              progress: Callable[[int, int], None] | None = None) -> list[dict]:
+              record_errors: bool = True, progress: Callable[[int, int], None] | None = None) -> list[dict]:
     """The engine: ``fn(point, workspace)`` for every point (each has an integer ``point``), rows appended to
     ``out/filename`` (fsync'ed) as they finish, resumable (``meta`` identifies the study in the sidecar
     ``<filename stem>.json``).
@@ -119,7 +120,9 @@ def run_tasks(fn, points: list[dict], out: Path, filename: str, columns: list[st
     ``scheduler``: ``None`` = local processes (``workers``, default ``os.cpu_count()``), ``"serial"`` (in this
     process, in ``workspace`` or a fresh :class:`Workspace`), or the address of a dask.distributed scheduler
     (``tcp://host:8786``; requires ``pip install prctl[dask]``). ``loader`` builds a ship's model by name in
-    each workspace. Returns the rows (finished earlier and now) in point order.
+    each workspace. ``record_errors=False``: a point that raises stops the study with its exception (the
+    finished points are kept), instead of being recorded as an error row that a re-run would skip. Returns the
+    rows (finished earlier and now) in point order.
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -150,11 +153,11 @@ def run_tasks(fn, points: list[dict], out: Path, filename: str, columns: list[st
         if scheduler == "serial" or not todo:
             ws = workspace or Workspace(loader)
             for p in todo:
-                record(p, _guarded(fn, ws, p))
+                record(p, _guarded(fn, ws, p, record_errors))
         elif scheduler is None:
             from concurrent.futures import ProcessPoolExecutor, as_completed
 
-            task = functools.partial(_in_worker, fn, loader)
+            task = functools.partial(_in_worker, fn, loader, record_errors)
             with ProcessPoolExecutor(max_workers=workers or os.cpu_count(), initializer=_init_worker,
                                      initargs=(loader,)) as ex:
                 futs = {ex.submit(task, p): p for p in todo}
@@ -165,7 +168,7 @@ def run_tasks(fn, points: list[dict], out: Path, filename: str, columns: list[st
                 from dask.distributed import Client, as_completed
             except ImportError:
                 raise PrctlError("--scheduler needs dask.distributed: pip install 'prctl[dask]'") from None
-            task = functools.partial(_in_worker, fn, loader)
+            task = functools.partial(_in_worker, fn, loader, record_errors)
             with Client(scheduler, timeout=30) as client:
                 futs = [client.submit(task, p, pure=False) for p in todo]
                 index = {f.key: p for f, p in zip(futs, todo, strict=True)}

@@ -135,6 +135,10 @@ def test_engine_workspace_is_per_run_and_rows_resume(tmp_path):
     assert len(built) == 1 and len(again) == len(rows)  # nothing recomputed, from the file
     run_tasks(fn, pts[:1], tmp_path / "b", "r.csv", ["v", "id"], meta={"k": 1}, scheduler="serial")
     assert len(built) == 2  # a new run, a new workspace
+    with pytest.raises(ValueError, match="bad point"):  # a chart's rows: a failure stops it, nothing recorded
+        run_tasks(fn, pts, tmp_path / "c", "r.csv", ["v", "id"], meta={"k": 1}, scheduler="serial",
+                  record_errors=False)
+    assert [r["v"] for r in csv.DictReader((tmp_path / "c" / "r.csv").open())] == ["0", "0", "1", "-1"]
     ws = Workspace()
     assert ws.model() is ws.model(None) is ws.model("container-2007")
     with pytest.raises(PrctlError, match="no ship loader"):
