@@ -19,36 +19,33 @@ from pathlib import Path
 import numpy as np
 
 from prctl.errors import PrctlError
-from prctl.schema import Key, check_table
+from prctl.schema import ANY, BOOLEAN, COUNT, NON_NEGATIVE_INT, NUMBER, POSITIVE, Key, check_table
 from prctl.tables import read_toml
 
 __all__ = ["build_report", "load_study", "SECTIONS"]
 
 SECTIONS = ("model", "validation", "calibration", "chart", "seas", "detection", "nonlinear", "mpc", "hull")
-_ANY, _POS, _BOOL, _SEED = Key(kind="any"), Key(kind="number", positive=True), Key(kind="boolean"), \
-    Key(kind="integer", minimum=0)
-_NUM, _INT = Key(kind="number"), Key(kind="integer", positive=True)
 #: the keys of each section of a study file, and what they hold
 SCHEMA: dict[str, dict[str, Key]] = {
-    "model": {"omega": _ANY, "U": _ANY},
-    "validation": {"t_final": _POS, "h": _POS, "adaptive": _BOOL, "figures": _BOOL},
-    "calibration": {"factors": Key(kind="list"), "samples": _INT, "starts": _INT, "generations": _SEED,
-                    "bootstrap": _SEED, "seed": _SEED, "margin": _POS},
-    "chart": {"sweep": Key(kind="string"), "fixed": _NUM, "tuning_min": _POS, "tuning_max": _POS, "n_tuning": _INT,
-              "A_min": _NUM, "A_max": _POS, "n_amp": _INT, "extrapolate": _BOOL, "amplitude": _BOOL,
-              "t_final": _POS, "n_steps": _INT},
-    "mpc": {"closed_loops": Key(kind="list"), "compare_actuators": Key(kind="list"), "compare_exps": _ANY,
-            "mode": Key(kind="string", choices=("prevention", "recovery")), "t_final": _POS,
+    "model": {"omega": ANY, "U": ANY},
+    "validation": {"t_final": POSITIVE, "h": POSITIVE, "adaptive": BOOLEAN, "figures": BOOLEAN},
+    "calibration": {"factors": Key(kind="list"), "samples": COUNT, "starts": COUNT, "generations": NON_NEGATIVE_INT,
+                    "bootstrap": NON_NEGATIVE_INT, "seed": NON_NEGATIVE_INT, "margin": POSITIVE},
+    "chart": {"sweep": Key(kind="string"), "fixed": NUMBER, "tuning_min": POSITIVE, "tuning_max": POSITIVE,
+              "n_tuning": COUNT, "A_min": NUMBER, "A_max": POSITIVE, "n_amp": COUNT, "extrapolate": BOOLEAN,
+              "amplitude": BOOLEAN, "t_final": POSITIVE, "n_steps": COUNT},
+    "mpc": {"closed_loops": Key(kind="list"), "compare_actuators": Key(kind="list"), "compare_exps": ANY,
+            "mode": Key(kind="string", choices=("prevention", "recovery")), "t_final": POSITIVE,
             "t_engage": Key(kind="number", minimum=0.0),
-            "compiled": _BOOL},
-    "seas": {"Hs": Key(kind="list"), "Tp": _POS, "U": Key(kind="list"), "gamma": _POS, "hours": _POS,
-             "realisations": _INT, "components": _INT, "bands": Key(kind="list")},
-    "detection": {"train_seed": _SEED, "test_seed": _SEED},
-    "nonlinear": {"sweep": Key(kind="string"), "A_w": Key(kind="list"), "fixed": _NUM, "lam_min": _NUM,
-                  "lam_max": _NUM, "extrapolate": _BOOL, "tank_chart": _BOOL, "basin": _BOOL},
-    "hull": {"ship": Key(kind="string"), "chart_U": _ANY, "tuning_min": _POS, "tuning_max": _POS, "n_tuning": _INT,
-             "A_max": _POS, "n_amp": _INT, "Hs": _ANY, "Tp": _ANY, "U": _ANY, "hours": _POS, "realisations": _INT,
-             "components": _INT},
+            "compiled": BOOLEAN},
+    "seas": {"Hs": Key(kind="list"), "Tp": POSITIVE, "U": Key(kind="list"), "gamma": POSITIVE, "hours": POSITIVE,
+             "realisations": COUNT, "components": COUNT, "bands": Key(kind="list")},
+    "detection": {"train_seed": NON_NEGATIVE_INT, "test_seed": NON_NEGATIVE_INT},
+    "nonlinear": {"sweep": Key(kind="string"), "A_w": Key(kind="list"), "fixed": NUMBER, "lam_min": NUMBER,
+                  "lam_max": NUMBER, "extrapolate": BOOLEAN, "tank_chart": BOOLEAN, "basin": BOOLEAN},
+    "hull": {"ship": Key(kind="string"), "chart_U": ANY, "tuning_min": POSITIVE, "tuning_max": POSITIVE,
+             "n_tuning": COUNT, "A_max": POSITIVE, "n_amp": COUNT, "Hs": ANY, "Tp": ANY, "U": ANY, "hours": POSITIVE,
+             "realisations": COUNT, "components": COUNT},
 }
 
 

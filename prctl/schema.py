@@ -12,7 +12,8 @@ from dataclasses import dataclass
 
 from .errors import PrctlError
 
-__all__ = ["Key", "check_table", "exactly_one", "KINDS"]
+__all__ = ["Key", "check_table", "exactly_one", "KINDS", "ANY", "NUMBER", "POSITIVE", "BOOLEAN", "COUNT",
+           "NON_NEGATIVE_INT"]
 
 #: the kinds of value a key can hold
 KINDS = ("number", "integer", "string", "boolean", "table", "list", "any")
@@ -69,6 +70,12 @@ class Key:
             raise PrctlError(f"{name} must be a list, got {v!r}")
         if self.choices is not None and v not in self.choices:
             raise PrctlError(f"{name} must be one of {', '.join(map(repr, self.choices))}, got {v!r}")
+
+
+#: the keys most tables use
+ANY, NUMBER, POSITIVE, BOOLEAN = Key(kind="any"), Key(kind="number"), Key(kind="number", positive=True), \
+    Key(kind="boolean")
+COUNT, NON_NEGATIVE_INT = Key(kind="integer", positive=True), Key(kind="integer", minimum=0)
 
 
 def check_table(doc, schema: dict[str, Key], where: str, *, open_table: bool = False,

@@ -24,7 +24,7 @@ from pathlib import Path
 from types import MappingProxyType
 
 from .errors import DataError, PrctlError
-from .schema import Key, check_table, exactly_one
+from .schema import NUMBER, POSITIVE, Key, check_table, exactly_one
 
 __all__ = ["Ship", "load_ship", "ship_names", "DEFAULT_SHIP", "HYDRO_COEFFICIENTS"]
 
@@ -130,29 +130,30 @@ def _where(section: str) -> str:
     return f"ship.toml: [{section}]"
 
 
-NUM, POS, INT4 = Key(kind="number"), Key(kind="number", positive=True), Key(kind="integer", minimum=4)
+INT4 = Key(kind="integer", minimum=4)  # mesh and grid sizes
 #: the schema of a hull ship's tables (``particulars`` and ``provenance`` are open: informational keys allowed)
 HULL_SCHEMA: dict[str, dict[str, Key]] = {
     "particulars": {"L_pp_m": Key(kind="number", positive=True, required=True),
                     "B_m": Key(kind="number", positive=True, required=True),
-                    "D_m": Key(kind="number", positive=True, required=True), "T_m": POS},
-    "geometry": {"file": Key(kind="string", required=True), "extend_sides_to_m": POS, "n_side": INT4,
-                 "n_x": INT4, "scale": POS, "offset_m": Key(kind="list")},
-    "loading": {"mass_kg": POS, "displacement_m3": POS, "KG_m": NUM, "GM_t_m": POS,
+                    "D_m": Key(kind="number", positive=True, required=True), "T_m": POSITIVE},
+    "geometry": {"file": Key(kind="string", required=True), "extend_sides_to_m": POSITIVE, "n_side": INT4,
+                 "n_x": INT4, "scale": POSITIVE, "offset_m": Key(kind="list")},
+    "loading": {"mass_kg": POSITIVE, "displacement_m3": POSITIVE, "KG_m": NUMBER, "GM_t_m": POSITIVE,
                 "LCG_m": Key(kind="number", required=True), "draught_m": Key(kind="number", positive=True,
                                                                              required=True),
-                "r_x_m": POS, "I_x_kg_m2": POS, "r_y_m": POS, "I_y_kg_m2": POS},
+                "r_x_m": POSITIVE, "I_x_kg_m2": POSITIVE, "r_y_m": POSITIVE, "I_y_kg_m2": POSITIVE},
     "hydrodynamics": {"source": Key(kind="string", required=True),
                       "roll_damping": Key(kind="string", choices=("ikeda", "values")),
-                      "roll_damping_source": Key(kind="string"), "B44_viscous": NUM, "C_mid": POS,
-                      "bilge_keel_length_m": NUM, "bilge_keel_breadth_m": NUM,
+                      "roll_damping_source": Key(kind="string"), "B44_viscous": NUMBER, "C_mid": POSITIVE,
+                      "bilge_keel_length_m": NUMBER, "bilge_keel_breadth_m": NUMBER,
                       "excitation": Key(kind="string", choices=("froude-krylov",)),
-                      **dict.fromkeys(HYDRO_COEFFICIENTS, NUM)},
-    "bem": {"omega_min": POS, "omega_max": POS, "n_side": INT4, "n_x": INT4, "n_omega": INT4,
+                      **dict.fromkeys(HYDRO_COEFFICIENTS, NUMBER)},
+    "bem": {"omega_min": POSITIVE, "omega_max": POSITIVE, "n_side": INT4, "n_x": INT4, "n_omega": INT4,
             "table": Key(kind="string")},
-    "environment": {"rho_kg_m3": POS, "g_m_s2": POS},
-    "grid": {"omega_min": POS, "omega_max": POS, "n_omega": INT4, "U_min_m_s": Key(kind="number", minimum=0.0),
-             "U_max_m_s": POS, "reference_omega": NUM, "reference_U_m_s": NUM},
+    "environment": {"rho_kg_m3": POSITIVE, "g_m_s2": POSITIVE},
+    "grid": {"omega_min": POSITIVE, "omega_max": POSITIVE, "n_omega": INT4,
+             "U_min_m_s": Key(kind="number", minimum=0.0), "U_max_m_s": POSITIVE, "reference_omega": NUMBER,
+             "reference_U_m_s": NUMBER},
 }
 #: the top level of a ship.toml
 TOP_SCHEMA = {"name": Key(kind="string", required=True), "kind": Key(kind="string", required=True,
@@ -161,8 +162,8 @@ TOP_SCHEMA = {"name": Key(kind="string", required=True), "kind": Key(kind="strin
               "calibration": Key(kind="table"), **{k: Key(kind="table") for k in HULL_SCHEMA}}
 #: a tables ship's [calibration] (written by ``prctl calibrate``; only ``factors`` and ``bootstrap`` are read)
 CALIBRATION_SCHEMA = {"factors": Key(kind="table", required=True), "bootstrap": Key(kind="string"),
-                      "objective": NUM, "settings": Key(kind="string"),
-                      "in_sample_mean_abs_error_pct": NUM, "loo_mean_abs_error_pct": NUM,
+                      "objective": NUMBER, "settings": Key(kind="string"),
+                      "in_sample_mean_abs_error_pct": NUMBER, "loo_mean_abs_error_pct": NUMBER,
                       "loo_false_positives": Key(kind="integer"), "loo_false_negatives": Key(kind="integer")}
 
 
