@@ -342,11 +342,10 @@ def write_closed_loop(res: ClosedLoopResult, out: str | Path, *, baseline: Close
         x = res.states[k]
         row = {"time_s": float(t), "phi_deg": float(np.degrees(x[1])), **dict(zip(xcols, map(float, x), strict=True))}
         i = int(np.floor(t / Ts + 1e-9)) if np.isfinite(Ts) else 0
-        if i < len(res.inputs) and abs(t - res.sample_time[i]) < 1e-9:  # on a control sample: its input and solve
+        if i < len(res.inputs):  # the input held over its sample interval; the solve on the sample itself
             row.update(zip(ucols, map(float, res.inputs[i]), strict=True))
-            row.update(solve_time_ms=float(1e3 * res.solve_time[i]), solver_status=res.status[i])
-        elif i < len(res.inputs):  # between samples: the input held
-            row.update(zip(ucols, map(float, res.inputs[i]), strict=True))
+            if abs(t - res.sample_time[i]) < 1e-9:
+                row.update(solve_time_ms=float(1e3 * res.solve_time[i]), solver_status=res.status[i])
         rows.append(row)
     write_csv(out / "closed_loop.csv", rows, cols,
               float_fmt={"time_s": "g", "phi_deg": ".6g", **dict.fromkeys(xcols, ".10g"), **dict.fromkeys(ucols, ".8g"),
