@@ -193,7 +193,7 @@ def supervise_realisation(spec: SuperviseSpec, r: int, *, keep_series: bool = Fa
     if out is not None:
         write_closed_loop(r1, out, baseline=r0, extra={"ship": loops.model.ship, "supervision": sv,
                                                        "study": spec.summary(), "realisation": int(r),
-                                                       "range": _range_note(spec)})
+                                                       "range": _range_note(spec, loops.model)})
     s0, s1 = r0.summary(), r1.summary()
     quiet = s0["max_roll_deg"] < FALSE_BELOW_DEG
     est = s1.get("estimator") or {}
@@ -296,13 +296,13 @@ def supervise_study(spec: SuperviseSpec, out: str | Path, *, workers: int | None
     s = {"study": "supervise", "spec": spec.summary(), "feedback": spec.feedback, **summarise(spec, rows),
          "sea_model": "JONSWAP, long-crested head seas; hull-wave coefficients of each component at (omega_i, U); "
                       "added mass and damping at the peak (prctl.irregular)",
-         "range": _range_note(spec)}
+         "range": _range_note(spec, load_model(spec.ship))}
     (out / "summary.json").write_text(json.dumps(s, indent=2))
     return s
 
 
-def _range_note(spec: SuperviseSpec) -> str:
-    r = load_model(spec.ship).coefficients.range  # the model only: no controller is built for a note
+def _range_note(spec: SuperviseSpec, model) -> str:
+    r = model.coefficients.range
     sea = spec.sea(0, r)
     return (f"{100 * sea.band_energy_fraction:.1f} % of the spectrum's energy lies inside the coefficient tables' "
             f"frequency band [{r.omega_min:g}, {r.omega_max:g}] rad/s; band policy {spec.band!r} (extrapolate: the "
