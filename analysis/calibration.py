@@ -36,7 +36,7 @@ from scipy.optimize import differential_evolution, minimize
 from scipy.stats import qmc
 
 from prctl.errors import ConditionError
-from prctl.factors import DEFAULT_CALIBRATION_FACTORS, FACTOR_GROUPS
+from prctl.factors import DEFAULT_CALIBRATION_FACTORS, FACTOR_GROUPS, WAVELENGTH_GROUPS, wavelength_scale
 from prctl.formats import write_csv
 from prctl.integrators import jit_function, rk4_step
 from prctl.interp import COEFFICIENT_NAMES
@@ -65,6 +65,10 @@ DEFAULT_BOUNDS: dict[str, tuple[float, float]] = {
     "A44": (0.8, 1.2),
     # the heave/pitch dependence of roll stiffness (second order hydrostatics): ±50 %
     "K_coupling": (0.5, 1.5),
+    # the change of the K_ζφ correction per 10 % of wavelength (prctl.factors): at most a factor 1.8, so
+    # that across the tests' wavelengths (λ/L 0.91-1.12, two 10 % steps) it spans no more than the K_ζφ box
+    # itself (1.8² ≈ 3.2 ≈ 1.3/0.4)
+    "K_zeta_phi_wavelength": (1 / 1.8, 1.8),
 }
 
 #: The default set: one factor each on damping, excitation and stiffness (three numbers for 22 tests)
@@ -211,18 +215,23 @@ class FactorBatch:
     def __call__(self, conditions: Sequence[Condition], factors: np.ndarray) -> np.ndarray:
         """(max |φ|, late max |φ|) [deg], shape (2, n_factor_sets, n_conditions); factor sets are rows of
         ``factors`` in the order of :data:`FACTOR_GROUPS`."""
-        factors = np.atleast_2d(np.asarray(factors, dtype=float))
+        factors = np.asarray(factors, dtype=float)
+        if factors.ndim == 3:  # (factor sets, conditions, groups): factors that vary with the condition
+            per_test = factors
+        else:
+            factors = np.atleast_2d(factors)
+            per_test = np.broadcast_to(factors[:, None, :], (factors.shape[0], len(conditions), factors.shape[1]))
         params = self.model.parameters_many(list(conditions))
         P = np.stack([q for q, _ in params], axis=1)
         X = np.zeros((N_STATES + 2, len(conditions)))
         for j, c in enumerate(conditions):
             X[:N_STATES, j] = c.initial_state()
             X[N_STATES, j] = abs(c.phi0)  # the maximum includes the initial state, as the validation's
-        K, n = factors.shape[0], len(conditions)
+        K, n = per_test.shape[0], len(conditions)
         total = K * n
+        flat = per_test.reshape(total, -1)
         out = np.empty((2, total))
         idx_c = np.tile(np.arange(n), K)
-        idx_f = np.repeat(np.arange(K), n)
         s = 0
         while s < total:
             w = next((w for w in self.widths if w >= total - s), self.widths[-1])
@@ -230,7 +239,7 @@ class FactorBatch:
             sel = np.arange(s, s + w)
             sel = np.where(sel < total, sel, s)  # pad with the first column of the chunk
             with np.errstate(all="ignore"):
-                r = np.array(self._fns[w](X[:, idx_c[sel]], P[:, idx_c[sel]], factors[idx_f[sel]].T))
+                r = np.array(self._fns[w](X[:, idx_c[sel]], P[:, idx_c[sel]], flat[sel].T))
             out[:, s:s + e] = r[:, :e]
             s += e
         deg = np.degrees(out)
@@ -254,8 +263,10 @@ class _Problem:
 
     def __init__(self, model: ShipModel, settings: CalibrationSettings, *, measured: np.ndarray | None = None):
         self.settings = settings
+        self.model = model
         self.experiments = tuple(model.require_experiments("calibrate"))
         self.conditions = [Condition.from_experiment(e) for e in self.experiments]
+        self.omega = np.array([c.omega for c in self.conditions])
         self.measured = (np.array([e.max_roll_exp_deg for e in self.experiments]) if measured is None
                          else np.asarray(measured, dtype=float))
         self.resonant = self.measured >= settings.resonance_deg
@@ -267,16 +278,22 @@ class _Problem:
         self.lower = np.array([settings.bounds[n][0] for n in settings.factors])
         self.upper = np.array([settings.bounds[n][1] for n in settings.factors])
 
-    def full(self, x: np.ndarray) -> np.ndarray:
-        """Rows of all :data:`FACTOR_GROUPS` factors (1 where not fitted) for rows of fitted factors ``x``."""
+    def full(self, x: np.ndarray, tests: np.ndarray) -> np.ndarray:
+        """The factors of all :data:`FACTOR_GROUPS` (1 where not fitted) of each test, shape (rows of ``x``,
+        tests, groups): a wavelength group multiplies its constant group by :func:`wavelength_scale` at the
+        test's wave frequency."""
         x = np.atleast_2d(x)
-        F = np.ones((x.shape[0], len(self.order)))
-        F[:, self.index] = x
+        F = np.ones((x.shape[0], len(tests), len(self.order)))
+        F[:, :, self.index] = x[:, None, :]
+        for g, (base, _) in WAVELENGTH_GROUPS.items():
+            j = self.order.index(g)
+            if g in self.settings.factors:
+                F[:, :, self.order.index(base)] *= wavelength_scale(self.model, F[:, :, j], self.omega[tests])
         return F
 
     def simulate(self, x: np.ndarray, tests: np.ndarray | None = None) -> np.ndarray:
         tests = np.arange(len(self.conditions)) if tests is None else np.asarray(tests)
-        return self.batch([self.conditions[i] for i in tests], self.full(x))
+        return self.batch([self.conditions[i] for i in tests], self.full(x, tests))
 
     def objective_from(self, sims: np.ndarray, tests: np.ndarray, measured: np.ndarray) -> np.ndarray:
         s = self.settings

@@ -12,15 +12,26 @@ group           coefficients               meaning
 ``K_phphph``    K_phphph (restoring)       cubic roll restoring, the GZ curve's bend (eq. (34))
 ``A44``         A44                        roll added inertia (eq. (4), Table 10)
 ``K_coupling``  K_zph, K_phth (restoring)  change of roll stiffness with heave and pitch (eq. (32))
+``K_zeta_phi_   K_wph_c, K_wph_s           how the K_ζφ correction changes with the wavelength (below)
+wavelength``
 ==============  =========================  ===========================================================
 
 The two K_ζφ components share one factor (the amplitude of the parametric excitation changes, not its
 phase). Every factor is positive; 1 everywhere is the unchanged ship.
+
+``K_zeta_phi_wavelength`` = s makes the K_ζφ correction a power of the wavelength λ = 2πg/ω²: K_ζφ(ω) is
+multiplied by s^(ln(λ/λ_ref) / ln 1.1), i.e. by s for every 10 % longer wave, with λ_ref the wavelength of the
+ship's reference condition (the coefficient source's centre; 0.464 rad/s, λ = 286 m ≈ L_pp for the paper's
+ship). The GM variation in waves is governed by λ/L (Froude-Krylov with the Smith effect: the paper's Table
+14), and what Froude-Krylov neglects (diffraction, the ship's own wave) changes with it too; the power law is
+the simplest correction that can vary with λ/L. ω is clamped to the coefficient source's range: the
+correction never extrapolates beyond the wavelengths of the data.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -30,7 +41,8 @@ from .errors import ConditionError
 if TYPE_CHECKING:
     from .model import ShipModel
 
-__all__ = ["FACTOR_GROUPS", "DEFAULT_CALIBRATION_FACTORS", "apply_factors", "check_factors"]
+__all__ = ["FACTOR_GROUPS", "DEFAULT_CALIBRATION_FACTORS", "WAVELENGTH_GROUPS", "apply_factors", "check_factors",
+           "wavelength_scale"]
 
 #: group -> (coefficient names, True if they are body-motion restoring terms of Table 12)
 FACTOR_GROUPS: dict[str, tuple[tuple[str, ...], bool]] = {
@@ -41,7 +53,16 @@ FACTOR_GROUPS: dict[str, tuple[tuple[str, ...], bool]] = {
     "K_phphph": (("K_phphph",), True),
     "A44": (("A44",), False),
     "K_coupling": (("K_zph", "K_phth"), True),
+    "K_zeta_phi_wavelength": ((), False),  # not a constant factor: see WAVELENGTH_GROUPS
 }
+
+#: wavelength-dependent groups: name -> (the constant group it modulates, its coefficients)
+WAVELENGTH_GROUPS: dict[str, tuple[str, tuple[str, ...]]] = {
+    "K_zeta_phi_wavelength": ("K_zeta_phi", ("K_wph_c", "K_wph_s")),
+}
+
+#: the wavelength step over which a wavelength factor applies once (10 % longer wave)
+WAVELENGTH_STEP = 1.1
 
 #: the groups ``prctl calibrate`` fits by default: one each on damping, excitation and stiffness
 DEFAULT_CALIBRATION_FACTORS = ("B44", "K_zeta_phi", "K_ph")
@@ -63,8 +84,22 @@ def check_factors(factors: Mapping[str, float], *, where: str = "factors") -> di
     return out
 
 
+def wavelength_scale(model: ShipModel, s: float, omega) -> np.ndarray:
+    """The multiplier s^(ln(λ/λ_ref) / ln 1.1) of a wavelength group at wave frequencies ``omega`` [rad/s]
+    (λ = 2πg/ω², ω clamped to the coefficient source's range, λ_ref at its centre); 1 for s = 1."""
+    r = model.coefficients.range
+    om = np.clip(np.asarray(omega, dtype=float), r.omega_min, r.omega_max)
+    om_ref = float(model.coefficients.centre[0])
+    # λ/λ_ref = (ω_ref/ω)²
+    return np.exp(np.log(np.asarray(s, dtype=float)) * 2.0 * np.log(om_ref / om) / np.log(WAVELENGTH_STEP))
+
+
 def apply_factors(model: ShipModel, factors: Mapping[str, float]) -> ShipModel:
-    """``model`` with each group of :data:`FACTOR_GROUPS` multiplied by its factor (``model`` itself if none)."""
+    """``model`` with each group of :data:`FACTOR_GROUPS` multiplied by its factor (``model`` itself if none).
+
+    A wavelength group (:data:`WAVELENGTH_GROUPS`) rewrites its coefficients' splines in ω: the values at the
+    spline's knots times :func:`wavelength_scale` (exact at the knots, which for the paper's ship are the
+    tank tests' wave frequencies)."""
     factors = check_factors(factors)
     if not factors:
         return model
@@ -73,4 +108,22 @@ def apply_factors(model: ShipModel, factors: Mapping[str, float]) -> ShipModel:
         names, restoring = FACTOR_GROUPS[g]
         for n in names:
             (rest if restoring else coef)[n] = f
+    for g, f in factors.items():
+        if g not in WAVELENGTH_GROUPS or f == 1.0:
+            continue
+        from .interp import COEFFICIENT_NAMES
+        from .model import ShipModel
+
+        src = model.coefficients
+        values, grid = {}, None
+        for n in WAVELENGTH_GROUPS[g][1]:
+            spline = src.omega_spline(n)
+            if spline is None or (grid is not None and not np.array_equal(grid, spline.x)):
+                raise ConditionError(f"factor {g}: the ship's {n} is not a spline in the wave frequency")
+            grid = spline.x
+            values[n] = spline.y * wavelength_scale(model, f, grid)
+        new = src.with_omega_coefficients(grid, values, source=f"{src.source}, {g} = {f:g}")
+        own = {n: float(v) for n, v in zip(COEFFICIENT_NAMES, model.coefficient_factors, strict=True) if v != 1.0}
+        model = ShipModel(source=replace(model.source, coefficients=new), coefficient_factors=own,
+                          restoring_factors=dict(model.restoring_factors))
     return model.perturbed(coefficient_factors=coef, restoring_factors=rest)

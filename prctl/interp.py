@@ -258,6 +258,11 @@ class CoefficientModel:
         self.source = source
         return self
 
+    def omega_spline(self, name: str) -> Spline1D | None:
+        """The spline in ω of coefficient ``name`` if it depends on the wave frequency only (None otherwise)."""
+        f = self._interps[COEFFICIENT_NAMES.index(name)]
+        return f.spline("omega") if isinstance(f, _OmegaInterp) else None
+
     def with_omega_coefficients(self, omega, values: dict, *, source: str) -> CoefficientModel:
         """A copy with the coefficients in ``values`` (name -> array over the wave frequencies ``omega``) replaced
         by splines in ω (e.g. a hull's Tables 13-15 in the paper's model); range and centre kept."""
