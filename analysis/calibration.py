@@ -616,10 +616,13 @@ def calibration_markdown(result: CalibrationResult) -> str:
              + "; ".join(f"{k} {s.bounds[k][0]:g}-{s.bounds[k][1]:g}" for k in s.factors)
              + f"), objective J = {result.fit.objective:.4g} on all 22 tests.", "",
              "| factor | fit (all 22) | bootstrap median | 5 % | 95 % |", "|---|---|---|---|---|"]
+    def num(v, fmt=".3f"):  # no bootstrap: a dash, not "nan"
+        return "–" if v is None or not np.isfinite(v) else format(v, fmt)
+
     for k in s.factors:
         sp = result.spread.get(k, {})
-        lines.append(f"| {k} | {result.fit.factors[k]:.3f} | {sp.get('median', float('nan')):.3f} | "
-                     f"{sp.get('p05', float('nan')):.3f} | {sp.get('p95', float('nan')):.3f} |")
+        lines.append(f"| {k} | {result.fit.factors[k]:.3f} | {num(sp.get('median'))} | "
+                     f"{num(sp.get('p05'))} | {num(sp.get('p95'))} |")
     lines += ["", "| model | mean abs error, 13 resonant tests [%] | TP | FP | TN | FN |", "|---|---|---|---|---|---|"]
     for key, label in (("paper_model", "paper's model"), ("in_sample", "calibrated, in sample"),
                        ("loo", "calibrated, leave-one-out")):
@@ -637,7 +640,9 @@ def calibration_markdown(result: CalibrationResult) -> str:
     for r in sorted(result.rows, key=lambda r: (r["A_w_m"], r["tuning"])):
         lines.append(f"| {r['exp']} | {r['A_w_m']:.1f} | {r['tuning']:.3f} | {r['max_roll_exp_deg']:.2f} | "
                      f"{r['paper_max_roll_deg']:.2f} | {r['fit_max_roll_deg']:.2f} | {r['loo_max_roll_deg']:.2f} | "
-                     f"{r['loo_error_pct']:.1f} | {r['interval_lo_deg']:.1f}-{r['interval_hi_deg']:.1f} | "
+                     f"{r['loo_error_pct']:.1f} | "
+                     + (f"{r['interval_lo_deg']:.1f}-{r['interval_hi_deg']:.1f}" if np.isfinite(r['interval_lo_deg'])
+                        else "–") + " | "
                      f"{yn[r['resonance_exp']]} / {yn[r['paper_resonance']]} / {yn[r['loo_resonance']]} |")
     lines += ["", "R = resonant (max |φ| over the last 200 s ≥ 5°). The interval combines the bootstrap replicates' "
               "predictions with the leave-one-out log errors of the resonant tests."]

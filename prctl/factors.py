@@ -64,8 +64,9 @@ WAVELENGTH_GROUPS: dict[str, tuple[str, tuple[str, ...]]] = {
 #: the wavelength step over which a wavelength factor applies once (10 % longer wave)
 WAVELENGTH_STEP = 1.1
 
-#: the groups ``prctl calibrate`` fits by default: one each on damping, excitation and stiffness
-DEFAULT_CALIBRATION_FACTORS = ("B44", "K_zeta_phi", "K_ph")
+#: the groups ``prctl calibrate`` fits by default: one each on damping, excitation and stiffness, and the change of
+#: the excitation's correction with the wavelength (the set whose cross-validation meets issue 20's must; README)
+DEFAULT_CALIBRATION_FACTORS = ("B44", "K_zeta_phi", "K_ph", "K_zeta_phi_wavelength")
 
 
 def check_factors(factors: Mapping[str, float], *, where: str = "factors") -> dict[str, float]:

@@ -8,9 +8,9 @@ import json
 import numpy as np
 import pytest
 
-from prctl.analysis.calibration import CalibrationSettings, FactorBatch, _Problem, calibrate, fit_factors
+from prctl.analysis.calibration import CalibrationSettings, _Problem, calibrate, fit_factors
 from prctl.errors import DataError, PrctlError
-from prctl.factors import FACTOR_GROUPS, apply_factors
+from prctl.factors import FACTOR_GROUPS, apply_factors, wavelength_scale
 from prctl.hull.ship import load_model
 from prctl.model import ShipModel
 from prctl.mpc.mismatch import calibrated_replicates, draw_mismatch
@@ -25,15 +25,18 @@ def paper():
 
 
 def test_batch_equals_the_simulator_on_the_perturbed_model(paper):
-    """FactorBatch (factors as parameters of one compiled function) against simulate_batch of the model with the
-    factors applied to its coefficients (apply_factors): the same RK4 arithmetic, so equal to rounding
-    (1e-9 deg: the two graphs order the multiplications differently)."""
+    """FactorBatch (factors as parameters of one compiled function, the wavelength group folded into per-test
+    K_ζφ factors by the problem) against simulate_batch of the model with the factors applied to its
+    coefficients (apply_factors, which rewrites the K_ζφ splines for the wavelength group): the same RK4
+    arithmetic, so equal to rounding (1e-9 deg: the two graphs order the multiplications differently)."""
     f = {"B44": 0.6, "B44q": 1.7, "K_zeta_phi": 0.8, "K_ph": 0.97, "K_phphph": 1.4, "A44": 1.1,
-         "K_coupling": 1.3}
+         "K_coupling": 1.3, "K_zeta_phi_wavelength": 1.5}
     assert set(f) == set(FACTOR_GROUPS)
-    conds = [paper.condition(e) for e in EXPS]
-    batch = FactorBatch(paper, h=1.0, t_final=400.0, window=100.0)
-    got = batch(conds, np.array([[f[g] for g in FACTOR_GROUPS], [1.0] * len(FACTOR_GROUPS)]))
+    s = CalibrationSettings(factors=tuple(f), t_final=400.0, window=100.0)
+    prob = _Problem(paper, s)
+    tests = np.array([[e.exp for e in prob.experiments].index(x) for x in EXPS])
+    conds = [prob.conditions[i] for i in tests]
+    got = prob.simulate(np.array([list(f.values()), [1.0] * len(f)]), tests)
     for k, model in enumerate((apply_factors(paper, f), paper)):
         sims = simulate_batch(model, conds, t_final=400.0, h=1.0)
         want_max = [np.degrees(r.max_abs("phi")) for r in sims]
@@ -41,6 +44,26 @@ def test_batch_equals_the_simulator_on_the_perturbed_model(paper):
         np.testing.assert_allclose(got[0, k], want_max, rtol=0, atol=1e-9)
         np.testing.assert_allclose(got[1, k], want_late, rtol=0, atol=1e-9)
     assert np.max(np.abs(got[0, 0] - got[0, 1])) > 0.1  # the factors do change the answer
+
+
+def test_wavelength_factor_is_a_power_of_the_wavelength(paper):
+    """s^(ln(λ/λ_ref)/ln 1.1): 1 at the reference wave and for s = 1, 1/s for a wave 1.1 times shorter;
+    ω clamped to the tables (no extrapolation beyond the data's wavelengths); and
+    apply_factors scales exactly K_wph_c and K_wph_s by it at the tables' frequencies, nothing else."""
+    om_ref = paper.coefficients.centre[0]
+    assert wavelength_scale(paper, 1.7, om_ref) == pytest.approx(1.0, abs=1e-15)
+    assert wavelength_scale(paper, 1.0, 0.45) == pytest.approx(1.0, abs=1e-15)
+    # a wave 1.1 times shorter (ω √1.1 = 0.4866 rad/s, inside the tables): 1/s
+    assert wavelength_scale(paper, 1.7, om_ref * np.sqrt(1.1)) == pytest.approx(1 / 1.7, rel=1e-12)
+    r = paper.coefficients.range
+    assert wavelength_scale(paper, 1.7, 0.1) == wavelength_scale(paper, 1.7, r.omega_min)
+    m = apply_factors(paper, {"K_zeta_phi_wavelength": 1.4})
+    for om in (0.4425, 0.4583, 0.4893):
+        a, b = paper.coefficients.as_dict(om, 5.48), m.coefficients.as_dict(om, 5.48)
+        k = wavelength_scale(paper, 1.4, om)
+        for n in a:
+            want = a[n] * k if n in ("K_wph_c", "K_wph_s") else a[n]
+            assert b[n] == pytest.approx(want, rel=1e-12, abs=0), n
 
 
 def test_factors_at_one_reproduce_the_paper_model_exactly(tmp_path, paper):
