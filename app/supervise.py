@@ -66,8 +66,11 @@ class SuperviseSpec:
     realisations, hours, seed, components : the Monte Carlo (realisation r has seed ``seed·1000 + r``).
     feedback, noise : output feedback with IMU noise by default.
     quiet_s, quiet_roll_deg : disengagement rule of the supervisor.
-    detectors, engage_roll_deg : the monitor's detectors that engage, and an optional plain roll-level rule [deg].
-    alarm_min_roll_deg : an alarm engages only if max |roll| over the last minute reached this [deg].
+    detectors, engage_roll_deg : the monitor's detectors that engage, and a plain roll-level rule beside them
+        [deg] (default 5: the detectors alarm 100-140 s into a fast build-up of an irregular sea, README; None:
+        alarms only).
+    alarm_min_roll_deg : an alarm engages only if max |roll| over the last minute reached this [deg] (default
+        1.5, chosen on seed-2 seas for the false engagements at Hs 6 m; None: every alarm engages).
     phi0_deg : initial roll [deg].
     ship : str, optional
         Ship name or folder (default the paper's); controller's model and plant (no mismatch).
@@ -90,8 +93,8 @@ class SuperviseSpec:
     noise: str = "imu"
     quiet_s: float = 300.0
     quiet_roll_deg: float = 3.0
-    engage_roll_deg: float | None = None
-    alarm_min_roll_deg: float | None = None
+    engage_roll_deg: float | None = 5.0
+    alarm_min_roll_deg: float | None = 1.5
     detectors: tuple = ("glrt", "spectral", "combined")
     phi0_deg: float = 0.5
     alarm: str = "monitor"

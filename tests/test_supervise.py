@@ -182,3 +182,50 @@ def test_cli_supervise_writes_the_interface(tmp_path):
               "false_engagements_per_hour"):
         assert k in s
     assert len(s["p_supervised"]) == len(s["levels_deg"])
+
+
+class _Silent:
+    """An alarm that never raises (only the level rule can engage)."""
+
+    def update(self, t, roll, pitch, heave=0.0):
+        return []
+
+
+class _Idle:
+    """The smallest controller a supervisor can wrap."""
+
+    Ts = 1.0
+    name = "idle"
+    observer = None
+    model = None
+
+    def start(self, meas, info):
+        pass
+
+    def observe(self, meas, u_applied):
+        pass
+
+    def idle(self):
+        return np.zeros(1)
+
+
+def test_level_rule_engages_at_its_roll_and_not_below():
+    """The plain roll-level rule (the default 5° of ``prctl supervise``) engages at the first sample whose
+    measured |φ| exceeds it, never below it, and quiet (300 s below 3°) disengages again."""
+    sup = Supervisor(_Idle(), _Silent(), engage_roll_deg=5.0, quiet_s=300.0, quiet_roll_deg=3.0)
+    roll_deg = np.concatenate([np.linspace(0, 4.99, 100), [5.01], np.zeros(400)])
+    for k, r in enumerate(roll_deg):
+        sup.observe(Measurement(t=float(k), y=np.array([np.radians(r), 0.0]), labels=("phi", "theta")), None)
+    # engaged at 5.01°; off at the first sample more than 300 s after the last loud one (t = 100 s)
+    assert sup.engagements == [[100.0, 401.0]]
+    assert SuperviseSpec(**SHORT).engage_roll_deg == 5.0 and SuperviseSpec(**SHORT).alarm_min_roll_deg == 1.5
+
+
+def test_cli_supervise_zero_switches_the_rules_off():
+    from prctl.app.cli.parser import build_parser
+
+    base = ["supervise", "--out", "o", "--Hs", "9", "--Tp", "13.54", "--U", "5.4806"]
+    a = build_parser().parse_args(base)
+    assert (a.engage_roll_deg, a.alarm_min_roll_deg) == (5.0, 1.5)
+    a = build_parser().parse_args([*base, "--engage-roll-deg", "0", "--alarm-min-roll-deg", "0"])
+    assert (a.engage_roll_deg, a.alarm_min_roll_deg) == (None, None)

@@ -61,6 +61,12 @@ non_negative = number_type(float, lambda v: v >= 0, "non-negative")
 positive_int = number_type(int, lambda v: v >= 1, "a positive integer")
 
 
+def off_or_positive(text):
+    """A positive float [deg], or 0 for "off" (None)."""
+    v = non_negative(text)
+    return None if v == 0 else v
+
+
 def float_list(text):
     items = [t.strip() for t in str(text).split(",")]
     try:

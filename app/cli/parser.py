@@ -17,6 +17,7 @@ from .common import (
     list_of,
     non_negative,
     number_type,
+    off_or_positive,
     positive,
     positive_int,
 )
@@ -272,10 +273,11 @@ def build_parser() -> argparse.ArgumentParser:
     sv.add_argument("--noise", choices=["imu", "none"], default="imu")
     sv.add_argument("--quiet-s", type=positive, default=300.0, help="disengage after this long quiet [s] (default 300)")
     sv.add_argument("--quiet-roll-deg", type=positive, default=3.0, help="quiet: |roll| below this [deg] (default 3)")
-    sv.add_argument("--engage-roll-deg", type=positive, help="also engage when |roll| exceeds this [deg] (default: "
-                    "alarms only)")
-    sv.add_argument("--alarm-min-roll-deg", type=positive, help="an alarm engages only if max |roll| over the last "
-                    "minute reached this [deg] (default: every alarm engages)")
+    sv.add_argument("--engage-roll-deg", type=off_or_positive, default=5.0,
+                    help="also engage when |roll| exceeds this [deg] (default 5; 0: alarms only)")
+    sv.add_argument("--alarm-min-roll-deg", type=off_or_positive, default=1.5,
+                    help="an alarm engages only if max |roll| over the last minute reached this [deg] (default 1.5; "
+                         "0: every alarm engages)")
     sv.add_argument("--phi0-deg", type=finite, default=0.5, help="initial roll [deg] (default 0.5)")
     sv.add_argument("--alarm", choices=["monitor", "on", "off"], default="monitor",
                     help="monitor: the onset monitor engages (default); on: engaged from t = 0 (the unsupervised "
