@@ -76,11 +76,15 @@ class NMPCConfig:
     def for_kind(cls, kind: str, **kw) -> NMPCConfig:
         from prctl.actuated import ACTUATOR_KINDS
 
-        if ACTUATOR_KINDS[kind].guided:
+        k = ACTUATOR_KINDS[kind]
+        if k.guided:
             # 60 s: the Floquet constraint guides the speed out of the tongue, the horizon need not see the exit;
             # N = 12, at most 40 IPOPT iterations and the expanded (SX) NLP keep the speed step's median below 50
-            # ms on 2 cores
-            base = dict(Ts=5.0, N=12, max_iter=40, expand=True)
+            # ms on 2 cores. With a heading (two more states, the Nomoto model): N = 10 (50 s, five encounter
+            # periods) — on exp 1172 (800 s, output feedback) the median step falls from 49-51 ms to 40-41 ms
+            # (heading) and 47 to 32 ms (speed+heading), with the same outcomes (final roll amplitude 9.99 against
+            # 9.93 deg, final heading 150.0 against 150.2 deg; recovery identical to 0.1 deg)
+            base = dict(Ts=5.0, N=10 if k.heading else 12, max_iter=40, expand=True)
         else:
             base = dict(Ts=2.0, N=30)  # 60 s: three roll periods
         base.update(kw)
