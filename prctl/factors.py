@@ -31,7 +31,6 @@ correction never extrapolates beyond the wavelengths of the data.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -109,13 +108,11 @@ def apply_factors(model: ShipModel, factors: Mapping[str, float]) -> ShipModel:
         names, restoring = FACTOR_GROUPS[g]
         for n in names:
             (rest if restoring else coef)[n] = f
+    coefficients = None  # the source with rewritten splines, if a wavelength group is given
     for g, f in factors.items():
         if g not in WAVELENGTH_GROUPS or f == 1.0:
             continue
-        from .interp import COEFFICIENT_NAMES
-        from .model import ShipModel
-
-        src = model.coefficients
+        src = model.coefficients if coefficients is None else coefficients
         values, grid = {}, None
         for n in WAVELENGTH_GROUPS[g][1]:
             spline = src.omega_spline(n)
@@ -123,8 +120,5 @@ def apply_factors(model: ShipModel, factors: Mapping[str, float]) -> ShipModel:
                 raise ConditionError(f"factor {g}: the ship's {n} is not a spline in the wave frequency")
             grid = spline.x
             values[n] = spline.y * wavelength_scale(model, f, grid)
-        new = src.with_omega_coefficients(grid, values, source=f"{src.source}, {g} = {f:g}")
-        own = {n: float(v) for n, v in zip(COEFFICIENT_NAMES, model.coefficient_factors, strict=True) if v != 1.0}
-        model = ShipModel(source=replace(model.source, coefficients=new), coefficient_factors=own,
-                          restoring_factors=dict(model.restoring_factors))
-    return model.perturbed(coefficient_factors=coef, restoring_factors=rest)
+        coefficients = src.with_omega_coefficients(grid, values, source=f"{src.source}, {g} = {f:g}")
+    return model.perturbed(coefficient_factors=coef, restoring_factors=rest, coefficients=coefficients)

@@ -12,7 +12,7 @@ default). One SX expression gives the simulator, its Jacobians and the NMPC's pr
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import casadi as ca
 import numpy as np
@@ -321,18 +321,20 @@ class ShipModel:
             return c
         return c * ca.DM(self.coefficient_factors)
 
-    def perturbed(self, *, coefficient_factors: dict | None = None, restoring_factors: dict | None = None
-                  ) -> ShipModel:
+    def perturbed(self, *, coefficient_factors: dict | None = None, restoring_factors: dict | None = None,
+                  coefficients: CoefficientModel | None = None) -> ShipModel:
         """A ship whose coefficients differ from this one's by the given factors (e.g. the 'true' plant of a
-        robustness study: ``{"B44": 1.2}``, ``{"K_ph": 0.95}``); the coefficient source is shared and the
-        factors compose with this model's own (a perturbed calibrated ship keeps its calibration)."""
+        robustness study: ``{"B44": 1.2}``, ``{"K_ph": 0.95}``); the coefficient source is shared (or replaced by
+        ``coefficients``, e.g. rewritten splines) and the factors compose with this model's own (a perturbed
+        calibrated ship keeps its calibration)."""
         coef = {n: float(f) for n, f in zip(COEFFICIENT_NAMES, self.coefficient_factors, strict=True) if f != 1.0}
         for n, f in (coefficient_factors or {}).items():
             coef[n] = coef.get(n, 1.0) * float(f)
         rest = dict(self.restoring_factors)
         for n, f in (restoring_factors or {}).items():
             rest[n] = rest.get(n, 1.0) * float(f)
-        return ShipModel(source=self.source, coefficient_factors=coef, restoring_factors=rest)
+        source = self.source if coefficients is None else replace(self.source, coefficients=coefficients)
+        return ShipModel(source=source, coefficient_factors=coef, restoring_factors=rest)
 
     @property
     def is_nominal(self) -> bool:
