@@ -44,7 +44,7 @@ from prctl.model import N_STATES, PARAMETER_LABELS, Condition, ShipModel
 from prctl.threads import batch_threads
 
 __all__ = ["CalibrationSettings", "CalibrationResult", "FactorBatch", "Fit", "calibrate", "fit_factors",
-           "write_calibration", "DEFAULT_BOUNDS", "DEFAULT_FACTORS", "SERIES"]
+           "write_calibration", "DEFAULT_BOUNDS", "DEFAULT_FACTORS", "SERIES", "interval_text", "number_or_dash"]
 
 #: Bounds of each factor and where they come from (physics, not the data):
 DEFAULT_BOUNDS: dict[str, tuple[float, float]] = {
@@ -609,6 +609,17 @@ def write_ship_definition(result: CalibrationResult, folder: Path, *, name: str)
     return [p, b]
 
 
+def number_or_dash(v, fmt: str = ".3f") -> str:
+    """``v`` formatted, or a dash where there is no number (no bootstrap: no spread, no interval)."""
+    return "–" if v is None or not np.isfinite(v) else format(v, fmt)
+
+
+def interval_text(row: dict, fmt: str = ".1f") -> str:
+    """A test's 90 % prediction interval [deg] as "lo-hi", or a dash without a bootstrap."""
+    lo, hi = row["interval_lo_deg"], row["interval_hi_deg"]
+    return "–" if not (np.isfinite(lo) and np.isfinite(hi)) else f"{lo:{fmt}}-{hi:{fmt}}"
+
+
 def calibration_markdown(result: CalibrationResult) -> str:
     s = result.settings
     sc = result.scores
@@ -616,13 +627,10 @@ def calibration_markdown(result: CalibrationResult) -> str:
              + "; ".join(f"{k} {s.bounds[k][0]:g}-{s.bounds[k][1]:g}" for k in s.factors)
              + f"), objective J = {result.fit.objective:.4g} on all 22 tests.", "",
              "| factor | fit (all 22) | bootstrap median | 5 % | 95 % |", "|---|---|---|---|---|"]
-    def num(v, fmt=".3f"):  # no bootstrap: a dash, not "nan"
-        return "–" if v is None or not np.isfinite(v) else format(v, fmt)
-
     for k in s.factors:
         sp = result.spread.get(k, {})
-        lines.append(f"| {k} | {result.fit.factors[k]:.3f} | {num(sp.get('median'))} | "
-                     f"{num(sp.get('p05'))} | {num(sp.get('p95'))} |")
+        lines.append(f"| {k} | {result.fit.factors[k]:.3f} | {number_or_dash(sp.get('median'))} | "
+                     f"{number_or_dash(sp.get('p05'))} | {number_or_dash(sp.get('p95'))} |")
     lines += ["", "| model | mean abs error, 13 resonant tests [%] | TP | FP | TN | FN |", "|---|---|---|---|---|---|"]
     for key, label in (("paper_model", "paper's model"), ("in_sample", "calibrated, in sample"),
                        ("loo", "calibrated, leave-one-out")):
@@ -640,9 +648,7 @@ def calibration_markdown(result: CalibrationResult) -> str:
     for r in sorted(result.rows, key=lambda r: (r["A_w_m"], r["tuning"])):
         lines.append(f"| {r['exp']} | {r['A_w_m']:.1f} | {r['tuning']:.3f} | {r['max_roll_exp_deg']:.2f} | "
                      f"{r['paper_max_roll_deg']:.2f} | {r['fit_max_roll_deg']:.2f} | {r['loo_max_roll_deg']:.2f} | "
-                     f"{r['loo_error_pct']:.1f} | "
-                     + (f"{r['interval_lo_deg']:.1f}-{r['interval_hi_deg']:.1f}" if np.isfinite(r['interval_lo_deg'])
-                        else "–") + " | "
+                     f"{r['loo_error_pct']:.1f} | {interval_text(r)} | "
                      f"{yn[r['resonance_exp']]} / {yn[r['paper_resonance']]} / {yn[r['loo_resonance']]} |")
     lines += ["", "R = resonant (max |φ| over the last 200 s ≥ 5°). The interval combines the bootstrap replicates' "
               "predictions with the leave-one-out log errors of the resonant tests."]

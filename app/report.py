@@ -260,7 +260,7 @@ def _calibration_settings(cfg):
 
 
 def _calibration_section(cfg, out: Path) -> Section:
-    from prctl.analysis.calibration import calibrate, write_calibration
+    from prctl.analysis.calibration import calibrate, interval_text, number_or_dash, write_calibration
 
     st = _calibration_settings(cfg)
     s = Section(key="calibration", title="Calibration to the 22 tank tests, cross-validated",
@@ -288,7 +288,7 @@ def _calibration_section(cfg, out: Path) -> Section:
     s.tables.append(Table(hdr, rows, "prediction of the tank tests: the paper's model against the calibrated one"))
     fh = ["factor", "bounds", "fit (all 22)", "bootstrap median", "5 %", "95 %"]
     s.tables.append(Table(fh, [[k, f"{st.bounds[k][0]:g}-{st.bounds[k][1]:g}", f"{r.fit.factors[k]:.3f}",
-                                *(f"{r.spread.get(k, {}).get(q, float('nan')):.3f}" for q in ("median", "p05", "p95"))]
+                                *(number_or_dash(r.spread.get(k, {}).get(q)) for q in ("median", "p05", "p95"))]
                                for k in st.factors], f"fitted factors; {len(r.bootstrap)} bootstrap replicates"))
     if r.correlation:
         s.tables.append(Table(["", *st.factors], [[a, *(f"{r.correlation[a][b]:.2f}" for b in st.factors)]
@@ -300,7 +300,7 @@ def _calibration_section(cfg, out: Path) -> Section:
     yn = {True: "R", False: "-", None: "?"}
     s.tables.append(Table(lh, [[x["exp"], f"{x['A_w_m']:.1f}", f"{x['tuning']:.3f}", f"{x['max_roll_exp_deg']:.1f}",
                                 f"{x['paper_max_roll_deg']:.1f}", f"{x['loo_max_roll_deg']:.1f}",
-                                f"{x['loo_error_pct']:.0f}", f"{x['interval_lo_deg']:.1f}-{x['interval_hi_deg']:.1f}",
+                                f"{x['loo_error_pct']:.0f}", interval_text(x),
                                 f"{yn[x['resonance_exp']]} / {yn[x['paper_resonance']]} / {yn[x['loo_resonance']]}"]
                                for x in sorted(r.rows, key=lambda x: (x["A_w_m"], x["tuning"]))],
                           "per test (R = resonant: max |φ| over the last 200 s ≥ 5°)"))
