@@ -32,6 +32,7 @@ from prctl.engine import Workspace, run_tasks
 from prctl.errors import ConditionError
 from prctl.hull.ship import load_model
 from prctl.mpc.closed_loop import FEEDBACKS, Scenario, run_closed_loop, write_closed_loop
+from prctl.mpc.guidance import check_guidance
 from prctl.mpc.studies import shared_loops
 from prctl.mpc.supervisor import ForcedAlarm, Supervisor
 from prctl.sea_plant import SeaPlant, sea_condition
@@ -76,6 +77,8 @@ class SuperviseSpec:
         Ship name or folder (default the paper's); controller's model and plant (no mismatch).
     alarm : {"monitor", "on", "off"}
         ``on``/``off`` force the supervisor (checks: equal to the unsupervised loop / to no control).
+    guidance : {"floquet", "basin"}, optional
+        The speed NMPC's guidance (None: the kind's default, resolved here so that the summary says which).
     """
 
     Hs: float
@@ -101,6 +104,7 @@ class SuperviseSpec:
     compiled: bool = True
     ship: str | None = None
     levels_deg: tuple = field(default=LEVELS_DEG)
+    guidance: str | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "levels_deg", tuple(float(v) for v in self.levels_deg))
@@ -114,6 +118,10 @@ class SuperviseSpec:
             raise ConditionError("the LQR baseline is for the tank actuators")
         if self.controller == "rule" and not ACTUATOR_KINDS[self.actuator].speed:
             raise ConditionError("the speed rule needs --actuator speed")
+        if self.controller == "nmpc":
+            object.__setattr__(self, "guidance", check_guidance(self.actuator, self.guidance))
+        elif self.guidance is not None:
+            raise ConditionError("--guidance is the NMPC's; the rule and the LQR have none")
         if self.band not in ("extrapolate", "truncate"):
             raise ConditionError(f"--band must be extrapolate or truncate, got {self.band!r}")
         if self.feedback not in FEEDBACKS:
@@ -174,7 +182,7 @@ def supervise_realisation(spec: SuperviseSpec, r: int, *, keep_series: bool = Fa
     supervised run's time series, summary and figure are written there (``prctl mpc --sea jonswap
     --supervised``). ``workspace`` shares the built controllers between realisations (default: a fresh one)."""
     ws = workspace or Workspace(load_model)
-    loops = shared_loops(ws, spec.actuator, spec.compiled, spec.ship)
+    loops = shared_loops(ws, spec.actuator, spec.compiled, spec.ship, spec.guidance)
     sea = spec.sea(r, loops.model.coefficients.range)
     seed = spec.realisation_seed(r)
     cond = sea_condition(sea, spec.U, phi0=float(np.radians(spec.phi0_deg)), label=f"realisation {r}")

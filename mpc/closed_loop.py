@@ -127,7 +127,8 @@ class ClosedLoopResult:
     solve_time : (n,) [s]; status : per-sample controller status; controller, kind : str;
     scenario : Scenario; plant_status : "ok" or "capsized"; t_event : float | None;
     extrapolated : bool (coefficients clamped at some point of the run); estimates : (m+1, 4) the
-    observer's (t, ω̂, Â_w, ψ̂).
+    observer's (t, ω̂, Â_w, ψ̂); guidance : the speed/heading NMPC's guidance ("floquet", "basin") or None,
+    guidance_verdicts : how many control samples had each verdict (:class:`~prctl.mpc.guidance.GuidanceLine`).
     """
 
     time: np.ndarray
@@ -147,6 +148,8 @@ class ClosedLoopResult:
     input_scale: np.ndarray
     estimates: np.ndarray
     tank_angle_limit: float | None = None
+    guidance: str | None = None
+    guidance_verdicts: dict | None = None
 
     @property
     def condition(self) -> Condition:
@@ -202,6 +205,9 @@ class ClosedLoopResult:
             "status_counts": {str(k): int(v) for k, v in zip(*np.unique(st, return_counts=True), strict=True)},
             "estimator": self.estimator_errors() if self.scenario.feedback == "output" else None,
         }  # fmt: skip
+        if self.guidance is not None:
+            out["guidance"] = self.guidance
+            out["guidance_verdicts"] = dict(self.guidance_verdicts or {})
         if "U" in self.state_labels:
             U = self.state("U")
             out["speed_loss_m_s"] = float(self.condition.U - np.mean(U[after])) if after.any() else 0.0
@@ -315,6 +321,12 @@ def run_closed_loop(plant: ControlledShip, controller, scenario: Scenario, *, se
     extrap = bool(extrap or getattr(plant, "extrapolated", False))
     hist = getattr(getattr(controller, "observer", None), "history", None)
     est = np.array(hist).reshape(-1, 4) if hist else np.zeros((0, 4))
+    guidance = getattr(controller, "guidance", None)
+    verdicts = None
+    if guidance is not None:
+        verdicts = {}
+        for _, v, _ in controller.guidance_log:
+            verdicts[v] = verdicts.get(v, 0) + 1
     return ClosedLoopResult(
         time=np.arange(len(X)) * sc.dt_sensor, states=X, sample_time=np.arange(len(Uin)) * Ts,
         inputs=np.array(Uin).reshape(-1, plant.nu), solve_time=np.array(ts),
@@ -322,6 +334,7 @@ def run_closed_loop(plant: ControlledShip, controller, scenario: Scenario, *, se
         controller=controller.name, kind=plant.kind, scenario=sc, plant_status=plant_status, t_event=t_event,
         extrapolated=extrap, input_scale=plant.input_scale(), estimates=est,
         tank_angle_limit=plant.utank.tau_max if plant.actuator.u_tank else None,
+        guidance=guidance, guidance_verdicts=verdicts,
     )  # fmt: skip
 
 

@@ -32,7 +32,7 @@ from prctl.model import Condition
 from prctl.sensors import Measurement, SensorSuite
 
 from .estimator import WaveEKF
-from .guidance import MU_TARGET, StabilityMap
+from .guidance import MU_TARGET, StabilityMap, basin_line, check_guidance
 from .nmpc import NMPC, ControlStep
 
 __all__ = ["RunInfo", "EKFObserver", "StateObserver", "NMPCController", "NoControl", "LQRTank", "SpeedRule"]
@@ -144,23 +144,60 @@ class NoControl(_Base):
 
 
 class NMPCController(_Base):
-    """The NMPC on the observer's estimate, with the run's own orders, sea estimate and Floquet line."""
+    """The NMPC on the observer's estimate, with the run's own orders, sea estimate and Floquet line.
+
+    ``guidance`` (speed/heading kinds): ``"floquet"`` steers by the Floquet line alone; ``"basin"`` by
+    :func:`~prctl.mpc.guidance.basin_line` (the map needs its ``capture``), with the roll amplitude estimated from
+    the observer's roll and roll rate (max of √(φ̂² + (φ̂'/ω_0)²) over the last ``amplitude_window`` seconds)
+    and the unstable-orbit ``margin``; None: :func:`~prctl.mpc.guidance.default_guidance` of the kind. Each control
+    sample's verdict is kept in ``guidance_log`` (t, verdict, interval).
+    """
 
     name = "nmpc"
 
-    def __init__(self, nmpc: NMPC, observer, *, stability_map: StabilityMap | None = None):
+    def __init__(self, nmpc: NMPC, observer, *, stability_map: StabilityMap | None = None,
+                 guidance: str | None = None, margin: float = 1.5, amplitude_window: float = 30.0):
         super().__init__(nmpc.model, observer, Ts=nmpc.cfg.Ts)
         if nmpc.guided and stability_map is None:
             raise ValueError("a speed/heading NMPC needs its Floquet stability map")
+        guidance = check_guidance(nmpc.model.kind, guidance)
+        if guidance == "basin" and stability_map.capture is None:
+            raise ValueError("the basin guidance needs a stability map with capture amplitudes")
         self.nmpc = nmpc
         self.map = stability_map
+        self.guidance = guidance  # None for the tanks
+        self.margin = float(margin)
+        self.amplitude_window = float(amplitude_window)
         self._plan = None
         self._age = 0
+        self.guidance_log: list[tuple[float, str, tuple[float, float] | None]] = []
 
     def start(self, meas, info):
         super().start(meas, info)
         self.nmpc.start_run()
         self._plan, self._age = None, 0
+        self._amps: list[tuple[float, float]] = []
+        self._interval = None
+        self.guidance_log = []
+
+    def _line(self, t, x, om, A):
+        if not self.nmpc.guided:
+            return None
+        if self.guidance == "floquet":
+            self.guidance_log.append((t, "floquet", None))
+            return self.map.line(om, A)
+        m = self.model
+        w0 = m.model.roll_natural_frequency()
+        self._amps.append((t, float(np.hypot(x[1], x[4] / w0))))
+        self._amps = [(s, a) for s, a in self._amps if s > t - self.amplitude_window - 1e-9]
+        amp = max(a for _, a in self._amps)
+        U = float(x[m.index("U")]) if m.has_U else self.info.U_ord
+        chi = float(x[m.index("chi")]) if m.has_chi else self.info.chi_ord
+        g = basin_line(self.map, om, A, U_eff=abs(U * np.cos(chi)), roll_amplitude=amp, margin=self.margin,
+                       keep=self._interval, speed=m.speed if m.has_U else None)
+        self._interval = g.interval
+        self.guidance_log.append((t, g.verdict, g.interval))
+        return g.values
 
     def _sea(self):
         x, om, A = self.observer.estimate()
@@ -174,7 +211,7 @@ class NMPCController(_Base):
         m = self.model
         cond = Condition(omega=om, U=info.U_ord, A_w=A, chi=info.chi_ord)
         p = m.parameters(cond, extrapolate=True)
-        line = self.map.line(om, A) if self.nmpc.guided else None
+        line = self._line(t, x, om, A)
         ok, plan, dt, msg, it = self.nmpc.solve(x, p, u_prev, U_ord=info.U_ord, chi_ord=info.chi_ord, line=line)
         if ok:
             self._plan, self._age = plan, 0

@@ -12,6 +12,18 @@ In the OCP, :meth:`StabilityMap.line` at the estimated (ω̂, Â_w) gives the va
 parameter of the compiled NLP), and :func:`smooth_line` interpolates them smoothly (Gaussian kernel
 regression, bandwidth one grid step), so that ln max|μ|(U_k) ≤ ln μ_target is a differentiable soft
 constraint at every node.
+
+**Basin-aware guidance** (``guidance="basin"``). The Floquet map knows only whether the upright ship is
+*linearly* stable; beyond a subcritical edge of the tongue a large roll orbit coexists with it, and a ship that
+already rolls more than the unstable orbit between them stays on the large one. With the map's ``capture``
+(:func:`prctl.bistability.capture_grid`: the smallest initial roll that ends on the large orbit, at every point),
+:func:`basin_line` marks as unsafe every linearly stable U_eff whose capture amplitude is at most ``margin`` times
+the roll the ship has now, chooses the safe interval (stable to ``target`` and not unsafe) nearest to the present
+U_eff — the one chosen before while it is still safe — and hands the NMPC a line that is the Floquet line inside
+that interval and outside it rises with the distance from it, above the tongue's values, so that the soft
+constraint leads the ship to the interval across whatever lies between (the tongue included) instead of to the
+nearest linearly stable speed. Where no interval is safe the verdict is ``"no_safe_speed"`` and the line is the
+Floquet line.
 """
 
 from __future__ import annotations
@@ -21,7 +33,42 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-__all__ = ["StabilityMap", "smooth_line", "MU_TARGET"]
+__all__ = ["StabilityMap", "GuidanceLine", "basin_line", "smooth_line", "MU_TARGET", "GUIDANCES", "default_guidance",
+           "check_guidance"]
+
+#: guidance of the speed/heading NMPC: the Floquet map alone, or the Floquet map and the large orbits' basins
+GUIDANCES = ("floquet", "basin")
+
+
+def default_guidance(kind: str) -> str | None:
+    """The guidance a kind gets unless told otherwise: ``"basin"`` with a speed actuator (it plans the speed's
+    exit from the tongue), ``"floquet"`` for the heading alone (whose reach in U_eff the basin guidance does not
+    model), None for the tanks (no guidance)."""
+    from prctl.actuated import ACTUATOR_KINDS
+
+    k = ACTUATOR_KINDS[kind]
+    if not k.guided:
+        return None
+    return "basin" if k.speed else "floquet"
+
+
+def check_guidance(kind: str, guidance: str | None) -> str | None:
+    """The guidance of a ``kind`` run: ``guidance`` if it applies (None: :func:`default_guidance`); a guidance the
+    kind cannot take is an error, not an echo."""
+    from prctl.actuated import ACTUATOR_KINDS
+    from prctl.errors import ConditionError
+
+    if guidance is None:
+        return default_guidance(kind)
+    if guidance not in GUIDANCES:
+        raise ConditionError(f"unknown guidance {guidance!r}; choose one of {', '.join(GUIDANCES)}")
+    k = ACTUATOR_KINDS[kind]
+    if not k.guided:
+        raise ConditionError(f"the {kind!r} actuator has no speed/heading guidance (--guidance applies to speed, "
+                             "heading, speed+heading)")
+    if guidance == "basin" and not k.speed:
+        raise ConditionError(f"the basin guidance plans a speed change; {kind!r} has no speed actuator")
+    return guidance
 
 #: the OCP keeps max|μ| at or below this (ln 0.97): a margin to the 0.99 the issue asks the result to meet,
 #: for the smoothing of the map's edges and the estimate's error
@@ -37,16 +84,26 @@ class StabilityMap:
     A_w: np.ndarray
     log_mu: np.ndarray  # (nU, nω, nA)
     U_table: tuple[float, float]
+    capture: np.ndarray | None = None  # (nU, nω, nA) [rad], see prctl.bistability.capture_grid
 
     def line(self, omega: float, A_w: float) -> np.ndarray:
         """ln max|μ| on the U_eff grid at (ω, A_w), bilinear in (ω, A_w), clamped to the grid."""
+        return self._bilinear(self.log_mu, omega, A_w)
+
+    def capture_line(self, omega: float, A_w: float) -> np.ndarray:
+        """The capture amplitude [rad] on the U_eff grid at (ω, A_w) (``capture`` required; +inf, "nothing large
+        within reach", is taken as 90° for the interpolation)."""
+        if self.capture is None:
+            raise ValueError("this stability map has no capture amplitudes (prctl.bistability.capture_grid)")
+        return self._bilinear(np.minimum(self.capture, np.pi / 2), omega, A_w)
+
+    def _bilinear(self, L: np.ndarray, omega: float, A_w: float) -> np.ndarray:
         om = float(np.clip(omega, self.omega[0], self.omega[-1]))
         A = float(np.clip(A_w, self.A_w[0], self.A_w[-1]))
         i = int(np.clip(np.searchsorted(self.omega, om) - 1, 0, len(self.omega) - 2)) if len(self.omega) > 1 else 0
         j = int(np.clip(np.searchsorted(self.A_w, A) - 1, 0, len(self.A_w) - 2))
         wo = 0.0 if len(self.omega) == 1 else (om - self.omega[i]) / (self.omega[i + 1] - self.omega[i])
         wa = (A - self.A_w[j]) / (self.A_w[j + 1] - self.A_w[j])
-        L = self.log_mu
         i1 = min(i + 1, len(self.omega) - 1)
         return ((1 - wo) * ((1 - wa) * L[:, i, j] + wa * L[:, i, j + 1])
                 + wo * ((1 - wa) * L[:, i1, j] + wa * L[:, i1, j + 1]))
@@ -75,6 +132,111 @@ class StabilityMap:
         if U_eff > bad.max():
             return 1
         return 0
+
+
+@dataclass(kw_only=True, frozen=True)
+class GuidanceLine:
+    """What the basin-aware guidance hands the NMPC at one sample.
+
+    ``values``: the line on the map's U_eff grid (ln max|μ| inside ``interval``, rising outside it);
+    ``verdict``: ``"floquet"`` (no large orbit within reach of the present roll: the Floquet line), ``"escape"``
+    (steering to ``interval``) or ``"no_safe_speed"`` (every U_eff is unstable or caught: the Floquet line);
+    ``interval``: the chosen safe U_eff interval [m/s] or None.
+    """
+
+    values: np.ndarray
+    verdict: str
+    interval: tuple[float, float] | None = None
+
+
+def basin_line(smap: StabilityMap, omega: float, A_w: float, *, U_eff: float, roll_amplitude: float,
+               margin: float = 1.5, keep_margin: float = 1.0, target: float = MU_TARGET,
+               keep: tuple[float, float] | None = None, speed=None, slope_min: float = 0.2) -> GuidanceLine:
+    """The basin-aware line at the estimated sea (ω [rad/s], A_w [m]), the present U_eff [m/s] and roll
+    amplitude [rad] (see the module's notes).
+
+    A linearly stable grid point U_j is safe when the roll the ship will have on arriving there, times
+    ``margin``, stays below its capture amplitude. The arrival roll is the present one grown by the Floquet
+    map along the way, ln a_j = ln a + Σ max(ln max|μ|(u), 0) · Δt(u)/T_e(u) over the grid points between (T_e =
+    2π/ω_e, the multiplier's period; growth only — the upright ship's decay is no help to a ship on the large
+    orbit), with Δt(u) the time the speed actuator ``speed`` (a
+    :class:`~prctl.actuators.SpeedActuator`: its lag T_U, limits and accelerations) needs per grid step at full
+    order; without ``speed`` the present roll is used. Of the safe points the one reached soonest decides the
+    interval (the run of safe points around it); ``keep``, the interval chosen at the previous sample, is kept
+    while any of its points is safe with ``keep_margin`` (hysteresis: no switching of sides while the estimate
+    moves). ``slope_min``: the least rise of the line outside the interval [ln-units per m/s].
+    """
+    L = smap.line(omega, A_w)
+    U = smap.U_eff
+    cap = smap.capture_line(omega, A_w)
+    stable = L <= 0.0
+    if not (stable & (cap <= margin * roll_amplitude)).any():
+        return GuidanceLine(values=L, verdict="floquet")
+    lt = float(np.log(target))
+    t_arr, growth = _arrival(L, U, omega, U_eff, speed)
+    arrive = roll_amplitude * np.exp(growth)
+
+    free = cap >= np.pi / 2 - 1e-9  # no large orbit reached from any start: the upright ship is the only state
+
+    def safe_with(mg):  # and within the actuator's reach
+        return (L <= lt) & (free | (mg * arrive < cap)) & np.isfinite(t_arr)
+
+    def runs_of(ok):
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], ok.astype(int), [0]])))
+        return [(a, b) for a, b in zip(edges[::2], edges[1::2], strict=True)]  # index ranges [a, b)
+
+    chosen = None
+    if keep is not None:
+        ok = safe_with(keep_margin)
+        for a, b in runs_of(ok):
+            if U[a] <= keep[1] + 1e-9 and U[b - 1] >= keep[0] - 1e-9:
+                chosen = (U[a], U[b - 1])
+                break
+    if chosen is None:
+        ok = safe_with(margin)
+        if not ok.any():
+            return GuidanceLine(values=L, verdict="no_safe_speed")
+        j = int(np.argmin(np.where(ok, t_arr, np.inf)))
+        a, b = next(r for r in runs_of(ok) if r[0] <= j < r[1])
+        chosen = (U[a], U[b - 1])
+    d = np.array([_distance(u, chosen) for u in U])
+    out = d > 0
+    # rise outside the interval: above the Floquet line everywhere there, at least slope_min per m/s
+    slope = float(np.max((L[out] - lt) / d[out], initial=0.0)) + slope_min
+    values = np.where(out, np.maximum(L, lt + slope * d), L)
+    return GuidanceLine(values=values, verdict="escape", interval=(float(chosen[0]), float(chosen[1])))
+
+
+def _arrival(L, U, omega, U_now, speed):
+    """(time [s] to reach each grid point at full order, Σ ln max|μ| · Δt/T_e on the way) from U_now."""
+    n = len(U)
+    t = np.zeros(n)
+    G = np.zeros(n)
+    if speed is None:  # no actuator model: distance as time, no growth
+        return np.abs(U - U_now), G
+    g = 9.81
+    for direction in (1, -1):
+        idx = np.flatnonzero(U > U_now) if direction > 0 else np.flatnonzero(U < U_now)[::-1]
+        u_prev, tt, gg = U_now, 0.0, 0.0
+        for i in idx:
+            du = abs(U[i] - u_prev)
+            um = 0.5 * (U[i] + u_prev)
+            if direction > 0:
+                rate = min(speed.a_acc, max(speed.U_max - um, 0.0) / speed.T_U)
+            else:
+                rate = min(speed.a_dec, max(um - speed.U_min, 0.0) / speed.T_U)
+            dt = du / rate if rate > 0 else np.inf
+            we = omega + omega**2 * um / g
+            tt += dt
+            lm = max(float(np.interp(um, U, L)), 0.0)  # growth only: decay needs the upright basin, not given
+            gg += lm * dt * we / (2 * np.pi) if np.isfinite(dt) else (np.inf if lm > 0 else 0.0)
+            t[i], G[i] = tt, gg
+            u_prev = U[i]
+    return t, G
+
+
+def _distance(u: float, interval: tuple[float, float]) -> float:
+    return float(max(interval[0] - u, 0.0, u - interval[1]))
 
 
 def smooth_line(U, grid: np.ndarray, values) -> ca.SX | ca.MX:

@@ -13,23 +13,24 @@ run's own scenario.
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
 from prctl.actuated import ACTUATOR_KINDS, KINDS, ControlledShip
+from prctl.bistability import capture_grid
 from prctl.engine import Workspace, run_tasks
 from prctl.errors import ConditionError
 from prctl.formats import write_csv
-from prctl.growth import floquet_grid
+from prctl.growth import FloquetGrid, floquet_grid
 from prctl.model import Condition, ShipModel
 from prctl.sensors import SensorSuite
 from prctl.ship_floquet import ship_floquet
 
 from .closed_loop import ClosedLoopResult, Scenario, run_closed_loop, write_closed_loop
 from .controllers import EKFObserver, LQRTank, NMPCController, NoControl, SpeedRule, StateObserver
-from .guidance import StabilityMap
+from .guidance import StabilityMap, check_guidance
 from .mismatch import draw_mismatch
 from .nmpc import NMPC, NMPCConfig
 
@@ -40,12 +41,23 @@ CONTROLLERS = ("nmpc", "lqr", "rule", "none")
 ACTUATORS = tuple(k for k in KINDS if k != "none")
 
 
-def stability_map(model: ShipModel) -> StabilityMap:
-    """The guidance's map of the upright ship's Floquet multipliers over (U_eff, ω, A_w), built once per model."""
+def stability_map(model: ShipModel, *, capture: bool = False) -> StabilityMap:
+    """The guidance's map of the upright ship's Floquet multipliers over (U_eff, ω, A_w), built once per model;
+    ``capture``: with the large orbits' capture amplitudes (:func:`prctl.bistability.capture_grid`), which the
+    basin-aware guidance needs."""
     def build():
         g = floquet_grid(model)
         return StabilityMap(U_eff=g.U_eff, omega=g.omega, A_w=g.A_w, log_mu=g.log_mu, U_table=g.U_table)
-    return model.functions.get(("stability_map",), build)
+
+    base = model.functions.get(("stability_map",), build)
+    if not capture:
+        return base
+
+    def build_capture():
+        g = FloquetGrid(U_eff=base.U_eff, omega=base.omega, A_w=base.A_w, log_mu=base.log_mu,
+                        extrapolated=np.zeros(base.U_eff.shape, bool), U_table=base.U_table)
+        return replace(base, capture=capture_grid(model, g))
+    return model.functions.get(("stability_map", "capture"), build_capture)
 
 
 @dataclass
@@ -55,14 +67,16 @@ class Loops:
     model: ShipModel
     actuator: str
     compiled: bool = True
+    guidance: str | None = None  # None: the kind's default (prctl.mpc.guidance.default_guidance)
 
     def __post_init__(self):
         if self.actuator not in ACTUATORS:
             raise ConditionError(f"unknown actuator {self.actuator!r}; choose one of {', '.join(ACTUATORS)}")
+        self.guidance = check_guidance(self.actuator, self.guidance)
         self.ctl_model = ControlledShip(self.model, self.actuator)  # the controller's model: the paper's ship
         self.cfg = NMPCConfig.for_kind(self.actuator, compiled=self.compiled)
         self.guided = self.ctl_model.has_U or self.ctl_model.has_chi
-        self.map = stability_map(self.model) if self.guided else None
+        self.map = stability_map(self.model, capture=self.guidance == "basin") if self.guided else None
         self._nmpc = None
 
     @property
@@ -86,7 +100,7 @@ class Loops:
             obs = EKFObserver(self.ctl_model, SensorSuite(plant.state_labels, noise=sc.noise, seed=sc.seed),
                               dt=sc.dt_sensor, compiled=self.compiled)
         if name == "nmpc":
-            return NMPCController(self.nmpc(), obs, stability_map=self.map)
+            return NMPCController(self.nmpc(), obs, stability_map=self.map, guidance=self.guidance)
         if name == "lqr":
             if not self.ctl_model.actuator.tank:
                 raise ConditionError(f"the LQR baseline is for the tank actuators, not {self.actuator!r}")
@@ -139,11 +153,13 @@ def scenario(model: ShipModel, exp, *, mode: str = "prevention", t_final: float 
 
 
 def run_scenario(sc: Scenario, actuator: str, *, controller: str = "nmpc", model: ShipModel | None = None,
-                 compiled: bool = True, out: str | Path | None = None, progress=None) -> dict:
+                 compiled: bool = True, guidance: str | None = None, out: str | Path | None = None,
+                 progress=None) -> dict:
     """One closed loop of the scenario ``sc`` (:func:`scenario` builds one) and its uncontrolled twin on the same
-    plant; the summary (written into ``out`` with the time series and figure, if given)."""
+    plant; the summary (written into ``out`` with the time series and figure, if given). ``guidance``: of the
+    speed/heading NMPC (None: the kind's default)."""
     model = model or ShipModel()
-    loops = Loops(model, actuator, compiled=compiled)
+    loops = Loops(model, actuator, compiled=compiled, guidance=guidance)
     base = loops.run("none", sc)
     res = loops.run(controller, sc, progress=progress)
     extra = judge_run(res, model, loops.map) | {"ship": model.ship, "ship_notes": list(model.source.notes)}
@@ -157,7 +173,8 @@ def run_scenario(sc: Scenario, actuator: str, *, controller: str = "nmpc", model
 
 _COMPARE = {"tank": ("nmpc", "lqr", "none"), "utank": ("nmpc", "lqr", "none"), "speed": ("nmpc", "rule", "none"),
             "heading": ("nmpc", "none"), "speed+heading": ("nmpc", "none")}
-COMPARE_COLUMNS = ("exp", "actuator", "controller", "feedback", "mode", "max_roll_deg", "max_roll_after_engage_deg",
+COMPARE_COLUMNS = ("exp", "actuator", "controller", "guidance", "feedback", "mode", "max_roll_deg",
+                   "max_roll_after_engage_deg",
                    "rms_roll_deg", "final_roll_amplitude_deg", "speed_loss_m_s", "final_U_m_s",
                    "final_max_abs_multiplier", "crossed_unstable_region", "actuator_rms_fraction",
                    "max_tank_angle_deg", "solve_median_ms", "solve_p95_ms", "failures", "extrapolated",
@@ -166,7 +183,8 @@ COMPARE_COLUMNS = ("exp", "actuator", "controller", "feedback", "mode", "max_rol
 
 def _row(e, a, cname, s):
     st = s.get("solve_time_ms", {})
-    return {"exp": e, "actuator": a, "controller": cname, **{k: s.get(k) for k in COMPARE_COLUMNS if k in s},
+    return {"exp": e, "actuator": a, "controller": cname, "guidance": s.get("guidance"),
+            **{k: s.get(k) for k in COMPARE_COLUMNS if k in s},
             "solve_median_ms": st.get("median") if cname == "nmpc" else None,
             "solve_p95_ms": st.get("p95") if cname == "nmpc" else None}
 
@@ -179,7 +197,7 @@ def _write_rows(path: Path, rows, cols):
 class CompareSpec:
     """What :func:`compare_controllers` runs: the actuators, the experiments (``None`` = those that resonated
     in the tank, Table 8 ≥ 5°), the mode and its times [s], the feedback and the sensor noise; the plant is
-    the controller's ship (no mismatch)."""
+    the controller's ship (no mismatch); ``guidance`` of the speed/heading NMPC (None: each kind's default)."""
 
     actuators: tuple = ("tank", "speed")
     exps: tuple | None = None
@@ -188,13 +206,15 @@ class CompareSpec:
     t_engage: float = 300.0
     feedback: str = "output"
     noise: str = "imu"
+    guidance: str | None = None
 
 
 @dataclass(frozen=True, kw_only=True)
 class RobustSpec:
     """What :func:`robust_study` runs: the actuators, the experiments (``None`` = the resonant ones), the plant
     draws per experiment, their seed and mismatch profile, the mode and its times [s] (``t_engage``: recovery
-    only) and the sensor noise; the feedback of each run is that of its variant in :data:`ROBUST_VARIANTS`."""
+    only) and the sensor noise; the feedback of each run is that of its variant in :data:`ROBUST_VARIANTS`;
+    ``guidance`` of the speed NMPC (None: the kind's default)."""
 
     actuators: tuple = ("tank", "utank", "speed")
     exps: tuple | None = None
@@ -205,12 +225,32 @@ class RobustSpec:
     t_final: float = 600.0
     t_engage: float = 0.0
     noise: str = "imu"
+    guidance: str | None = None
 
 
 def _resonant_exps(model: ShipModel, exps) -> list:
     if exps is not None:
         return list(exps)
     return [e.exp for e in model.require_experiments("the resonant experiments") if e.max_roll_exp_deg >= 5.0]
+
+
+def _guidance_for(actuator: str, guidance: str | None) -> str | None:
+    """A study's guidance for one of its actuators: it applies to the guided kinds that can take it (a study of
+    tanks and speed with ``guidance="basin"`` guides its speed runs so); the study checks beforehand that it
+    applies to one of them at least (:func:`check_study_guidance`)."""
+    k = ACTUATOR_KINDS[actuator]
+    if guidance is None or not k.guided or (guidance == "basin" and not k.speed):
+        return None
+    return guidance
+
+
+def check_study_guidance(actuators, guidance: str | None) -> None:
+    """A guidance that none of a study's actuators takes is an error before any run."""
+    if guidance is None:
+        return
+    if not any(_guidance_for(a, guidance) for a in actuators):
+        check_guidance(actuators[0], guidance)  # raises with the reason
+        raise ConditionError(f"--guidance {guidance} applies to none of {', '.join(actuators)}")
 
 
 def compare_controllers(spec: CompareSpec, out: str | Path, *, compiled: bool = True,
@@ -220,13 +260,14 @@ def compare_controllers(spec: CompareSpec, out: str | Path, *, compiled: bool = 
     Writes ``compare.csv``, ``compare.md`` and ``compare.json`` into ``out``.
     """
     model = model or ShipModel()
+    check_study_guidance(spec.actuators, spec.guidance)
     exps = _resonant_exps(model, spec.exps)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     rows = []
     total = sum(len(_COMPARE[a]) for a in spec.actuators) * len(exps)
     for a in spec.actuators:
-        loops = Loops(model, a, compiled=compiled)
+        loops = Loops(model, a, compiled=compiled, guidance=_guidance_for(a, spec.guidance))
         for e in exps:
             sc = scenario(model, e, mode=spec.mode, t_final=spec.t_final, t_engage=spec.t_engage,
                           feedback=spec.feedback, noise=spec.noise)
@@ -252,8 +293,9 @@ def compare_markdown(rows) -> str:
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         cr = r.get("crossed_unstable_region")
+        ctl = r["controller"] + (f" ({r['guidance']} guidance)" if r.get("guidance") else "")
         lines.append(
-            f"| {r['exp']} | {r['actuator']} | {r['controller']} | {f(r.get('max_roll_deg'))} | "
+            f"| {r['exp']} | {r['actuator']} | {ctl} | {f(r.get('max_roll_deg'))} | "
             f"{f(r.get('max_roll_after_engage_deg'))} / {f(r.get('rms_roll_deg'))} | "
             f"{f(r.get('final_roll_amplitude_deg'))} | {f(r.get('speed_loss_m_s'))} | "
             f"{f(r.get('final_max_abs_multiplier'), '{:.3f}')} | {'' if cr is None else ('yes' if cr else 'no')} | "
@@ -270,8 +312,8 @@ ROBUST_VARIANTS = {
     "utank": (("nmpc", "output"), ("nmpc", "state"), ("lqr", "output"), ("none", "output")),
     "speed": (("nmpc", "output"), ("nmpc", "state"), ("rule", "output"), ("none", "output")),
 }
-ROBUST_COLUMNS = ("exp", "actuator", "controller", "feedback", "draw", "seed", "mode", "mismatch", "success",
-                  "max_roll_after_engage_deg",
+ROBUST_COLUMNS = ("exp", "actuator", "controller", "guidance", "feedback", "draw", "seed", "mode", "mismatch",
+                  "success", "max_roll_after_engage_deg",
                   "final_roll_amplitude_deg", "speed_loss_m_s", "max_tank_angle_deg", "solve_median_ms",
                   "solve_p95_ms", "failures", "final_max_abs_multiplier", "crossed_unstable_region",
                   "f_B44", "f_B44q", "f_K_ph", "f_K_zeta_phi", "f_A44", "f_K_phphph", "f_K_coupling", "extrapolated",
@@ -284,7 +326,7 @@ def robust_point(params: dict, ws: Workspace) -> dict:
     with the point's seed."""
     model = ws.model(params.get("ship"))
     a, cname, fb = params["actuator"], params["controller"], params["feedback"]
-    loops = shared_loops(ws, a, params.get("compiled", True), params.get("ship"))
+    loops = shared_loops(ws, a, params.get("compiled", True), params.get("ship"), params.get("guidance"))
     sc = scenario(model, params["exp"], mode=params.get("mode", "prevention"), t_final=params["t_final"],
                    t_engage=params.get("t_engage", 0.0), feedback=fb, noise=params.get("noise", "imu"),
                    mismatch=params.get("mismatch", "tank-test"), seed=int(params["seed"]))
@@ -298,7 +340,7 @@ def robust_point(params: dict, ws: Workspace) -> dict:
     else:
         ok = after is not None and after < SUCCESS_DEG
     return {**{k: params.get(k) for k in ("exp", "actuator", "controller", "feedback", "draw", "seed", "mode",
-                                          "mismatch")},
+                                          "mismatch")}, "guidance": s.get("guidance"),
             "success": bool(s["plant_status"] == "ok" and ok),
             **{k: s.get(k) for k in ("max_roll_after_engage_deg", "final_roll_amplitude_deg", "speed_loss_m_s",
                                      "max_tank_angle_deg", "failures", "final_max_abs_multiplier",
@@ -307,36 +349,38 @@ def robust_point(params: dict, ws: Workspace) -> dict:
             **{f"f_{g}": f.get(g) for g in ("B44", "B44q", "K_ph", "K_zeta_phi", "A44", "K_phphph", "K_coupling")}}
 
 
-def shared_loops(ws: Workspace, a: str, compiled: bool, ship: str | None = None) -> Loops:
+def shared_loops(ws: Workspace, a: str, compiled: bool, ship: str | None = None,
+                 guidance: str | None = None) -> Loops:
     """The :class:`Loops` of an actuator, built once in the workspace (its compiled NMPC is shared by the
-    points that process evaluates)."""
-    return ws.get(("loops", a, compiled, ship or "container-2007"),
-                  lambda: Loops(ws.model(ship), a, compiled=compiled))
+    points that process evaluates); ``guidance`` of its speed/heading NMPC (None: the kind's default)."""
+    return ws.get(("loops", a, compiled, ship or "container-2007", guidance),
+                  lambda: Loops(ws.model(ship), a, compiled=compiled, guidance=guidance))
 
 
 def robust_points(*, actuators, exps, draws: int, seed: int, t_final: float, mode: str = "prevention",
-                  t_engage: float = 0.0, mismatch: str = "tank-test") -> list[dict]:
+                  t_engage: float = 0.0, mismatch: str = "tank-test", guidance: str | None = None) -> list[dict]:
     pts = []
     for a in actuators:
+        g = check_guidance(a, _guidance_for(a, guidance))  # resolved, so that a resumed study keeps its own
         for e in exps:
             for d in range(draws):
                 for cname, fb in ROBUST_VARIANTS[a]:
                     pts.append({"exp": int(e), "actuator": a, "controller": cname, "feedback": fb, "draw": d,
                                 "seed": int(seed * 1000 + d), "t_final": t_final, "mode": mode,
-                                "t_engage": t_engage, "mismatch": mismatch})
+                                "t_engage": t_engage, "mismatch": mismatch, "guidance": g})
     return pts
 
 
 def summarise_robust(rows: list[dict]) -> list[dict]:
-    """Per (actuator, controller, feedback): success rate, median/p95 max roll, speed loss, tank angle,
+    """Per (actuator, controller, guidance, feedback): success rate, median/p95 max roll, speed loss, tank angle,
     solve time, fallbacks."""
     groups: dict = {}
     for r in rows:
         if r.get("status", "ok") != "ok":
             continue
-        groups.setdefault((r["actuator"], r["controller"], r["feedback"]), []).append(r)
+        groups.setdefault((r["actuator"], r["controller"], r.get("guidance") or None, r["feedback"]), []).append(r)
     out = []
-    for (a, c, fb), rs in groups.items():
+    for (a, c, gd, fb), rs in groups.items():
         def col(k, rs=rs):
             v = [float(r[k]) for r in rs if r.get(k) not in (None, "")]
             return np.array(v)
@@ -345,7 +389,7 @@ def summarise_robust(rows: list[dict]) -> list[dict]:
         succ = np.array([str(r["success"]).lower() == "true" for r in rs])
         sm, sp = col("solve_median_ms"), col("solve_p95_ms")
         tank = col("max_tank_angle_deg")
-        out.append({"actuator": a, "controller": c, "feedback": fb, "runs": len(rs),
+        out.append({"actuator": a, "controller": c, "guidance": gd, "feedback": fb, "runs": len(rs),
                     "success_pct": float(100 * succ.mean()),
                     "max_roll_median_deg": float(np.median(roll)) if roll.size else None,
                     "max_roll_p95_deg": float(np.percentile(roll, 95)) if roll.size else None,
@@ -365,7 +409,8 @@ def robust_markdown(summary: list[dict]) -> str:
              "| max tank angle [°] | solve median / p95 [ms] | fallbacks |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     for r in summary:
-        lines.append(f"| {r['actuator']} | {r['controller']} | {r['feedback']} | {r['runs']} | "
+        ctl = r["controller"] + (f" ({r['guidance']} guidance)" if r.get("guidance") else "")
+        lines.append(f"| {r['actuator']} | {ctl} | {r['feedback']} | {r['runs']} | "
                      f"{f(r['success_pct'], '{:.1f}')} | {f(r['max_roll_median_deg'])} / {f(r['max_roll_p95_deg'])} | "
                      f"{f(r['speed_loss_mean_m_s'])} | {f(r['max_tank_angle_deg'], '{:.1f}')} | "
                      f"{f(r['solve_median_ms'], '{:.1f}')} / {f(r['solve_p95_ms'], '{:.1f}')} | {r['fallbacks']} |")
@@ -383,12 +428,14 @@ def robust_study(spec: RobustSpec, out: str | Path, *, workers: int | None = Non
 
     model = model or ShipModel()
     exps = _resonant_exps(model, spec.exps)
+    check_study_guidance(spec.actuators, spec.guidance)
     for a in spec.actuators:
         if a not in ROBUST_VARIANTS:
             raise ConditionError(f"the robustness study covers {', '.join(ROBUST_VARIANTS)}, not {a!r}")
     pts = robust_points(actuators=spec.actuators, exps=exps, draws=spec.draws, seed=spec.seed,
                         t_final=spec.t_final, mode=spec.mode,
-                        t_engage=spec.t_engage if spec.mode == "recovery" else 0.0, mismatch=spec.mismatch)
+                        t_engage=spec.t_engage if spec.mode == "recovery" else 0.0, mismatch=spec.mismatch,
+                        guidance=spec.guidance)
     for i, p in enumerate(pts):
         p["point"], p["compiled"], p["ship"], p["noise"] = i, compiled, model.ship, spec.noise
     ws = Workspace(load_model)

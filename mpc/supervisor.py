@@ -92,6 +92,15 @@ class Supervisor:
     def model(self):
         return self.inner.model
 
+    @property
+    def guidance(self):
+        """The inner controller's speed/heading guidance (None if it has none)."""
+        return getattr(self.inner, "guidance", None)
+
+    @property
+    def guidance_log(self):
+        return getattr(self.inner, "guidance_log", [])
+
     def _engage(self, t: float):
         if not self.engaged:
             self.engaged = True

@@ -189,7 +189,8 @@ def test_amplitude_sweep_flip_is_the_chart_onset(model, run_cli, tmp_path):
 def test_bistable_grid_agrees_with_the_continuation():
     """The guidance's brute-force bistable mask (a run from 20° at each linearly stable point) against the
     continuation's bistable band at A_w = 2.5 m, ω = 0.4659 rad/s (measured: 8.05-9.58 m/s; the mask on a 0.25 m/s
-    grid from 7.5 to 9.5 m/s marks 8.25-9.5): the mask's edge within one grid step of the continuation's."""
+    grid from 7.5 to 9.5 m/s marks 8.25-9.5): the mask's edge within one grid step of the continuation's; and the
+    capture amplitude against the continuation's unstable orbit."""
     from prctl.analysis import BifurcationSpec, bifurcation_diagram
     from prctl.bistability import bistable_grid
     from prctl.growth import floquet_grid
@@ -208,3 +209,18 @@ def test_bistable_grid_agrees_with_the_continuation():
     assert abs(first - lo) <= 0.25 + 1e-9 or (g.log_mu[U < first, 0, 1] > 0).all()
     assert U[mask].max() <= hi + 0.25
     assert not mask[g.log_mu[:, 0, 1] > 0].any()  # only linearly stable points are marked
+    # the basin guidance's capture amplitude (bisection on a start at rest) against the continuation's unstable
+    # orbit (the saddle between the upright state and the large orbit), where both exist: measured 0.78-0.83 of
+    # its amplitude (a start at rest at wave phase 0 sits inside the saddle's amplitude; bisection resolution
+    # 0.94°), so between 0.6 and 1.05 of it; zero where the upright ship is unstable
+    from prctl.bistability import capture_grid
+
+    cap = np.degrees(capture_grid(m, g)[:, 0, 1])
+    assert np.all(cap[g.log_mu[:, 0, 1] > 0] == 0)
+    saddle = [q for b in bd.branches for q in b.points if not q.stable and q.amplitude[1] > np.radians(1.0)]
+    lam = np.array([q.lam for q in saddle])
+    amp = np.degrees([q.amplitude[1] for q in saddle])
+    order = np.argsort(lam)
+    for u in (8.5, 9.0, 9.25):
+        ref = np.interp(u, lam[order], amp[order])
+        assert 0.6 * ref <= cap[np.isclose(U, u)][0] <= 1.05 * ref, (u, ref)

@@ -398,6 +398,13 @@ def test_state_feedback_is_labelled(model, cond, tank_loops):
     (["mpc", "--exp", "1172", "--actuator", "tank", "--seed", "-1"], "non-negative"),
     (["mpc-robust", "--actuators", "heading"], "unknown actuator"),
     (["mpc-robust", "--draws", "0"], "positive integer"),
+    (["mpc", "--exp", "1172", "--actuator", "tank", "--guidance", "basin"], "no speed/heading guidance"),
+    (["mpc", "--exp", "1172", "--actuator", "heading", "--guidance", "basin"], "plans a speed change"),
+    (["mpc", "--exp", "1172", "--actuator", "speed", "--controller", "rule", "--guidance", "floquet"], "have none"),
+    (["mpc-compare", "--actuators", "tank,utank", "--guidance", "floquet"], "no speed/heading guidance"),
+    (["mpc-robust", "--actuators", "tank", "--guidance", "basin"], "no speed/heading guidance"),
+    (["supervise", "--Hs", "9", "--Tp", "13.54", "--U", "5.48", "--actuator", "speed", "--controller", "rule",
+      "--guidance", "basin"], "have none"),
 ])
 def test_mpc_cli_errors(tmp_path, capsys, argv, needle):
     try:

@@ -241,6 +241,13 @@ def mpc_checks(args, actuators, model):
     if args.mode == "prevention" and args.t_engage is not None:
         raise PrctlError("--t-engage applies to --mode recovery only (prevention acts from t = 0)")
     t_engage = (args.t_final / 2 if args.t_engage is None else args.t_engage) if args.mode == "recovery" else 0.0
+    guidance = getattr(args, "guidance", None)
+    if guidance is not None:
+        from prctl.mpc.studies import check_study_guidance
+
+        if getattr(args, "controller", "nmpc") != "nmpc":
+            raise PrctlError("--guidance is the NMPC's; the baselines have none")
+        check_study_guidance(list(actuators), guidance)
     for a in actuators:
         Ts = NMPCConfig.for_kind(a).Ts
         whole_steps(f"--t-final (actuator {a}, sample time {Ts:g} s)", args.t_final, Ts)

@@ -48,7 +48,7 @@ def cmd_mpc_sea(args) -> int:
                          hours=args.t_final / 3600.0, seed=args.seed, components=args.components,
                          feedback=args.feedback, noise=args.noise,
                          phi0_deg=DEFAULT_PHI0_DEG if args.phi0_deg is None else args.phi0_deg,
-                         compiled=not args.no_compile, ship=args.ship)
+                         compiled=not args.no_compile, ship=args.ship, guidance=args.guidance)
     ship_model(args).coefficients.check_speed(spec.U, extrapolate=False)
     out = out_dir(args.out)
     row = supervise_realisation(spec, 0, out=out, progress=progress_for(args, "mpc"))
@@ -83,7 +83,7 @@ def cmd_mpc(args) -> int:
     sc = scenario(model, cond, mode=args.mode, t_final=args.t_final, t_engage=t_engage, feedback=args.feedback,
                   noise=args.noise, mismatch=args.mismatch, seed=args.seed)
     s = run_scenario(sc, args.actuator, controller=args.controller, model=model, compiled=not args.no_compile,
-                     out=out, progress=progress_for(args, "mpc"))
+                     guidance=args.guidance, out=out, progress=progress_for(args, "mpc"))
     st = s.get("solve_time_ms", {})
     flag = " (coefficients EXTRAPOLATED: speed outside the tables)" if s["extrapolated"] else ""
     label = "STATE FEEDBACK (reads the plant's exact state and wave)" if s["feedback"] == "state" else (
@@ -112,7 +112,7 @@ def cmd_mpc_compare(args) -> int:
     out = out_dir(args.out)
     spec = CompareSpec(actuators=tuple(args.actuators), exps=None if args.exps is None else tuple(args.exps),
                        mode=args.mode, t_final=args.t_final, t_engage=t_engage, feedback=args.feedback,
-                       noise=args.noise)
+                       noise=args.noise, guidance=args.guidance)
     rows = compare_controllers(spec, out, compiled=not args.no_compile, model=model,
                                progress=progress_for(args, "mpc-compare"))
     bad = [r for r in rows if r.get("plant_status") not in ("ok",)]
@@ -132,7 +132,7 @@ def cmd_mpc_robust(args) -> int:
     out = out_dir(args.out)
     spec = RobustSpec(actuators=tuple(args.actuators), exps=None if args.exps is None else tuple(args.exps),
                       draws=args.draws, seed=args.seed, mismatch=args.mismatch, mode=args.mode, t_final=args.t_final,
-                      t_engage=t_engage)
+                      t_engage=t_engage, guidance=args.guidance)
     res = robust_study(spec, out, workers=args.workers, scheduler=args.scheduler, compiled=not args.no_compile,
                        model=model, progress=progress_for(args, "mpc-robust"))
     print(open(out / "robust.md").read().rstrip())
@@ -150,7 +150,8 @@ def cmd_supervise(args) -> int:
                          components=args.components, feedback=args.feedback, noise=args.noise, quiet_s=args.quiet_s,
                          quiet_roll_deg=args.quiet_roll_deg, engage_roll_deg=args.engage_roll_deg,
                          alarm_min_roll_deg=args.alarm_min_roll_deg,
-                         phi0_deg=args.phi0_deg, compiled=not args.no_compile, ship=args.ship, alarm=args.alarm)
+                         phi0_deg=args.phi0_deg, compiled=not args.no_compile, ship=args.ship, alarm=args.alarm,
+                         guidance=args.guidance)
     ship_model(args).coefficients.check_speed(spec.U, extrapolate=False)
     out = out_dir(args.out)
     s = supervise_study(spec, out, workers=args.workers, scheduler=args.scheduler, resume=not args.restart,
