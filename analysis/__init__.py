@@ -8,7 +8,7 @@ re-exported here:
 * ``bifurcation``: ``BifurcationSpec``, ``BifurcationResult``, ``ship_shooting_map``, ``bifurcation_diagram``,
   ``SWEEPS``, ``flip_points``, ``branch_rows``, ``special_rows``, ``edge_table``, ``basin``, ``write_basin``,
   ``write_rows``, ``write_bifurcation``
-* ``prctl.bistability`` (core, re-exported): ``bistable_grid``
+* ``prctl.bistability`` (core, re-exported): ``bistable_grid``, ``capture_grid``
 * ``calibration``: ``CalibrationSettings``, ``CalibrationResult``, ``FactorBatch``, ``Fit``, ``calibrate``,
   ``fit_factors``, ``write_calibration``, ``DEFAULT_BOUNDS``, ``DEFAULT_FACTORS``, ``SERIES``
 * ``charts``: ``ChartSpec``, ``ChartResult``, ``stability_chart``, ``amplitude_map``, ``tuning_to_condition``,
@@ -51,6 +51,7 @@ _WHERE = {
     "write_rows": "bifurcation",
     "write_bifurcation": "bifurcation",
     "bistable_grid": "prctl.bistability",
+    "capture_grid": "prctl.bistability",
     "CalibrationSettings": "calibration",
     "CalibrationResult": "calibration",
     "FactorBatch": "calibration",

@@ -9,7 +9,8 @@ Modules (each name below is importable from this package; it is loaded on first 
 * ``controllers``: ``RunInfo``, ``EKFObserver``, ``StateObserver``, ``NMPCController``, ``NoControl``, ``LQRTank``,
   ``SpeedRule``
 * ``estimator``: ``WaveEKF``, ``EKFTuning``, ``omega_from_encounter``
-* ``guidance``: ``StabilityMap``, ``smooth_line``, ``MU_TARGET``
+* ``guidance``: ``StabilityMap``, ``smooth_line``, ``MU_TARGET``, ``basin_line``, ``GuidanceLine``, ``GUIDANCES``,
+  ``default_guidance``, ``check_guidance``
 * ``mismatch``: ``Mismatch``, ``PROFILES``, ``draw_mismatch``
 * ``nmpc``: ``NMPCConfig``, ``NMPC``, ``ControlStep``, ``StepStatus``
 * ``studies``: ``CompareSpec``, ``RobustSpec``, ``scenario``, ``run_scenario``, ``compare_controllers``,
@@ -41,6 +42,11 @@ _WHERE = {
     "StabilityMap": "guidance",
     "smooth_line": "guidance",
     "MU_TARGET": "guidance",
+    "basin_line": "guidance",
+    "GuidanceLine": "guidance",
+    "GUIDANCES": "guidance",
+    "default_guidance": "guidance",
+    "check_guidance": "guidance",
     "Mismatch": "mismatch",
     "PROFILES": "mismatch",
     "draw_mismatch": "mismatch",

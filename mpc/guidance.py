@@ -33,6 +33,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from prctl.waves import encounter_frequency
+
 __all__ = ["StabilityMap", "GuidanceLine", "basin_line", "smooth_line", "MU_TARGET", "GUIDANCES", "default_guidance",
            "check_guidance"]
 
@@ -161,10 +163,11 @@ def basin_line(smap: StabilityMap, omega: float, A_w: float, *, U_eff: float, ro
     2π/ω_e, the multiplier's period; growth only — the upright ship's decay is no help to a ship on the large
     orbit), with Δt(u) the time the speed actuator ``speed`` (a
     :class:`~prctl.actuators.SpeedActuator`: its lag T_U, limits and accelerations) needs per grid step at full
-    order; without ``speed`` the present roll is used. Of the safe points the one reached soonest decides the
-    interval (the run of safe points around it); ``keep``, the interval chosen at the previous sample, is kept
-    while any of its points is safe with ``keep_margin`` (hysteresis: no switching of sides while the estimate
-    moves). ``slope_min``: the least rise of the line outside the interval [ln-units per m/s].
+    order (the grid's U_eff taken as the speed: exact in head seas; with a heading change U_eff ≤ U and the
+    reach is approximate); without ``speed`` the present roll is used. Of the safe points the one reached
+    soonest decides the interval (the run of safe points around it); ``keep``, the interval chosen at the
+    previous sample, is kept while any of its points is safe with ``keep_margin`` (hysteresis: no switching of
+    sides while the estimate moves). ``slope_min``: the least rise of the line outside the interval [ln-units per m/s].
     """
     L = smap.line(omega, A_w)
     U = smap.U_eff
@@ -214,7 +217,6 @@ def _arrival(L, U, omega, U_now, speed):
     G = np.zeros(n)
     if speed is None:  # no actuator model: distance as time, no growth
         return np.abs(U - U_now), G
-    g = 9.81
     for direction in (1, -1):
         idx = np.flatnonzero(U > U_now) if direction > 0 else np.flatnonzero(U < U_now)[::-1]
         u_prev, tt, gg = U_now, 0.0, 0.0
@@ -226,7 +228,7 @@ def _arrival(L, U, omega, U_now, speed):
             else:
                 rate = min(speed.a_dec, max(um - speed.U_min, 0.0) / speed.T_U)
             dt = du / rate if rate > 0 else np.inf
-            we = omega + omega**2 * um / g
+            we = encounter_frequency(omega, um)  # head seas: U_eff is the head-sea speed
             tt += dt
             lm = max(float(np.interp(um, U, L)), 0.0)  # growth only: decay needs the upright basin, not given
             gg += lm * dt * we / (2 * np.pi) if np.isfinite(dt) else (np.inf if lm > 0 else 0.0)

@@ -50,7 +50,6 @@ def test_large_roll_escapes_to_the_side_without_a_large_orbit():
     assert lo == U[0] and hi == 5.0
     inside = (U >= lo) & (U <= hi)
     np.testing.assert_array_equal(g.values[inside], L[inside])
-    out = U[~inside]
     v = g.values[~inside]
     assert np.all(np.diff(v) > 0)  # rising away from the interval (everything outside lies above it)
     assert np.all(v >= L[~inside]) and np.all(v > LT)

@@ -88,7 +88,8 @@ def cmd_mpc(args) -> int:
     flag = " (coefficients EXTRAPOLATED: speed outside the tables)" if s["extrapolated"] else ""
     label = "STATE FEEDBACK (reads the plant's exact state and wave)" if s["feedback"] == "state" else (
         f"output feedback, noise {s['noise']}")
-    print(f"{s['controller']} {s['actuator']} {s['mode']} [{label}; mismatch {s['mismatch']['profile']}]: "
+    guid = f"; {s['guidance']} guidance" if s.get("guidance") else ""
+    print(f"{s['controller']} {s['actuator']} {s['mode']} [{label}; mismatch {s['mismatch']['profile']}{guid}]: "
           f"max roll {s['max_roll_deg']:.2f} deg "
           f"(uncontrolled {s['uncontrolled_max_roll_deg']:.2f}), "
           f"final amplitude {s['final_roll_amplitude_deg']:.2f} deg,"
