@@ -214,6 +214,8 @@ class ClosedLoopResult:
             out["min_speed_m_s"] = float(U.min())
             out["max_speed_m_s"] = float(U.max())
             out["final_U_m_s"] = float(U[-1])
+            Uc = self.inputs[engaged, self.input_labels.index("U_c")] if "U_c" in self.input_labels else np.zeros(0)
+            out["speed_order_variation_m_s"] = float(np.abs(np.diff(Uc)).sum()) if Uc.size > 1 else 0.0
         else:
             out["speed_loss_m_s"] = 0.0
             out["final_U_m_s"] = float(self.condition.U)

@@ -4,6 +4,7 @@ OCP over N intervals of Ts seconds (decision variables X_0..X_N, U_0..U_{N-1}, s
 
     min  Σ_k  (φ_k/φ_s)² + (φ̇_k/φ̇_s)² + w_U ((U_k − U_ord)/1 m/s)² + w_χ ((χ_k − χ_ord)/10°)²
               + w_u (u_k/u_s)² + w_du ((u_k − u_{k−1})/(Ts·rate))² + w_s S_k     (+ the roll terms at N)
+              + w_order ((U_c,k − U_c,k−1)/1 m/s)²   (speed kinds: the engine order's rate)
     s.t. X_0 = x̂,  X_{k+1} = F(X_k, U_k, p)   (RK4 of the controller's model),
          u_lo ≤ U_k ≤ u_hi,  |U_k − U_{k−1}| ≤ rate·Ts  (U_{−1} = the input applied last),
          U-tank, at every RK4 substep: |τ| ≤ τ_max, |τ'| ≤ τ'_max (duct speed), |u_p τ'| ≤ P_max (soft),
@@ -57,6 +58,7 @@ class NMPCConfig:
     w_phidot: float = 1.0
     w_u: float = 1e-3
     w_du: float = 1e-3
+    w_order: float = 0.0
     w_U: float = 0.05
     w_chi: float = 0.05
     w_slack: float = 2e3
@@ -85,6 +87,11 @@ class NMPCConfig:
             # (heading) and 47 to 32 ms (speed+heading), with the same outcomes (final roll amplitude 9.99 against
             # 9.93 deg, final heading 150.0 against 150.2 deg; recovery identical to 0.1 deg)
             base = dict(Ts=5.0, N=10 if k.heading else 12, max_iter=40, expand=True)
+            if k.speed:
+                # the engine order's rate: without it the order swings (total variation of U_c over the 13 resonant
+                # experiments, median 89 m/s in 600 s of prevention, 39 in 400 s of recovery); w_order = 2 gives
+                # 21 and 6 with the same outcomes (13/13, 12/13), no fallback (6 and 3 before); 10 gives 17 and 6
+                base["w_order"] = 2.0
         else:
             base = dict(Ts=2.0, N=30)  # 60 s: three roll periods
         base.update(kw)
@@ -167,6 +174,8 @@ class NMPC:
             du = U[:, k] - (u_prev if k == 0 else U[:, k - 1])
             J += cfg.w_u * ca.sumsqr(U[:, k] / us)
             J += cfg.w_du * ca.sumsqr(du / du_scale)
+            if iU is not None and cfg.w_order:
+                J += cfg.w_order * du[model.input_labels.index("U_c")] ** 2
             if fin.size:
                 g.append(du[fin.tolist()])
                 lbg.append(-rate[fin])

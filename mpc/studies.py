@@ -176,6 +176,7 @@ _COMPARE = {"tank": ("nmpc", "lqr", "none"), "utank": ("nmpc", "lqr", "none"), "
 COMPARE_COLUMNS = ("exp", "actuator", "controller", "guidance", "feedback", "mode", "max_roll_deg",
                    "max_roll_after_engage_deg",
                    "rms_roll_deg", "final_roll_amplitude_deg", "speed_loss_m_s", "final_U_m_s",
+                   "speed_order_variation_m_s",
                    "final_max_abs_multiplier", "crossed_unstable_region", "actuator_rms_fraction",
                    "max_tank_angle_deg", "solve_median_ms", "solve_p95_ms", "failures", "extrapolated",
                    "plant_status")
@@ -418,11 +419,12 @@ def robust_markdown(summary: list[dict]) -> str:
 
 
 def robust_study(spec: RobustSpec, out: str | Path, *, workers: int | None = None, scheduler: str | None = None,
-                 compiled: bool = True, model: ShipModel | None = None, progress=None) -> dict:
+                 compiled: bool = True, model: ShipModel | None = None, resume: bool = True, progress=None) -> dict:
     """The robustness study on the study engine: every (experiment, draw, controller, feedback) a point, the
     plant drawn from ``spec.mismatch``.
 
-    Writes ``runs.csv`` (one row a run, resumable), ``robust.csv``/``robust.md``/``robust.json`` (the summary).
+    Writes ``runs.csv`` (one row a run, resumable unless ``resume=False``), ``robust.csv``/``robust.md``/``robust.json``
+    (the summary).
     """
     from prctl.hull.ship import load_model
 
@@ -442,7 +444,7 @@ def robust_study(spec: RobustSpec, out: str | Path, *, workers: int | None = Non
     ws.get(("model", model.ship), lambda: model)  # a serial run uses the given model itself
     rows = run_tasks(robust_point, pts, Path(out), "runs.csv", list(ROBUST_COLUMNS),
                      meta={"kind": "mpc-robust", "points": pts}, workers=workers, scheduler=scheduler,
-                     loader=load_model, workspace=ws, progress=progress)
+                     loader=load_model, workspace=ws, resume=resume, progress=progress)
     summ = summarise_robust(rows)
     out = Path(out)
     cols = list(summ[0]) if summ else ["actuator"]

@@ -154,3 +154,23 @@ def test_recovery_of_1182_says_no_safe_speed(speed_loops):
     sc = scenario(m, 1182, mode="recovery", t_final=600.0, t_engage=400.0)
     s = loops["basin"].run("nmpc", sc).summary()
     assert s["guidance_verdicts"] == {"no_safe_speed": 40}
+
+
+def test_robust_study_rows_carry_their_guidance_and_never_resume_another(tmp_path):
+    """A robustness study's rows say which guidance produced them; the same folder with another guidance is
+    another study (an error, not a resume that would relabel the old rows) unless restarted."""
+    from prctl.errors import PrctlError
+    from prctl.model import ShipModel
+    from prctl.mpc.studies import RobustSpec, robust_study
+
+    m = ShipModel()
+    spec = RobustSpec(actuators=("speed",), exps=(1172,), draws=1, t_final=100.0, guidance="floquet")
+    res = robust_study(spec, tmp_path, scheduler="serial", compiled=False, model=m)
+    nmpc = [r for r in res["rows"] if r["controller"] == "nmpc"]
+    assert len(nmpc) == 2 and {r["guidance"] for r in nmpc} == {"floquet"}
+    assert {r["guidance"] for r in res["rows"] if r["controller"] != "nmpc"} == {None}
+    other = RobustSpec(actuators=("speed",), exps=(1172,), draws=1, t_final=100.0)  # default: basin
+    with pytest.raises(PrctlError, match="another study"):
+        robust_study(other, tmp_path, scheduler="serial", compiled=False, model=m)
+    res2 = robust_study(other, tmp_path, scheduler="serial", compiled=False, model=m, resume=False)
+    assert {r["guidance"] for r in res2["rows"] if r["controller"] == "nmpc"} == {"basin"}

@@ -442,3 +442,20 @@ def test_study_options_that_would_be_ignored_are_errors(model, tmp_path):
     assert scenario(model, 1172, mode="prevention", t_engage=400.0).t_engage == 0.0
     sc = scenario(model, 1172, mode="recovery", t_final=800.0, t_engage=400.0, mismatch="tank-test", seed=3)
     assert sc.t_engage == 400.0 and sc.mismatch.profile == "tank-test" and sc.seed == 3
+
+
+def test_engine_order_rate_penalty(model):
+    """The speed kinds' w_order smooths the engine order: on 1172 (prevention, state feedback, 600 s) the order's
+    total variation with the default w_order = 2 is below half of that without it (measured 6.6 against 18.0
+    m/s, the same max roll), and the summary's speed_order_variation_m_s is Σ|ΔU_c| of the applied inputs."""
+    c = model.condition(1172)
+    sc = Scenario(condition=c, t_final=600, feedback="state")
+    tv = {}
+    for w in (0.0, 2.0):
+        loops = Loops(model, "speed", compiled=False, guidance="floquet")
+        loops.cfg = NMPCConfig.for_kind("speed", compiled=False, w_order=w)
+        r = loops.run("nmpc", sc)
+        tv[w] = r.summary()["speed_order_variation_m_s"]
+        assert tv[w] == pytest.approx(np.abs(np.diff(r.inputs[:, 0])).sum(), rel=1e-12)
+    assert NMPCConfig.for_kind("speed").w_order == 2.0 and NMPCConfig.for_kind("tank").w_order == 0.0
+    assert tv[2.0] < 0.5 * tv[0.0]

@@ -135,7 +135,7 @@ def cmd_mpc_robust(args) -> int:
                       draws=args.draws, seed=args.seed, mismatch=args.mismatch, mode=args.mode, t_final=args.t_final,
                       t_engage=t_engage, guidance=args.guidance)
     res = robust_study(spec, out, workers=args.workers, scheduler=args.scheduler, compiled=not args.no_compile,
-                       model=model, progress=progress_for(args, "mpc-robust"))
+                       model=model, resume=not args.restart, progress=progress_for(args, "mpc-robust"))
     print(open(out / "robust.md").read().rstrip())
     n, err = len(res["rows"]), res["errors"]
     print(f"mpc-robust: {n} runs, {err} failed -> {out / 'robust.md'}")

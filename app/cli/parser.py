@@ -317,6 +317,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="plant draws: the tank-test ranges, or the calibration's bootstrap replicates")
     mr.add_argument("--workers", type=positive_int, help="local worker processes (default: all cores)")
     mr.add_argument("--scheduler", help="dask.distributed scheduler address (tcp://HOST:PORT), or 'serial'")
+    mr.add_argument("--restart", action="store_true", help="discard the rows of an earlier run in --out")
     mr.add_argument("--no-compile", action="store_true")
     mr.add_argument("--quiet", action="store_true")
     mr.set_defaults(func=cmd_mpc_robust)
