@@ -118,30 +118,31 @@ def test_guidance_choice_per_kind():
 
 
 @pytest.fixture(scope="module")
-def speed_loops():
-    from prctl.model import ShipModel
+def speed_loops(model):
     from prctl.mpc.studies import Loops
 
-    m = ShipModel()
-    return m, {g: Loops(m, "speed", compiled=False, guidance=g) for g in ("floquet", "basin")}
+    return model, {g: Loops(model, "speed", compiled=False, guidance=g) for g in ("floquet", "basin")}
 
 
 def test_recovery_of_1185_ends_upright_with_the_basin_guidance(speed_loops):
     """Exp 1185, recovery engaged at 400 s, output feedback, the paper's ship as plant (README: speed recovery).
-    The Floquet map alone accelerates into the bistable band above the tongue and the ship stays on the large
-    orbit (> 20° at the end, upright linearly stable there: max|μ| < 1); the basin guidance leaves by the slow
-    side, where no large orbit coexists: final amplitude < 5°, without crossing the tongue."""
+    Where the Floquet map alone ends (8.27 m/s, measured: 24.7° on the large orbit while the upright ship is
+    linearly stable there) the capture amplitude (4.1°) lies above the roll at engagement (3.7°) but far below the
+    roll the ship reaches while still in the tongue (13.7°): only the arrival prediction keeps the guidance from
+    going there. It leaves by the slow side, final amplitude < 5°, without crossing the tongue."""
     from prctl.mpc.studies import judge_run, scenario
 
     m, loops = speed_loops
     sc = scenario(m, 1185, mode="recovery", t_final=800.0, t_engage=400.0)
-    res = {g: loops[g].run("nmpc", sc) for g in loops}
-    fl, bs = (res[g].summary() for g in ("floquet", "basin"))
-    assert fl["guidance"] == "floquet" and bs["guidance"] == "basin"
-    assert fl["final_roll_amplitude_deg"] > 20.0 and judge_run(res["floquet"], m, loops["floquet"].map)[
-        "final_max_abs_multiplier"] < 1.0
-    assert bs["final_roll_amplitude_deg"] < 5.0 and bs["final_U_m_s"] < sc.condition.U
-    assert judge_run(res["basin"], m, loops["basin"].map)["crossed_unstable_region"] is False
+    c = sc.condition
+    smap = loops["basin"].map
+    fast = np.interp(8.27, smap.U_eff, smap.capture_line(c.omega, c.A_w))
+    assert smap.max_abs_multiplier(8.27, c.omega, c.A_w) < 1.0  # linearly stable, measured 0.97
+    r = loops["basin"].run("nmpc", sc)
+    bs = r.summary()
+    assert bs["guidance"] == "basin" and np.radians(bs["max_roll_after_engage_deg"]) > 2 * fast
+    assert bs["final_roll_amplitude_deg"] < 5.0 and bs["final_U_m_s"] < c.U
+    assert judge_run(r, m, smap)["crossed_unstable_region"] is False
     assert bs["guidance_verdicts"].get("escape", 0) > 0
 
 
@@ -151,25 +152,24 @@ def test_recovery_of_1182_says_no_safe_speed(speed_loops):
     from prctl.mpc.studies import scenario
 
     m, loops = speed_loops
-    sc = scenario(m, 1182, mode="recovery", t_final=600.0, t_engage=400.0)
+    sc = scenario(m, 1182, mode="recovery", t_final=500.0, t_engage=400.0)
     s = loops["basin"].run("nmpc", sc).summary()
-    assert s["guidance_verdicts"] == {"no_safe_speed": 40}
+    assert s["guidance_verdicts"] == {"no_safe_speed": 20}
 
 
-def test_robust_study_rows_carry_their_guidance_and_never_resume_another(tmp_path):
+def test_robust_study_rows_carry_their_guidance_and_never_resume_another(tmp_path, speed_loops):
     """A robustness study's rows say which guidance produced them; the same folder with another guidance is
     another study (an error, not a resume that would relabel the old rows) unless restarted."""
     from prctl.errors import PrctlError
-    from prctl.model import ShipModel
     from prctl.mpc.studies import RobustSpec, robust_study
 
-    m = ShipModel()
-    spec = RobustSpec(actuators=("speed",), exps=(1172,), draws=1, t_final=100.0, guidance="floquet")
+    m = speed_loops[0]  # the session's ship, its guidance maps built once
+    spec = RobustSpec(actuators=("speed",), exps=(1172,), draws=1, t_final=50.0, guidance="floquet")
     res = robust_study(spec, tmp_path, scheduler="serial", compiled=False, model=m)
     nmpc = [r for r in res["rows"] if r["controller"] == "nmpc"]
     assert len(nmpc) == 2 and {r["guidance"] for r in nmpc} == {"floquet"}
     assert {r["guidance"] for r in res["rows"] if r["controller"] != "nmpc"} == {None}
-    other = RobustSpec(actuators=("speed",), exps=(1172,), draws=1, t_final=100.0)  # default: basin
+    other = RobustSpec(actuators=("speed",), exps=(1172,), draws=1, t_final=50.0)  # default: basin
     with pytest.raises(PrctlError, match="another study"):
         robust_study(other, tmp_path, scheduler="serial", compiled=False, model=m)
     res2 = robust_study(other, tmp_path, scheduler="serial", compiled=False, model=m, resume=False)

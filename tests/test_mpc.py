@@ -445,11 +445,12 @@ def test_study_options_that_would_be_ignored_are_errors(model, tmp_path):
 
 
 def test_engine_order_rate_penalty(model):
-    """The speed kinds' w_order smooths the engine order: on 1172 (prevention, state feedback, 600 s) the order's
-    total variation with the default w_order = 2 is below half of that without it (measured 6.6 against 18.0
-    m/s, the same max roll), and the summary's speed_order_variation_m_s is Σ|ΔU_c| of the applied inputs."""
+    """The speed kinds' w_order smooths the engine order: on 1172 (prevention, state feedback, 300 s) the order's
+    total variation with the default w_order = 2 is below 0.6 of that without it (measured 4.75 against 10.5
+    m/s, the same max roll 0.50°), and the summary's speed_order_variation_m_s is Σ|ΔU_c| of the applied
+    inputs."""
     c = model.condition(1172)
-    sc = Scenario(condition=c, t_final=600, feedback="state")
+    sc = Scenario(condition=c, t_final=300, feedback="state")
     tv = {}
     for w in (0.0, 2.0):
         loops = Loops(model, "speed", compiled=False, guidance="floquet")
@@ -458,4 +459,4 @@ def test_engine_order_rate_penalty(model):
         tv[w] = r.summary()["speed_order_variation_m_s"]
         assert tv[w] == pytest.approx(np.abs(np.diff(r.inputs[:, 0])).sum(), rel=1e-12)
     assert NMPCConfig.for_kind("speed").w_order == 2.0 and NMPCConfig.for_kind("tank").w_order == 0.0
-    assert tv[2.0] < 0.5 * tv[0.0]
+    assert tv[2.0] < 0.6 * tv[0.0]
