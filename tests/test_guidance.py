@@ -164,12 +164,12 @@ def test_robust_study_rows_carry_their_guidance_and_never_resume_another(tmp_pat
     from prctl.mpc.studies import RobustSpec, robust_study
 
     m = speed_loops[0]  # the session's ship, its guidance maps built once
-    spec = RobustSpec(actuators=("speed",), exps=(1172,), draws=1, t_final=50.0, guidance="floquet")
+    spec = RobustSpec(actuators=("speed",), exps=(1172,), draws=1, t_final=10.0, guidance="floquet")
     res = robust_study(spec, tmp_path, scheduler="serial", compiled=False, model=m)
     nmpc = [r for r in res["rows"] if r["controller"] == "nmpc"]
     assert len(nmpc) == 2 and {r["guidance"] for r in nmpc} == {"floquet"}
     assert {r["guidance"] for r in res["rows"] if r["controller"] != "nmpc"} == {None}
-    other = RobustSpec(actuators=("speed",), exps=(1172,), draws=1, t_final=50.0)  # default: basin
+    other = RobustSpec(actuators=("speed",), exps=(1172,), draws=1, t_final=10.0)  # default: basin
     with pytest.raises(PrctlError, match="another study"):
         robust_study(other, tmp_path, scheduler="serial", compiled=False, model=m)
     res2 = robust_study(other, tmp_path, scheduler="serial", compiled=False, model=m, resume=False)
