@@ -14,6 +14,7 @@
 from __future__ import annotations
 
 import json
+from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -324,11 +325,7 @@ def run_closed_loop(plant: ControlledShip, controller, scenario: Scenario, *, se
     hist = getattr(getattr(controller, "observer", None), "history", None)
     est = np.array(hist).reshape(-1, 4) if hist else np.zeros((0, 4))
     guidance = getattr(controller, "guidance", None)
-    verdicts = None
-    if guidance is not None:
-        verdicts = {}
-        for _, v, _ in controller.guidance_log:
-            verdicts[v] = verdicts.get(v, 0) + 1
+    verdicts = None if guidance is None else dict(Counter(v for _, v, _ in controller.guidance_log))
     return ClosedLoopResult(
         time=np.arange(len(X)) * sc.dt_sensor, states=X, sample_time=np.arange(len(Uin)) * Ts,
         inputs=np.array(Uin).reshape(-1, plant.nu), solve_time=np.array(ts),

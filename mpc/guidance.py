@@ -33,6 +33,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from prctl.actuated import ACTUATOR_KINDS
+from prctl.errors import ConditionError
 from prctl.waves import encounter_frequency
 
 __all__ = ["StabilityMap", "GuidanceLine", "basin_line", "smooth_line", "MU_TARGET", "GUIDANCES", "default_guidance",
@@ -46,8 +48,6 @@ def default_guidance(kind: str) -> str | None:
     """The guidance a kind gets unless told otherwise: ``"basin"`` with a speed actuator (it plans the speed's
     exit from the tongue), ``"floquet"`` for the heading alone (whose reach in U_eff the basin guidance does not
     model), None for the tanks (no guidance)."""
-    from prctl.actuated import ACTUATOR_KINDS
-
     k = ACTUATOR_KINDS[kind]
     if not k.guided:
         return None
@@ -57,9 +57,6 @@ def default_guidance(kind: str) -> str | None:
 def check_guidance(kind: str, guidance: str | None) -> str | None:
     """The guidance of a ``kind`` run: ``guidance`` if it applies (None: :func:`default_guidance`); a guidance the
     kind cannot take is an error, not an echo."""
-    from prctl.actuated import ACTUATOR_KINDS
-    from prctl.errors import ConditionError
-
     if guidance is None:
         return default_guidance(kind)
     if guidance not in GUIDANCES:
@@ -212,11 +209,10 @@ def basin_line(smap: StabilityMap, omega: float, A_w: float, *, U_eff: float, ro
 
 def _arrival(L, U, omega, U_now, speed):
     """(time [s] to reach each grid point at full order, Σ ln max|μ| · Δt/T_e on the way) from U_now."""
-    n = len(U)
-    t = np.zeros(n)
-    G = np.zeros(n)
     if speed is None:  # no actuator model: distance as time, no growth
-        return np.abs(U - U_now), G
+        return np.abs(U - U_now), np.zeros(len(U))
+    t = np.zeros(len(U))
+    G = np.zeros(len(U))
     for direction in (1, -1):
         idx = np.flatnonzero(U > U_now) if direction > 0 else np.flatnonzero(U < U_now)[::-1]
         u_prev, tt, gg = U_now, 0.0, 0.0

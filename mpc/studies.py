@@ -13,7 +13,7 @@ run's own scenario.
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -23,7 +23,7 @@ from prctl.bistability import capture_grid
 from prctl.engine import Workspace, run_tasks
 from prctl.errors import ConditionError
 from prctl.formats import write_csv
-from prctl.growth import FloquetGrid, floquet_grid
+from prctl.growth import floquet_grid
 from prctl.model import Condition, ShipModel
 from prctl.sensors import SensorSuite
 from prctl.ship_floquet import ship_floquet
@@ -44,20 +44,12 @@ ACTUATORS = tuple(k for k in KINDS if k != "none")
 def stability_map(model: ShipModel, *, capture: bool = False) -> StabilityMap:
     """The guidance's map of the upright ship's Floquet multipliers over (U_eff, ω, A_w), built once per model;
     ``capture``: with the large orbits' capture amplitudes (:func:`prctl.bistability.capture_grid`), which the
-    basin-aware guidance needs."""
+    basin-aware guidance needs. Both maps share one Floquet grid."""
     def build():
-        g = floquet_grid(model)
-        return StabilityMap(U_eff=g.U_eff, omega=g.omega, A_w=g.A_w, log_mu=g.log_mu, U_table=g.U_table)
-
-    base = model.functions.get(("stability_map",), build)
-    if not capture:
-        return base
-
-    def build_capture():
-        g = FloquetGrid(U_eff=base.U_eff, omega=base.omega, A_w=base.A_w, log_mu=base.log_mu,
-                        extrapolated=np.zeros(base.U_eff.shape, bool), U_table=base.U_table)
-        return replace(base, capture=capture_grid(model, g))
-    return model.functions.get(("stability_map", "capture"), build_capture)
+        g = model.functions.get(("guidance_floquet_grid",), lambda: floquet_grid(model))
+        return StabilityMap(U_eff=g.U_eff, omega=g.omega, A_w=g.A_w, log_mu=g.log_mu, U_table=g.U_table,
+                            capture=capture_grid(model, g) if capture else None)
+    return model.functions.get(("stability_map", capture), build)
 
 
 @dataclass

@@ -15,6 +15,15 @@ U = np.round(np.arange(2.5, 9.5 + 1e-9, 0.125), 6)
 LT = np.log(MU_TARGET)
 
 
+def _smap(L, cap):
+    """A map with one ω and two equal A_w rows of the line ``L`` and capture ``cap`` [rad] on the grid U."""
+    def stack(a):
+        return np.repeat(a[:, None, None], 2, axis=2)
+
+    return StabilityMap(U_eff=U, omega=np.array([0.46]), A_w=np.array([2.0, 3.0]), log_mu=stack(L),
+                        U_table=(4.66, 7.67), capture=stack(cap))
+
+
 def _map(capture_deg_above: float | None = 10.0):
     """One ω, two A_w (equal): a tongue 5-7 m/s (ln|μ| peak 0.1), stable elsewhere (ln|μ| −0.1); above the tongue
     a bistable band 7-8.5 m/s whose capture amplitude rises from 0.5° at the edge to ``capture_deg_above`` at 8.5
@@ -25,9 +34,7 @@ def _map(capture_deg_above: float | None = 10.0):
     if capture_deg_above is not None:
         band = (U >= 7.0) & (U <= 8.5)
         cap = np.where(band, np.radians(0.5 + (capture_deg_above - 0.5) * (U - 7.0) / 1.5), cap)
-    stack = lambda a: np.repeat(a[:, None, None], 2, axis=2)  # noqa: E731
-    return StabilityMap(U_eff=U, omega=np.array([0.46]), A_w=np.array([2.0, 3.0]), log_mu=stack(L),
-                        U_table=(4.66, 7.67), capture=stack(cap))
+    return _smap(L, cap)
 
 
 def test_small_roll_is_the_floquet_line():
@@ -78,9 +85,7 @@ def test_no_safe_speed():
     no_safe_speed, the Floquet line."""
     L = np.where(U < 7.0, 0.05, -0.1)
     cap = np.where(U < 7.0, 0.0, np.radians(3.0))
-    st = lambda a: np.repeat(a[:, None, None], 2, axis=2)  # noqa: E731
-    m = StabilityMap(U_eff=U, omega=np.array([0.46]), A_w=np.array([2.0, 3.0]), log_mu=st(L), U_table=(4.66, 7.67),
-                     capture=st(cap))
+    m = _smap(L, cap)
     g = basin_line(m, 0.46, 2.5, U_eff=6.0, roll_amplitude=np.radians(10.0))
     assert g.verdict == "no_safe_speed" and g.interval is None
     np.testing.assert_array_equal(g.values, L)
@@ -93,9 +98,7 @@ def test_arrival_growth_and_reach_of_the_speed_actuator():
     # above the tongue capture 11° (safe for 7° × 1.5 = 10.5° as it is), 5° from 9.25 m/s (what triggers)
     cap = np.where((U > 5.0) & (U < 7.0), 0.0, np.where(U >= 9.25, np.radians(5.0),
                                                           np.where(U >= 7.0, np.radians(11.0), np.inf)))
-    st = lambda a: np.repeat(a[:, None, None], 2, axis=2)  # noqa: E731
-    m = StabilityMap(U_eff=U, omega=np.array([0.46]), A_w=np.array([2.0, 3.0]), log_mu=st(L), U_table=(4.66, 7.67),
-                     capture=st(cap))
+    m = _smap(L, cap)
     sp = SpeedActuator()
     a = np.radians(7.0)
     no_growth = basin_line(m, 0.46, 2.5, U_eff=6.5, roll_amplitude=a)

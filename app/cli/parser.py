@@ -38,6 +38,14 @@ from .sea_cmds import cmd_detect, cmd_detect_eval, cmd_exceedance
 __all__ = ["build_parser"]
 
 
+def _guidance_option(p) -> None:
+    """``--guidance`` of the commands that run the speed/heading NMPC (the choices are
+    :data:`prctl.mpc.guidance.GUIDANCES`, spelt out so that parsing imports no CasADi)."""
+    p.add_argument("--guidance", choices=["floquet", "basin"],
+                   help="speed/heading NMPC: floquet (the upright ship's Floquet map) or basin (also the large "
+                        "orbits' basins; the default with a speed actuator)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = Parser(prog="prctl", description="Parametric roll of the Holden et al. (2007) container ship.",
                 epilog="exit codes: 0 ok, 1 runtime failure, 2 bad input, 3 partial (some points/sections failed)")
@@ -233,9 +241,7 @@ def build_parser() -> argparse.ArgumentParser:
     mp.add_argument("--band", choices=["extrapolate", "truncate"], help="--sea jonswap: band policy")
     mp.add_argument("--supervised", action="store_true",
                     help="the onset monitor engages the controller (and quiet disengages it)")
-    mp.add_argument("--guidance", choices=["floquet", "basin"],
-                    help="speed/heading NMPC: floquet (the upright ship's Floquet map) or basin (also the large "
-                         "orbits' basins; the default with a speed actuator)")
+    _guidance_option(mp)
     mp.add_argument("--no-compile", action="store_true", help="do not compile the NLP (slower solves)")
     mp.add_argument("--quiet", action="store_true", help="no progress on stderr")
     mp.set_defaults(func=cmd_mpc)
@@ -251,9 +257,7 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument("--t-engage", type=positive, help="recovery mode: controller switched on [s] (default t_final/2)")
     mc.add_argument("--feedback", choices=["output", "state"], default="output")
     mc.add_argument("--noise", choices=["imu", "none"], default="imu")
-    mc.add_argument("--guidance", choices=["floquet", "basin"],
-                    help="speed/heading NMPC: floquet (the upright ship's Floquet map) or basin (also the large "
-                         "orbits' basins; the default with a speed actuator)")
+    _guidance_option(mc)
     mc.add_argument("--no-compile", action="store_true")
     mc.add_argument("--quiet", action="store_true", help="no progress on stderr")
     mc.set_defaults(func=cmd_mpc_compare)
@@ -288,9 +292,7 @@ def build_parser() -> argparse.ArgumentParser:
     sv.add_argument("--alarm", choices=["monitor", "on", "off"], default="monitor",
                     help="monitor: the onset monitor engages (default); on: engaged from t = 0 (the unsupervised "
                          "loop); off: never (no control)")
-    sv.add_argument("--guidance", choices=["floquet", "basin"],
-                    help="speed/heading NMPC: floquet (the upright ship's Floquet map) or basin (also the large "
-                         "orbits' basins; the default with a speed actuator)")
+    _guidance_option(sv)
     sv.add_argument("--workers", type=positive_int, help="local worker processes (default: all cores)")
     sv.add_argument("--scheduler", help="dask.distributed scheduler address (tcp://HOST:PORT), or 'serial'")
     sv.add_argument("--restart", action="store_true", help="discard the rows of an earlier run in --out")
@@ -310,9 +312,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="prevention: control from t = 0 (success: max roll after engagement < 5 deg); recovery: "
                          "from --t-engage (success: final roll amplitude < 5 deg)")
     mr.add_argument("--t-engage", type=positive, help="recovery mode: controller switched on [s] (default t_final/2)")
-    mr.add_argument("--guidance", choices=["floquet", "basin"],
-                    help="speed/heading NMPC: floquet (the upright ship's Floquet map) or basin (also the large "
-                         "orbits' basins; the default with a speed actuator)")
+    _guidance_option(mr)
     mr.add_argument("--mismatch", choices=["tank-test", "calibrated"], default="tank-test",
                     help="plant draws: the tank-test ranges, or the calibration's bootstrap replicates")
     mr.add_argument("--workers", type=positive_int, help="local worker processes (default: all cores)")
