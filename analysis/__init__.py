@@ -8,7 +8,7 @@ re-exported here:
 * ``bifurcation``: ``BifurcationSpec``, ``BifurcationResult``, ``ship_shooting_map``, ``bifurcation_diagram``,
   ``SWEEPS``, ``flip_points``, ``branch_rows``, ``special_rows``, ``edge_table``, ``basin``, ``write_basin``,
   ``write_rows``, ``write_bifurcation``
-* ``prctl.bistability`` (core, re-exported): ``bistable_grid``, ``capture_grid``
+* ``prctl.stability.bistability`` (core, re-exported): ``bistable_grid``, ``capture_grid``
 * ``calibration``: ``CalibrationSettings``, ``CalibrationResult``, ``FactorBatch``, ``Fit``, ``calibrate``,
   ``fit_factors``, ``write_calibration``, ``DEFAULT_BOUNDS``, ``DEFAULT_FACTORS``, ``SERIES``
 * ``charts``: ``ChartSpec``, ``ChartResult``, ``stability_chart``, ``amplitude_map``, ``tuning_to_condition``,
@@ -18,13 +18,14 @@ re-exported here:
   ``DetectionResult``
 * ``exceedance``: ``ExceedanceSpec``, ``ExceedanceResult``, ``exceedance``, ``clopper_pearson``,
   ``poisson_interval``
-* ``prctl.floquet`` (core, re-exported): ``PeriodMap``, ``floquet_multipliers``, ``classify``, ``hill_system``,
+* ``prctl.stability.floquet`` (core, re-exported): ``PeriodMap``, ``floquet_multipliers``, ``classify``,
+  ``hill_system``,
   ``hill_monodromy``, ``HillMap``, ``Verdict``
-* ``prctl.growth`` (core, re-exported): ``FloquetGrid``, ``floquet_grid``
+* ``prctl.stability.growth_grid`` (core, re-exported): ``FloquetGrid``, ``floquet_grid``
 * ``monitor_eval``: ``read_series``, ``check_series``, ``run_detect``, ``evaluate_monitor``, ``Record``,
   ``measure_record``, ``forced_roll_function``, ``FORCED_WARMUP_S``
 * ``orbits``: ``ShootingMap``, ``ArclengthSettings``, ``OrbitPoint``, ``Branch``, ``newton_orbit``, ``continue_orbit``
-* ``prctl.ship_floquet`` (core, re-exported): ``FloquetResult``, ``ship_period_map``, ``ship_floquet``,
+* ``prctl.stability.ship_floquet`` (core, re-exported): ``FloquetResult``, ``ship_period_map``, ``ship_floquet``,
   ``ship_floquet_batch``
 * ``stability``: ``floquet_cases``, ``write_floquet_cases``, ``write_chart``
 * ``tank_chart``: ``tank_chart``, ``write_tank_chart``, ``tank_modes``
@@ -33,7 +34,7 @@ re-exported here:
 
 from __future__ import annotations
 
-from prctl.lazy import lazy_exports
+from prctl._runtime.lazy import lazy_exports
 
 #: public name -> the module that defines it
 _WHERE = {
@@ -50,8 +51,8 @@ _WHERE = {
     "write_basin": "bifurcation",
     "write_rows": "bifurcation",
     "write_bifurcation": "bifurcation",
-    "bistable_grid": "prctl.bistability",
-    "capture_grid": "prctl.bistability",
+    "bistable_grid": "prctl.stability.bistability",
+    "capture_grid": "prctl.stability.bistability",
     "CalibrationSettings": "calibration",
     "CalibrationResult": "calibration",
     "FactorBatch": "calibration",
@@ -85,15 +86,15 @@ _WHERE = {
     "exceedance": "exceedance",
     "clopper_pearson": "exceedance",
     "poisson_interval": "exceedance",
-    "PeriodMap": "prctl.floquet",
-    "floquet_multipliers": "prctl.floquet",
-    "classify": "prctl.floquet",
-    "hill_system": "prctl.floquet",
-    "hill_monodromy": "prctl.floquet",
-    "HillMap": "prctl.floquet",
-    "Verdict": "prctl.floquet",
-    "FloquetGrid": "prctl.growth",
-    "floquet_grid": "prctl.growth",
+    "PeriodMap": "prctl.stability.floquet",
+    "floquet_multipliers": "prctl.stability.floquet",
+    "classify": "prctl.stability.floquet",
+    "hill_system": "prctl.stability.floquet",
+    "hill_monodromy": "prctl.stability.floquet",
+    "HillMap": "prctl.stability.floquet",
+    "Verdict": "prctl.stability.floquet",
+    "FloquetGrid": "prctl.stability.growth_grid",
+    "floquet_grid": "prctl.stability.growth_grid",
     "read_series": "monitor_eval",
     "check_series": "monitor_eval",
     "run_detect": "monitor_eval",
@@ -108,10 +109,10 @@ _WHERE = {
     "Branch": "orbits",
     "newton_orbit": "orbits",
     "continue_orbit": "orbits",
-    "FloquetResult": "prctl.ship_floquet",
-    "ship_period_map": "prctl.ship_floquet",
-    "ship_floquet": "prctl.ship_floquet",
-    "ship_floquet_batch": "prctl.ship_floquet",
+    "FloquetResult": "prctl.stability.ship_floquet",
+    "ship_period_map": "prctl.stability.ship_floquet",
+    "ship_floquet": "prctl.stability.ship_floquet",
+    "ship_floquet_batch": "prctl.stability.ship_floquet",
     "floquet_cases": "stability",
     "write_floquet_cases": "stability",
     "write_chart": "stability",

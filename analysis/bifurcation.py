@@ -1,6 +1,6 @@
 """Nonlinear branches of parametric roll: bifurcation diagrams, bistable bands, basins, edge experiments.
 
-* **Upright branch**: the period-T heave-pitch orbit with φ ≡ 0 (:mod:`prctl.ship_floquet`); stable
+* **Upright branch**: the period-T heave-pitch orbit with φ ≡ 0 (:mod:`prctl.stability.ship_floquet`); stable
   where the largest Floquet multiplier |μ| < 1. Its **flip** points (|μ| = 1, the tongue's edges in the
   chart) are located by Brent's method on max|μ| − 1.
 * **Roll branch**: the period-2T orbit of parametric roll, continued by pseudo-arclength
@@ -23,10 +23,10 @@ import casadi as ca
 import numpy as np
 from scipy import optimize
 
+from prctl._runtime.formats import write_csv
 from prctl.errors import ConditionError
-from prctl.formats import write_csv
-from prctl.model import Condition, ShipModel
-from prctl.ship_floquet import ship_floquet_batch
+from prctl.model.third_order import Condition, ShipModel
+from prctl.stability.ship_floquet import ship_floquet_batch
 
 from .orbits import ArclengthSettings, Branch, ShootingMap, continue_orbit, newton_orbit
 
@@ -348,7 +348,7 @@ def edge_table(model: ShipModel, *, t_test: float = 1000.0, resonance_deg: float
     initial roll φ0 (Table 7) to ``resonance_deg``, t = ln(5°/φ0)/σ, against the test duration ``t_test``
     (the paper's simulations: 1000 s full scale; the tank records' lengths are not given, and "most of the
     experiments were stopped before the final steady-state roll angle could be achieved")."""
-    from prctl.simulate import simulate_batch
+    from prctl.simulation.simulator import simulate_batch
 
     exps = model.require_experiments("the edge-experiment table")
     conds = [model.condition(e.exp) for e in exps]
@@ -378,7 +378,7 @@ def basin(model: ShipModel, condition: Condition, *, phi0_deg=None, phidot0_deg_
     """Basin of attraction in (φ0, φ̇0) (other states as the condition's start): steady roll max |φ| over the
     last ``window`` s of an RK4 run (h = 1 s, all starts in one batched call); resonant if above
     ``resonant_deg``. Returns the grid, the steady roll [deg], and the smallest |φ0| (φ̇0 = 0) that resonates."""
-    from prctl.simulate import simulate_batch
+    from prctl.simulation.simulator import simulate_batch
 
     p0 = np.linspace(0.0, 30.0, 61) if phi0_deg is None else np.asarray(phi0_deg, float)
     d0 = np.linspace(-6.0, 6.0, 49) if phidot0_deg_s is None else np.asarray(phidot0_deg_s, float)
@@ -401,7 +401,7 @@ def basin(model: ShipModel, condition: Condition, *, phi0_deg=None, phidot0_deg_
 
 # ---------------------------------------------------------------------------------------------- files
 def write_rows(path, rows, columns=None):
-    """CSV with a header only (``columns`` for a possibly empty table): :func:`prctl.formats.write_csv`."""
+    """CSV with a header only (``columns`` for a possibly empty table): :func:`prctl._runtime.formats.write_csv`."""
     return write_csv(path, rows, columns)
 
 
@@ -491,7 +491,7 @@ def plot_bifurcation(model: ShipModel, results: list[BifurcationResult], path) -
             if on:
                 sel.append((c.A_w if r.spec.sweep == "A_w" else c.omega_e / w0, e.max_roll_exp_deg, e.exp))
         if sel:
-            from prctl.simulate import simulate_batch
+            from prctl.simulation.simulator import simulate_batch
 
             ax.plot([s[0] for s in sel], [s[1] for s in sel], "r^", ms=6, label="tank max (Table 8)")
             sims = simulate_batch(model, [model.condition(s[2]) for s in sel], t_final=1000.0)

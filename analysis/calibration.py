@@ -1,6 +1,6 @@
 """Calibration of the model to the 22 tank tests, with cross-validation and bootstrap uncertainty.
 
-The paper's model is kept and a few physical groups of its coefficients (:data:`prctl.factors.FACTOR_GROUPS`)
+The paper's model is kept and a few physical groups of its coefficients (:data:`prctl.model.factors.FACTOR_GROUPS`)
 are multiplied by factors fitted to Table 8: the measured maximum roll of the 13 resonant tests and the
 outcome (resonant or not) of all 22, each test simulated as in :func:`prctl.analysis.validation.run_validation`
 (Tables 6-7 initial conditions, RK4 with h = 1 s, 1000 s; resonant if max |φ| over the last 200 s ≥ 5°).
@@ -43,13 +43,13 @@ import numpy as np
 from scipy.optimize import differential_evolution, minimize
 from scipy.stats import qmc
 
+from prctl._runtime.formats import write_csv
+from prctl._runtime.threads import batch_threads
 from prctl.errors import ConditionError
-from prctl.factors import DEFAULT_CALIBRATION_FACTORS, FACTOR_GROUPS, WAVELENGTH_GROUPS, wavelength_scale
-from prctl.formats import write_csv
-from prctl.integrators import jit_function, rk4_step
-from prctl.interp import COEFFICIENT_NAMES
-from prctl.model import N_STATES, PARAMETER_LABELS, Condition, ShipModel
-from prctl.threads import batch_threads
+from prctl.model.coefficients import COEFFICIENT_NAMES
+from prctl.model.factors import DEFAULT_CALIBRATION_FACTORS, FACTOR_GROUPS, WAVELENGTH_GROUPS, wavelength_scale
+from prctl.model.third_order import N_STATES, PARAMETER_LABELS, Condition, ShipModel
+from prctl.simulation.integrators import jit_function, rk4_step
 
 __all__ = ["CalibrationSettings", "CalibrationResult", "FactorBatch", "Fit", "calibrate", "fit_factors",
            "write_calibration", "DEFAULT_BOUNDS", "DEFAULT_FACTORS", "SERIES", "interval_text", "number_or_dash",
@@ -207,7 +207,7 @@ class CalibrationSettings:
     Attributes
     ----------
     factors : tuple of str
-        Groups of :data:`~prctl.factors.FACTOR_GROUPS` to fit.
+        Groups of :data:`~prctl.model.factors.FACTOR_GROUPS` to fit.
     bounds : mapping
         (lower, upper) of each factor; default :data:`DEFAULT_BOUNDS`.
     margin : float
@@ -304,8 +304,8 @@ class FactorBatch:
 
     For each column: RK4 of eq. (2) with h and t_final of the settings, the model's coefficients at the
     test's condition times the factors; returns max |φ| over the run and over the last ``window`` seconds
-    [rad]. The same arithmetic as :func:`prctl.simulate.simulate_batch` on
-    :func:`prctl.factors.apply_factors` (checked in the tests).
+    [rad]. The same arithmetic as :func:`prctl.simulation.simulator.simulate_batch` on
+    :func:`prctl.model.factors.apply_factors` (checked in the tests).
     """
 
     def __init__(self, model: ShipModel, *, h: float, t_final: float, window: float, widths=(22, 176)):

@@ -3,7 +3,7 @@
 How the tuning ratio is varied: either the wave frequency ω at a fixed speed U (``sweep="omega"``) or
 the speed U at a fixed wave frequency ω (``sweep="U"``), with ω_e = ω + ω²U/g (head seas) and ω_0 the
 model's own roll natural frequency. The condition-dependent coefficients are interpolated in (ω, U)
-(:mod:`prctl.interp`); outside the tables the chart is refused unless ``extrapolate=True``, in which
+(:mod:`prctl.model.coefficients`); outside the tables the chart is refused unless ``extrapolate=True``, in which
 case the coefficients are clamped to the table edge and every point says so.
 
 Charts are computed row by row (one wave amplitude at a time, all tuning values in one compiled,
@@ -19,12 +19,12 @@ from pathlib import Path
 
 import numpy as np
 
-from prctl.engine import run_tasks
 from prctl.errors import ConditionError
-from prctl.model import Condition, ShipModel
-from prctl.ship_floquet import ship_floquet_batch
-from prctl.simulate import simulate_batch
-from prctl.waves import G
+from prctl.model.third_order import Condition, ShipModel
+from prctl.seas.waves import G
+from prctl.simulation.simulator import simulate_batch
+from prctl.stability.ship_floquet import ship_floquet_batch
+from prctl.study_runner import run_tasks
 
 __all__ = ["ChartSpec", "ChartResult", "stability_chart", "amplitude_map", "tuning_to_condition", "boundary"]
 
@@ -185,7 +185,7 @@ _AMP_COLS = ["i_amp", "i_tuning", "tuning", "omega", "U", "A_w", "steady_roll_de
 
 
 def _run_rows(model, spec, tag, cols, evaluate, out, resume, progress):
-    """Compute the grid row by row (a row of amplitudes is one point of :func:`prctl.engine.run_tasks`, run in
+    """Compute the grid row by row (a row of amplitudes is one point of :func:`prctl.study_runner.run_tasks`, run in
     this process: each is one batched evaluation); each row is evaluate(conds) -> list of dicts of the extra
     columns. With ``out``, finished rows are in ``out/<tag>.points.csv`` and a re-run resumes."""
     spec = spec.resolved(model)

@@ -1,7 +1,7 @@
 """Exceedance probabilities of roll in long-crested irregular head seas (Monte Carlo).
 
 For a sea state (Hs, Tp, γ) and a speed U, R independent realisations (seeds ``seed .. seed + R − 1``) of
-the JONSWAP sea are simulated for the exposure T (:func:`prctl.irregular.sea_statistics`). For each roll
+the JONSWAP sea are simulated for the exposure T (:func:`prctl.simulation.sea_runs.sea_statistics`). For each roll
 level a:
 
 * ``p_exceed``: the share of realisations in which |φ| exceeded a within T, with the Clopper-Pearson
@@ -27,9 +27,9 @@ import numpy as np
 from scipy import stats
 
 from prctl.errors import ConditionError
-from prctl.irregular import DEFAULT_LEVELS_DEG, SeaRun, sea_statistics
-from prctl.model import ShipModel
-from prctl.seas import BAND_POLICIES, Jonswap
+from prctl.model.third_order import ShipModel
+from prctl.seas.spectra import BAND_POLICIES, Jonswap
+from prctl.simulation.sea_runs import DEFAULT_LEVELS_DEG, SeaRun, sea_statistics
 
 __all__ = ["ExceedanceSpec", "ExceedanceResult", "exceedance", "clopper_pearson", "poisson_interval"]
 
@@ -68,7 +68,7 @@ class ExceedanceSpec:
         Exposure per realisation [h].
     realisations : int
     n_components : int
-        Components per realisation (equal-energy, see :mod:`prctl.seas`).
+        Components per realisation (equal-energy, see :mod:`prctl.seas.spectra`).
     band : {"truncate", "extrapolate"}
         Band policy (a JONSWAP sea always has energy outside the coefficients' band).
     seed : int

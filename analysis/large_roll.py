@@ -15,10 +15,10 @@ from pathlib import Path
 
 import numpy as np
 
+from prctl._runtime.formats import write_csv
 from prctl.errors import ConditionError
-from prctl.formats import write_csv
-from prctl.model import Condition
-from prctl.simulate import simulate_batch
+from prctl.model.third_order import Condition
+from prctl.simulation.simulator import simulate_batch
 
 __all__ = ["LargeRollResult", "large_roll_comparison", "write_large_roll", "exceedance_comparison",
            "write_exceedance_comparison", "onset_comparison"]
@@ -87,8 +87,8 @@ def _tongue_speeds(hull, tunings: np.ndarray, wavelength_m: float) -> tuple[floa
 def large_roll_comparison(third, hull, *, tunings, amplitudes, wavelength_m: float,
                           t_final: float = 1500.0, settle_s: float = 300.0, h: float = 0.5,
                           phi0_deg: float = 2.0) -> LargeRollResult:
-    """Run both families (``third``: the ship's :class:`~prctl.model.ShipModel`, ``hull``: its
-    :class:`~prctl.hull_model.HullModel`) on the tuning × amplitude grid.
+    """Run both families (``third``: the ship's :class:`~prctl.model.third_order.ShipModel`, ``hull``: its
+    :class:`~prctl.model.hull_model.HullModel`) on the tuning × amplitude grid.
 
     Parameters
     ----------
@@ -187,9 +187,9 @@ def exceedance_comparison(third, hull, *, Hs, Tp: float, U: float, realisations:
     (realisation r has seed ``seed + r``; the 3rd-order model takes every component, with its coefficients clamped
     at the table edge where a component lies outside them, so both run the identical realisations), with exact
     Clopper-Pearson 95 % intervals. One row per (model, Hs, level)."""
-    from prctl import seas
-    from prctl.hull_model import hull_sea_max_roll
-    from prctl.irregular import SeaRun, sea_statistics
+    from prctl.seas import spectra as seas
+    from prctl.simulation.hull_sea import hull_sea_max_roll
+    from prctl.simulation.sea_runs import SeaRun, sea_statistics
 
     from .exceedance import clopper_pearson
 
@@ -222,12 +222,13 @@ def write_exceedance_comparison(rows: list[dict], out: Path, settings: dict) -> 
 
 def onset_comparison(third, hull, *, tunings, amplitudes, wavelength_m: float) -> list[dict]:
     """Floquet verdicts of the upright ship of both families on (tuning, A_w): the 3rd-order model's
-    (:func:`prctl.ship_floquet.ship_floquet_batch`, radiation at ω_e for every mode) and the hull model's
-    (:func:`prctl.hull_floquet.hull_floquet`, Cummins radiation: roll radiates at the frequency it moves at), same
+    (:func:`prctl.stability.ship_floquet.ship_floquet_batch`, radiation at ω_e for every mode) and the hull model's
+    (:func:`prctl.stability.hull_floquet.hull_floquet`, Cummins radiation: roll radiates at the frequency it moves
+    at), same
     conditions as :func:`large_roll_comparison`. One row per (model, tuning, A_w) with the largest exponent [1/s]
     and, per (model, tuning), the onset amplitude interpolated where the exponent crosses zero on the grid."""
-    from prctl.hull_floquet import hull_floquet
-    from prctl.ship_floquet import ship_floquet_batch
+    from prctl.stability.hull_floquet import hull_floquet
+    from prctl.stability.ship_floquet import ship_floquet_batch
 
     tunings = np.asarray(tunings, dtype=float)
     amplitudes = np.sort(np.asarray(amplitudes, dtype=float))

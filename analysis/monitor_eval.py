@@ -5,7 +5,7 @@ Input of ``detect``: a CSV with a header naming ``time_s`` and ``roll_deg``, ``p
 names ``phi_deg``, ``theta_deg``, ``z_m`` that ``prctl simulate`` writes are accepted too; other columns are
 ignored), uniformly sampled at ≥ 1 Hz, times increasing, no missing values.
 
-Evaluation records (all with the ``imu`` sensor noise of :mod:`prctl.sensors`: 0.05° on roll and pitch,
+Evaluation records (all with the ``imu`` sensor noise of :mod:`prctl.plant.sensors`: 0.05° on roll and pitch,
 0.05 m on heave, white; sampled at 2 Hz from RK4 runs with h = 0.5 s):
 
 * ``experiment``: the 22 tank conditions of Table 6 (regular waves, the experiments' initial roll), 1000 s;
@@ -38,12 +38,12 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from prctl._runtime.formats import write_csv
 from prctl.errors import PrctlError
-from prctl.formats import write_csv
-from prctl.integrators import rk4_step
-from prctl.model import ShipModel
-from prctl.sensors import imu_sigma
-from prctl.simulate import simulate
+from prctl.model.third_order import ShipModel
+from prctl.plant.sensors import imu_sigma
+from prctl.simulation.integrators import rk4_step
+from prctl.simulation.simulator import simulate
 
 from .detection import (
     DETECTORS,
@@ -228,7 +228,7 @@ def _first(t, phi, deg):
 
 
 def measure_record(name, kind, t, X, seed) -> Record:
-    """The noisy record (IMU noise of :mod:`prctl.sensors`, generator seeded with ``seed``) of the noise-free
+    """The noisy record (IMU noise of :mod:`prctl.plant.sensors`, generator seeded with ``seed``) of the noise-free
     states ``X`` [SI, radians] sampled at times ``t`` [s], with its truth (maximum roll, first passages)."""
     rng = np.random.default_rng(seed)
     n = len(t)
@@ -256,8 +256,8 @@ def forced_roll_function(model: ShipModel, h: float, n: int) -> ca.Function:
 
 
 def _records(model: ShipModel, seed: int, *, h: float = 0.5) -> list[Record]:
-    from prctl import seas
-    from prctl.irregular import SeaRun, simulate_sea
+    from prctl.seas import spectra as seas
+    from prctl.simulation.sea_runs import SeaRun, simulate_sea
 
     recs = []
     exps = [int(e.exp) for e in model.require_experiments("detect-eval (its records are the experiments')")]

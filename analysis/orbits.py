@@ -5,7 +5,7 @@ parametric roll is the k = 2 (subharmonic) orbit that branches from the upright 
 (period-doubling) point, where a Floquet multiplier of the upright orbit passes −1.
 
 Shooting: G(x0, λ) = Φ_kT(x0; p(λ)) − x0 = 0, with Φ the RK4 map of ``n_steps`` steps per period (the same
-discretisation as :mod:`prctl.ship_floquet`, so flip points of the two agree to round-off) and its
+discretisation as :mod:`prctl.stability.ship_floquet`, so flip points of the two agree to round-off) and its
 exact Jacobians from CasADi: ∂Φ/∂x0 (the monodromy, whose eigenvalues are the orbit's Floquet multipliers)
 and ∂Φ/∂p; dp/dλ by central differences of the (cheap) parameter map.
 

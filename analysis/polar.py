@@ -1,7 +1,7 @@
 """Polar charts of parametric-roll risk: P(roll > threshold) over ship speed × heading in a sea state.
 
 For a ship (its hull model: forces from the instantaneous wetted hull in waves from any heading, see
-:mod:`prctl.hull_model`), a long-crested JONSWAP sea (Hs, Tp, γ) and a roll threshold, every cell (speed U,
+:mod:`prctl.model.hull_model`), a long-crested JONSWAP sea (Hs, Tp, γ) and a roll threshold, every cell (speed U,
 heading χ) runs R realisations of the sea for the exposure T from the upright ship (φ0 = 0.5°, the disturbance
 that reveals instability in head and following seas) and counts those whose largest |φ| exceeds the threshold:
 ``p_exceed`` = k/R with the exact Clopper-Pearson interval.
@@ -18,7 +18,7 @@ that reveals instability in head and following seas) and counts those whose larg
   and higher than 0.04 L); the plot overlays those two loci for comparison (the circular's text as summarised in
   the project's background notes; no band width is taken from it).
 
-Everything runs on :func:`prctl.engine.run_tasks` (serial, local processes or a dask scheduler; resumable, a
+Everything runs on :func:`prctl.study_runner.run_tasks` (serial, local processes or a dask scheduler; resumable, a
 cell recorded once when it finishes).
 """
 
@@ -31,11 +31,11 @@ from pathlib import Path
 
 import numpy as np
 
-from prctl.engine import Workspace, run_tasks
+from prctl._runtime.formats import write_csv
 from prctl.errors import ConditionError
-from prctl.formats import write_csv
-from prctl.irregular import SeaRun
-from prctl.seas import Jonswap
+from prctl.seas.spectra import Jonswap
+from prctl.simulation.sea_runs import SeaRun
+from prctl.study_runner import Workspace, run_tasks
 
 __all__ = ["PolarSpec", "PolarResult", "polar_map", "polar_cell", "hull_exceedance", "nearest_safe", "write_polar",
            "plot_polar", "POLAR_COLUMNS"]
@@ -170,7 +170,7 @@ def hull_exceedance(model, spec: PolarSpec, U: float, heading_deg: float, *, com
     """The largest roll of every realisation at one (speed, heading) and the exceedance of ``spec``'s threshold:
     a dict with ``max_roll_deg`` (R,), ``exceeded``, ``p_exceed``, ``p_low``, ``p_high``, ``capsize_fraction``
     and ``bem_grid_energy_fraction`` (the realisations' mean share of energy inside the BEM frequency grid)."""
-    from prctl.hull_model import hull_sea_max_roll
+    from prctl.simulation.hull_sea import hull_sea_max_roll
 
     from .exceedance import clopper_pearson
 

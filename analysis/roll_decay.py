@@ -47,8 +47,8 @@ from pathlib import Path
 
 import numpy as np
 
+from prctl._runtime.formats import write_csv
 from prctl.errors import DataError, PrctlError
-from prctl.formats import write_csv
 
 __all__ = ["DecayRecord", "RollDecayResult", "read_decay_record", "find_decay_peaks", "analyse_roll_decay",
            "ship_roll_properties", "run_roll_decay", "write_roll_decay", "plot_roll_decay", "G_M_S2",
@@ -369,7 +369,7 @@ def ship_roll_properties(ship: str) -> dict:
     """I = I_x + A44(ω_0), C44 and the radiation B44(ω_0) of a hull ship (BEM at its undamped natural frequency,
     as :meth:`~prctl.hull.ship.HullShip.natural_frequencies`)."""
     from prctl.hull.ship import HullShip
-    from prctl.ships import load_ship
+    from prctl.model.ships import load_ship
 
     s = load_ship(ship)
     if s.kind != "hull" or s.hydrodynamics.get("source") != "bem":

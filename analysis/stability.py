@@ -8,10 +8,10 @@ from pathlib import Path
 
 import numpy as np
 
-from prctl.formats import write_csv
-from prctl.model import Condition, ShipModel, damping_of
-from prctl.ship_floquet import ship_floquet_batch
-from prctl.simulate import simulate_batch
+from prctl._runtime.formats import write_csv
+from prctl.model.third_order import Condition, ShipModel, damping_of
+from prctl.simulation.simulator import simulate_batch
+from prctl.stability.ship_floquet import ship_floquet_batch
 
 from .charts import ChartSpec, amplitude_map, boundary, stability_chart
 from .validation import is_resonant

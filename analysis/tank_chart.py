@@ -1,10 +1,10 @@
 """Floquet chart of the ship with a passive U-tank (``prctl chart --tank passive``).
 
-The ship with the tank of :mod:`prctl.actuated` (kind ``"utank"``, pump off, no end stop: the linear
+The ship with the tank of :mod:`prctl.plant.actuated_ship` (kind ``"utank"``, pump off, no end stop: the linear
 analysis) has 8 states besides the wave phase: z, φ, θ, ż, φ̇, θ̇, τ, τ̇. With φ = τ = 0 the heave-pitch
 orbit is that of the bare ship (the tank couples to roll only), so the upright orbit is the bare ship's
-(:func:`~prctl.ship_floquet.ship_floquet_batch`), and the 8 × 8 monodromy about it
-(:class:`~prctl.floquet.PeriodMap`, RK4, the same steps per period) gives the multipliers. A tank
+(:func:`~prctl.stability.ship_floquet.ship_floquet_batch`), and the 8 × 8 monodromy about it
+(:class:`~prctl.stability.floquet.PeriodMap`, RK4, the same steps per period) gives the multipliers. A tank
 tuned to ω_t = ω_0 splits the roll mode into two (ω_- < ω_0 < ω_+): the principal tongue splits into tongues
 near ω_e = 2ω_- and 2ω_+, with a combination tongue near ω_e = ω_- + ω_+.
 """
@@ -18,11 +18,11 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from prctl.actuated import ControlledShip
-from prctl.floquet import PeriodMap, floquet_multipliers
-from prctl.formats import write_csv
-from prctl.model import ShipModel
-from prctl.ship_floquet import ship_floquet_batch
+from prctl._runtime.formats import write_csv
+from prctl.model.third_order import ShipModel
+from prctl.plant.actuated_ship import ControlledShip
+from prctl.stability.floquet import PeriodMap, floquet_multipliers
+from prctl.stability.ship_floquet import ship_floquet_batch
 
 from .charts import ChartSpec, tuning_to_condition
 

@@ -8,9 +8,9 @@ from pathlib import Path
 
 import numpy as np
 
-from prctl.formats import write_csv
-from prctl.model import Condition, ShipModel
-from prctl.simulate import SimulationResult, simulate_batch
+from prctl._runtime.formats import write_csv
+from prctl.model.third_order import Condition, ShipModel
+from prctl.simulation.simulator import SimulationResult, simulate_batch
 
 __all__ = ["ValidationRow", "ValidationResult", "run_validation", "write_validation", "is_resonant"]
 

@@ -15,12 +15,12 @@ from pathlib import Path
 
 import numpy as np
 
+from prctl._runtime.formats import write_csv
 from prctl.analysis.exceedance import ExceedanceSpec, exceedance
-from prctl.engine import Workspace, run_tasks
 from prctl.errors import PrctlError
-from prctl.formats import write_csv
 from prctl.hull.ship import load_model
-from prctl.irregular import DEFAULT_LEVELS_DEG
+from prctl.simulation.sea_runs import DEFAULT_LEVELS_DEG
+from prctl.study_runner import Workspace, run_tasks
 
 __all__ = ["exceedance_points", "exceedance_task", "run_exceedance", "EXCEEDANCE_PARAMS", "result_columns"]
 

@@ -18,9 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
+from prctl._runtime.schema import ANY, BOOLEAN, COUNT, NON_NEGATIVE_INT, NUMBER, POSITIVE, Key, check_table
 from prctl.errors import PrctlError
-from prctl.schema import ANY, BOOLEAN, COUNT, NON_NEGATIVE_INT, NUMBER, POSITIVE, Key, check_table
-from prctl.tables import read_toml
+from prctl.model.tables import read_toml
 
 __all__ = ["build_report", "load_study", "SECTIONS"]
 
@@ -92,7 +92,7 @@ def load_study(path: str | Path | None) -> dict:
 def _check_values(data: dict) -> None:
     """The values of a study, checked before any section runs (the same checks as the CLI's)."""
     from prctl.analysis.charts import ChartSpec
-    from prctl.model import ShipModel
+    from prctl.model.third_order import ShipModel
 
     model = ShipModel()
     if "chart" in data:
@@ -123,7 +123,7 @@ def _check_values(data: dict) -> None:
             BifurcationSpec(sweep=c.get("sweep", "U"), A_w=float(A), fixed=c.get("fixed"), lam_min=c.get("lam_min"),
                             lam_max=c.get("lam_max"), extrapolate=bool(c.get("extrapolate", False))).resolved(model)
     if "hull" in data:
-        from prctl.ships import load_ship
+        from prctl.model.ships import load_ship
 
         s = load_ship(data["hull"].get("ship", "s175"))
         if s.is_paper:
@@ -177,8 +177,8 @@ def _versions() -> dict:
 
 # ----------------------------------------------------------------------------------------------- sections
 def _model_section(cfg, out: Path) -> Section:
-    from prctl.linear import natural_modes
-    from prctl.model import ShipModel
+    from prctl.model.linearisation import natural_modes
+    from prctl.model.third_order import ShipModel
 
     m = ShipModel()
     om, U = cfg.get("omega", 0.464), cfg.get("U", 5.4806)
@@ -194,7 +194,7 @@ def _model_section(cfg, out: Path) -> Section:
                            for x in modes], f"calm-water natural modes at ω = {om} rad/s, U = {U} m/s"))
     s.tables.append(Table(["symbol", "value"], [[k, _fmt(v)] for k, v in d.restoring.items()],
                           "Table 12: body-motion restoring coefficients (reconciled labels)"))
-    from prctl.interp import COEFFICIENT_NAMES
+    from prctl.model.coefficients import COEFFICIENT_NAMES
 
     src = {}
     for tab in (d.added_mass, d.damping, d.heave_wave, d.roll_wave, d.pitch_wave):
@@ -416,7 +416,7 @@ def _detection_section(cfg, out: Path) -> Section:
 
 def _nonlinear_section(cfg, out: Path) -> Section:
     from prctl.analysis.bifurcation import BifurcationSpec, edge_table, write_bifurcation
-    from prctl.model import ShipModel
+    from prctl.model.third_order import ShipModel
 
     model = ShipModel()
     A = [float(a) for a in cfg.get("A_w", [1.5, 2.5, 3.5])]
@@ -467,7 +467,7 @@ def _nonlinear_section(cfg, out: Path) -> Section:
 
 
 def _mpc_section(cfg, out: Path) -> Section:
-    from prctl.model import ShipModel
+    from prctl.model.third_order import ShipModel
     from prctl.mpc.studies import CompareSpec, compare_controllers, run_scenario, scenario
 
     model = ShipModel()
@@ -540,7 +540,7 @@ def _hull_section(cfg, out: Path) -> Section:
     model = load_model(name)
     om = np.linspace(model.coefficients.range.omega_min, model.coefficients.range.omega_max, 120)
     C, _ = model.coefficients.evaluate_many(om, np.zeros_like(om), extrapolate=True)
-    from prctl.interp import COEFFICIENT_NAMES as CN
+    from prctl.model.coefficients import COEFFICIENT_NAMES as CN
 
     def col(n):
         return C[CN.index(n)]

@@ -14,7 +14,7 @@ import numpy as np
 from prctl.errors import PrctlError
 from prctl.hull.coefficients import EXTRA_WAVE_TERMS, RESTORING_TERMS
 from prctl.hull.ship import HullShip
-from prctl.waves import encounter_frequency
+from prctl.seas.waves import encounter_frequency
 
 __all__ = ["write_ship", "check_ship_options"]
 
@@ -84,7 +84,7 @@ def write_ship(hs: HullShip, action: str, out: Path, *, omega=None, U=None, heel
     from matplotlib.figure import Figure
 
     if action == "info":
-        from prctl.model import damping_line
+        from prctl.model.third_order import damping_line
 
         info = hs.info()
         info["damping"] = hs.damping_summary()
@@ -270,8 +270,8 @@ def _write_compare_paper(hs: HullShip, out: Path) -> str:
     model and the tank: what a hull that is *not* the paper's gives (stated in every file's sidecar JSON)."""
     from prctl.analysis.validation import run_validation
     from prctl.hull.ship import HULL_WAVE_NAMES, paper_hybrid_model, table16_phase_reference
-    from prctl.model import ShipModel
-    from prctl.tables import load_ship_data
+    from prctl.model.tables import load_ship_data
+    from prctl.model.third_order import ShipModel
 
     data = load_ship_data()
     paper = ShipModel()

@@ -3,7 +3,7 @@
 For one sea state (JONSWAP Hs, Tp, γ; head seas; ordered speed U) and N realisations of H hours each, every
 realisation runs twice with common random numbers (the same sea and the same sensor noise):
 
-* **uncontrolled** — the plant (:class:`~prctl.sea_plant.SeaPlant`) with the actuator idle (no tank
+* **uncontrolled** — the plant (:class:`~prctl.plant.sea_plant.SeaPlant`) with the actuator idle (no tank
   force, pump off, the ordered speed);
 * **supervised** — the same plant; the onset monitor (:class:`prctl.analysis.detection.Monitor`, at the
   sensors' rate, its Weibull null calibrated for that rate) reads the same sensor samples as the controller
@@ -25,19 +25,19 @@ from pathlib import Path
 
 import numpy as np
 
-from prctl.actuated import ACTUATOR_KINDS, ControlledShip
 from prctl.analysis.detection import Monitor, MonitorConfig, calibrate, null_indicator_samples
 from prctl.analysis.exceedance import clopper_pearson
-from prctl.engine import Workspace, run_tasks
 from prctl.errors import ConditionError
 from prctl.hull.ship import load_model
-from prctl.model import damping_of
+from prctl.model.third_order import damping_of
 from prctl.mpc.closed_loop import FEEDBACKS, Scenario, run_closed_loop, write_closed_loop
 from prctl.mpc.guidance import check_guidance
 from prctl.mpc.studies import shared_loops
 from prctl.mpc.supervisor import ForcedAlarm, Supervisor
-from prctl.sea_plant import SeaPlant, sea_condition
-from prctl.seas import Jonswap
+from prctl.plant.actuated_ship import ACTUATOR_KINDS, ControlledShip
+from prctl.plant.sea_plant import SeaPlant, sea_condition
+from prctl.seas.spectra import Jonswap
+from prctl.study_runner import Workspace, run_tasks
 
 __all__ = ["SuperviseSpec", "supervise_study", "supervise_realisation", "SUPERVISE_ACTUATORS", "LEVELS_DEG"]
 
@@ -62,7 +62,7 @@ class SuperviseSpec:
     U : float
         Ordered speed [m/s].
     band : {"extrapolate", "truncate"}
-        What to do with components outside the coefficient tables (:mod:`prctl.seas`).
+        What to do with components outside the coefficient tables (:mod:`prctl.seas.spectra`).
     actuator : {"tank", "utank", "speed"}
     controller : {"nmpc", "lqr", "rule"}
     realisations, hours, seed, components : the Monte Carlo (realisation r has seed ``seed·1000 + r``).
@@ -309,7 +309,7 @@ def supervise_study(spec: SuperviseSpec, out: str | Path, *, workers: int | None
                      resume=resume, loader=load_model, progress=progress)
     s = {"study": "supervise", "spec": spec.summary(), "feedback": spec.feedback, **summarise(spec, rows),
          "sea_model": "JONSWAP, long-crested head seas; hull-wave coefficients of each component at (omega_i, U); "
-                      "added mass and damping at the peak (prctl.irregular)",
+                      "added mass and damping at the peak (prctl.simulation.sea_runs)",
          "range": _range_note(spec, load_model(spec.ship)), "damping": damping_of(load_model(spec.ship)),
          "actuator_hardware": ControlledShip(load_model(spec.ship), spec.actuator).hardware_summary()}
     (out / "summary.json").write_text(json.dumps(s, indent=2))

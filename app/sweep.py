@@ -21,14 +21,14 @@ from pathlib import Path
 
 import numpy as np
 
-from prctl.conditions import resolve_condition
-from prctl.engine import Workspace, run_tasks
+from prctl._runtime.schema import Key, check_table
 from prctl.errors import PrctlError
 from prctl.hull.ship import load_model
-from prctl.model import Condition, ShipModel
-from prctl.schema import Key, check_table
-from prctl.simulate import simulate
-from prctl.tables import read_toml
+from prctl.model.conditions import resolve_condition
+from prctl.model.tables import read_toml
+from prctl.model.third_order import Condition, ShipModel
+from prctl.simulation.simulator import simulate
+from prctl.study_runner import Workspace, run_tasks
 
 __all__ = ["SweepSpec", "run_sweep", "evaluate_point", "EVALUATIONS", "grid_points"]
 
@@ -173,7 +173,7 @@ def evaluate_point(evaluation: str, params: dict, extrapolate: bool = False, *,
         else:
             tuning = cond.omega_e / m.roll_natural_frequency()
             if evaluation == "floquet":
-                from prctl.ship_floquet import ship_floquet
+                from prctl.stability.ship_floquet import ship_floquet
 
                 f = ship_floquet(m, cond, extrapolate=extrapolate)
                 res.update({"max_abs_multiplier": f.verdict.max_abs, "exponent_1_s": f.verdict.exponent,

@@ -17,8 +17,8 @@ import time
 import numpy as np
 
 from prctl.analysis.bifurcation import BifurcationSpec, bifurcation_diagram
-from prctl.model import Condition, ShipModel
-from prctl.simulate import simulate_batch
+from prctl.model.third_order import Condition, ShipModel
+from prctl.simulation.simulator import simulate_batch
 
 
 def main():

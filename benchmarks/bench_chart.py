@@ -22,7 +22,7 @@ from scipy.integrate import solve_ivp
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 from prctl.analysis.charts import ChartSpec, stability_chart, tuning_to_condition  # noqa: E402
-from prctl.model import ShipModel  # noqa: E402
+from prctl.model.third_order import ShipModel  # noqa: E402
 
 from reference_model import ReferenceShip  # noqa: E402
 

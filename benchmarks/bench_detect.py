@@ -18,8 +18,8 @@ from scipy import signal
 
 from prctl.analysis.detection import Monitor, MonitorConfig, normalised_phi2, phase_correlation, spectral_test
 from prctl.analysis.monitor_eval import measure_record
-from prctl.model import ShipModel
-from prctl.simulate import simulate
+from prctl.model.third_order import ShipModel
+from prctl.simulation.simulator import simulate
 
 
 def main():

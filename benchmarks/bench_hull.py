@@ -38,8 +38,8 @@ def main(argv=None):
     with tempfile.TemporaryDirectory() as tmp:
         os.environ["PRCTL_HULL_CACHE_DIR"] = tmp
         from prctl.hull.ship import HullShip, load_model
-        from prctl.model import Condition, ShipModel
-        from prctl.simulate import simulate_batch
+        from prctl.model.third_order import Condition, ShipModel
+        from prctl.simulation.simulator import simulate_batch
 
         hs = HullShip(args.ship)
         t_eq, _ = timed(lambda: hs.equilibrium)

@@ -18,9 +18,9 @@ import numpy as np
 
 from prctl.hull.ship import HullShip, load_model
 from prctl.hull.timedomain import hull_model_data
-from prctl.hull_model import HullModel
-from prctl.model import Condition
-from prctl.simulate import simulate_batch
+from prctl.model.hull_model import HullModel
+from prctl.model.third_order import Condition
+from prctl.simulation.simulator import simulate_batch
 
 
 def best(fn, repeat):

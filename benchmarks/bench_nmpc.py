@@ -25,10 +25,10 @@ import warnings
 
 import numpy as np
 
-from prctl.actuated import ControlledShip
-from prctl.actuators import IdealTank
-from prctl.model import ShipModel
+from prctl.model.third_order import ShipModel
 from prctl.mpc.nmpc import NMPC, NMPCConfig
+from prctl.plant.actuated_ship import ControlledShip
+from prctl.plant.actuators import IdealTank
 
 
 def run_prctl(plant, cond, cfg, steps):

@@ -15,7 +15,7 @@ import time
 
 import numpy as np
 
-from prctl.model import ShipModel
+from prctl.model.third_order import ShipModel
 from prctl.mpc.closed_loop import Scenario
 from prctl.mpc.studies import Loops
 

@@ -23,10 +23,10 @@ import time
 
 import numpy as np
 
-from prctl import seas
 from prctl.hull.ship import load_model
-from prctl.hull_model import hull_sea_max_roll
-from prctl.irregular import SeaRun, sea_statistics
+from prctl.seas import spectra as seas
+from prctl.simulation.hull_sea import hull_sea_max_roll
+from prctl.simulation.sea_runs import SeaRun, sea_statistics
 
 
 def main():

@@ -4,7 +4,7 @@ Run:  .venv/bin/python benchmarks/bench_seas.py [--realisations 1000] [--hours 1
 
 In one process, each after a warm-up call (compile excluded, reported separately):
 
-1. regular sea, batched statistics (:func:`prctl.irregular.sea_statistics`, 1 component), R realisations;
+1. regular sea, batched statistics (:func:`prctl.simulation.sea_runs.sea_statistics`, 1 component), R realisations;
 2. baseline for 1: the validation path (``simulate_batch``, all samples stored) on the same R conditions;
 3. 30-component JONSWAP sea, batched statistics, R realisations;
 4. baseline for 3: one time-series call per realisation (:func:`simulate_sea`) on a subset;
@@ -21,10 +21,10 @@ import time
 
 import numpy as np
 
-from prctl import seas
-from prctl.irregular import SeaRun, sea_statistics, simulate_sea
-from prctl.model import Condition, ShipModel
-from prctl.simulate import simulate_batch
+from prctl.model.third_order import Condition, ShipModel
+from prctl.seas import spectra as seas
+from prctl.simulation.sea_runs import SeaRun, sea_statistics, simulate_sea
+from prctl.simulation.simulator import simulate_batch
 
 
 def timed(fn):

@@ -16,11 +16,11 @@ import time
 import numpy as np
 from bench_output_feedback import timed_run  # noqa: E402 - the sibling benchmark (scripts' folder on sys.path)
 
-from prctl.model import ShipModel
+from prctl.model.third_order import ShipModel
 from prctl.mpc.closed_loop import Scenario
 from prctl.mpc.studies import Loops
-from prctl.sea_plant import SeaPlant, sea_condition
-from prctl.seas import Jonswap
+from prctl.plant.sea_plant import SeaPlant, sea_condition
+from prctl.seas.spectra import Jonswap
 
 
 def step_times(loops: Loops, sc: Scenario, plant) -> np.ndarray:

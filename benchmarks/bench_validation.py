@@ -22,9 +22,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
-from prctl.integrators import rk4_step  # noqa: E402
-from prctl.model import ShipModel  # noqa: E402
-from prctl.simulate import simulate_batch  # noqa: E402
+from prctl.model.third_order import ShipModel  # noqa: E402
+from prctl.simulation.integrators import rk4_step  # noqa: E402
+from prctl.simulation.simulator import simulate_batch  # noqa: E402
 
 from reference_model import ReferenceShip, table_coefficients  # noqa: E402
 

@@ -127,16 +127,16 @@ def cli_markdown(parser: argparse.ArgumentParser | None = None) -> str:
 
 
 # ------------------------------------------------------------------------------------------------- ship.toml
-#: shown for a key the schema has and :mod:`prctl.ship_toml_docs` does not describe (``tests/test_docs.py`` fails then)
+#: shown for a key the schema has and :mod:`prctl.model.ship_toml_docs` does not describe (``tests/test_docs.py``
+#: fails then)
 UNDESCRIBED = "(not described yet)"
 
 
 def ship_toml_tables() -> list[tuple[str, dict | None]]:
     """``[(table, schema)]`` of a ship.toml: the top level (``""``), then every table the top level allows, each
-    with its schema from :mod:`prctl.ships` (``HULL_SCHEMA[table]`` or ``<TABLE>_SCHEMA``), or ``None`` for an
+    with its schema from :mod:`prctl.model.ships` (``HULL_SCHEMA[table]`` or ``<TABLE>_SCHEMA``), or ``None`` for an
     open table without one (``provenance``)."""
-    from prctl import ships
-
+    from prctl.model import ships
     tables = [k for k, v in ships.TOP_SCHEMA.items() if v.kind == "table"]
     tables.sort(key=lambda k: (k not in ships.HULL_SCHEMA, k == "provenance"))  # the hull's tables first
     return [("", ships.TOP_SCHEMA)] + [(k, ships.HULL_SCHEMA.get(k, getattr(ships, f"{k.upper()}_SCHEMA", None)))
@@ -168,12 +168,11 @@ def _key_table(schema: dict, docs: dict, links: tuple[str, ...] = ()) -> list[st
 def ship_toml_markdown() -> str:
     """The ``ship.toml`` reference: every table and key of the schema (:func:`ship_toml_tables`) with its type,
     whether it is required and its allowed values (all from the schema, as the validator checks them) and its
-    meaning (:mod:`prctl.ship_toml_docs`)."""
-    from prctl import ship_toml_docs as d
-
-    lines = ["Generated from the schema that checks every `ship.toml` (`prctl.ships.TOP_SCHEMA`, `HULL_SCHEMA` and "
-             "the other `*_SCHEMA` tables, checked by `prctl.schema.check_table` when the ship is loaded): a key "
-             "that is not listed here is an error, except in the open tables ("
+    meaning (:mod:`prctl.model.ship_toml_docs`)."""
+    from prctl.model import ship_toml_docs as d
+    lines = ["Generated from the schema that checks every `ship.toml` (`prctl.model.ships.TOP_SCHEMA`, `HULL_SCHEMA` "
+             "and the other `*_SCHEMA` tables, checked by `prctl._runtime.schema.check_table` when the ship is "
+             "loaded): a key that is not listed here is an error, except in the open tables ("
              + ", ".join(_code(f"[{s}]") for s in d.OPEN_TABLES) + "). Units are in the key names (`_m`, `_kg`, "
              "`_m_s`, `_kg_m2`, `_kg_m3`, `_m_s2`, `_deg`, `_W`); frequencies are in rad/s.", ""]
     tables = ship_toml_tables()

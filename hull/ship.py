@@ -1,6 +1,7 @@
 """A hull ship: its geometry, loading condition, hydrostatics, coefficients and the model built from them.
 
-:func:`load_model` is the one entry point that turns a ship name or folder into a :class:`~prctl.model.ShipModel`
+:func:`load_model` is the one entry point that turns a ship name or folder into a
+:class:`~prctl.model.third_order.ShipModel`
 (the paper's tables for ``container-2007``, the computed coefficient source for a hull ship); every command's
 ``--ship`` goes through it.
 """
@@ -15,16 +16,16 @@ from pathlib import Path
 
 import numpy as np
 
-from prctl.actuators import actuator_spec
-from prctl.cache import cache_folder
+from prctl._runtime.cache import cache_folder
 from prctl.errors import ConditionError, DataError
-from prctl.factors import apply_factors
-from prctl.family import DEFAULT_FAMILY, family_builder, register_family
-from prctl.interp import COEFFICIENT_NAMES, CoefficientModel
-from prctl.model import ModelSource, ShipModel
-from prctl.ships import Ship, load_ship
-from prctl.tables import load_ship_data
-from prctl.waves import BREAKING_STEEPNESS
+from prctl.model.coefficients import COEFFICIENT_NAMES, CoefficientModel
+from prctl.model.factors import apply_factors
+from prctl.model.family import DEFAULT_FAMILY, family_builder, register_family
+from prctl.model.ships import Ship, load_ship
+from prctl.model.tables import load_ship_data
+from prctl.model.third_order import ModelSource, ShipModel
+from prctl.plant.actuators import actuator_spec
+from prctl.seas.waves import BREAKING_STEEPNESS
 
 from .coefficients import EXTRA_WAVE_TERMS, RESTORING_TERMS, HullCoefficients, compute_coefficients
 from .geometry import Mesh, Offsets, read_geometry
@@ -467,7 +468,7 @@ class HullShip:
         the limits known from the hull and loading alone (C_b, B/d, OG/d, C_mid, bilge keels) and the sign of
         every component at the undamped roll frequency without added mass sqrt(C44/I_x) (an upper bound of ω_0);
         :meth:`roll_damping` repeats the whole check at ω_0 once the BEM is known (ω̂ and the ζ floor need it).
-        Measured values are checked when the ship.toml is read (:func:`prctl.ships.load_ship`)."""
+        Measured values are checked when the ship.toml is read (:func:`prctl.model.ships.load_ship`)."""
         hy = self.ship.hydrodynamics
         if not self.uses_bem or hy.get("roll_damping", "ikeda") == "values":
             return
@@ -799,7 +800,7 @@ def paper_hybrid_model(hull: HullShip, *, data=None, x0: float | None = None) ->
 
 def load_model(ship: str | Path | Ship | None = None, *, family: str = DEFAULT_FAMILY):
     """The model of a ship by name or folder (default: the paper's container ship, its tables) in model family
-    ``family`` (:mod:`prctl.family`: ``"3rd-order"``, the paper's model with this ship's coefficients, or
+    ``family`` (:mod:`prctl.model.family`: ``"3rd-order"``, the paper's model with this ship's coefficients, or
     ``"hull"``, the large-roll model from the wetted hull)."""
     return family_builder(family)(ship)
 

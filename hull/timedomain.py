@@ -1,9 +1,9 @@
 """The hull model of a hull ship: its sections, equilibrium, Cummins radiation, viscous damping and diffraction.
 
-:func:`hull_model` turns a :class:`~prctl.hull.ship.HullShip` into a :class:`prctl.hull_model.HullModel` (the
+:func:`hull_model` turns a :class:`~prctl.hull.ship.HullShip` into a :class:`prctl.model.hull_model.HullModel` (the
 ``"hull"`` model family, registered by :mod:`prctl.hull.ship`): the sections come from the ship's offsets with
 the same resampling as its panel mesh (so the calm-water GZ is the mesh's), the radiation is the BEM table
-identified as a state space (:func:`prctl.radiation.fit_radiation`), the viscous roll damping is Ikeda's (or the
+identified as a state space (:func:`prctl.model.radiation.fit_radiation`), the viscous roll damping is Ikeda's (or the
 ship.toml's measured values) as linear + quadratic damping at each speed, the diffraction the BEM's.
 """
 
@@ -13,9 +13,9 @@ import casadi as ca
 import numpy as np
 
 from prctl.errors import DataError
-from prctl.hull_model import HullModel, HullModelData
-from prctl.radiation import fit_radiation
-from prctl.wetted import HullSections, wetted_forces
+from prctl.model.hull_model import HullModel, HullModelData
+from prctl.model.radiation import fit_radiation
+from prctl.model.wetted import HullSections, wetted_forces
 
 from .geometry import Offsets, _resample
 

@@ -1,7 +1,7 @@
 """prctl.mpc: roll-prevention controllers (NMPC and baselines), estimator, guidance, closed loops,
 supervision and plant-model mismatch. The ship with its actuators (the plant) and its sensors are physics that
-the analysis needs too, so they sit in the core: :mod:`prctl.actuators`, :mod:`prctl.actuated`,
-:mod:`prctl.sea_plant`, :mod:`prctl.sensors`.
+the analysis needs too, so they sit in the core: :mod:`prctl.plant.actuators`, :mod:`prctl.plant.actuated_ship`,
+:mod:`prctl.plant.sea_plant`, :mod:`prctl.plant.sensors`.
 
 Modules (each name below is importable from this package; it is loaded on first use):
 
@@ -20,7 +20,7 @@ Modules (each name below is importable from this package; it is loaded on first 
 
 from __future__ import annotations
 
-from prctl.lazy import lazy_exports
+from prctl._runtime.lazy import lazy_exports
 
 #: public name -> the module that defines it
 _WHERE = {

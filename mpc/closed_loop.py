@@ -20,13 +20,13 @@ from pathlib import Path
 
 import numpy as np
 
-from prctl.actuated import ACTUATOR_KINDS, ControlledShip
+from prctl._runtime.formats import write_csv
 from prctl.errors import ConditionError
-from prctl.formats import write_csv
-from prctl.model import Condition
-from prctl.seas import Sea
-from prctl.sensors import Measurement, SensorSuite
-from prctl.waves import encounter_frequency
+from prctl.model.third_order import Condition
+from prctl.plant.actuated_ship import ACTUATOR_KINDS, ControlledShip
+from prctl.plant.sensors import Measurement, SensorSuite
+from prctl.seas.spectra import Sea
+from prctl.seas.waves import encounter_frequency
 
 from .controllers import RunInfo
 from .mismatch import Mismatch
@@ -61,8 +61,8 @@ class Scenario:
         Plant RK4 step (0.25 s) and sensor sample time (1 s, the estimator's step).
     capsize_deg : float
     sea : Sea, optional
-        The plant's sea of components (a :class:`~prctl.sea_plant.SeaPlant`); ``condition`` is then its
-        nominal condition (:func:`~prctl.sea_plant.sea_condition`: peak frequency, Hs/2), which is also
+        The plant's sea of components (a :class:`~prctl.plant.sea_plant.SeaPlant`); ``condition`` is then its
+        nominal condition (:func:`~prctl.plant.sea_plant.sea_condition`: peak frequency, Hs/2), which is also
         what the controller's sea prior is made of.
     """
 

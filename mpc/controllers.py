@@ -1,7 +1,7 @@
 """Controllers for the closed loop: the NMPC and the baselines, each behind an observer.
 
 A controller is built on the *controller's model* (a :class:`ControlledShip` of the paper's ship) and an
-observer; the closed loop hands it :class:`~prctl.sensors.Measurement` samples only:
+observer; the closed loop hands it :class:`~prctl.plant.sensors.Measurement` samples only:
 
 * ``start(meas0, info)`` — the first sample and :class:`RunInfo` (the ship's own orders and a sea prior);
 * ``observe(meas, u_applied)`` — every sensor sample (the observer updates its estimate);
@@ -27,9 +27,9 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
-from prctl.actuated import ControlledShip
-from prctl.model import Condition
-from prctl.sensors import Measurement, SensorSuite
+from prctl.model.third_order import Condition
+from prctl.plant.actuated_ship import ControlledShip
+from prctl.plant.sensors import Measurement, SensorSuite
 
 from .estimator import WaveEKF
 from .guidance import MU_TARGET, StabilityMap, basin_line, check_guidance

@@ -5,7 +5,7 @@ included), ω (wave frequency) [rad/s], A_w (wave amplitude) [m]]. ω and A_w ar
 varying sea); ψ' = ω_e(ω, U, χ). Prediction: one RK4 step of the controller's own model (the paper's ship,
 not the plant's) per sensor sample, with the exact Jacobian of that discrete map from CasADi (one compiled
 Function gives the step and its Jacobian). Update: the linear measurement y = H x̂ + v of
-:class:`~prctl.sensors.SensorSuite` in Joseph form (keeps P symmetric positive definite).
+:class:`~prctl.plant.sensors.SensorSuite` in Joseph form (keeps P symmetric positive definite).
 
 The filter starts from the first measurement for the measured channels and from a *prior* for the sea
 (e.g. a forecast): ω from a guessed ω_e, A_w guessed, ψ unknown (variance (π/2)²).
@@ -22,11 +22,11 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from prctl.actuated import ControlledShip
-from prctl.integrators import jit_function, rk4_step
-from prctl.interp import COEFFICIENT_NAMES
-from prctl.sensors import Measurement, SensorSuite
-from prctl.waves import G
+from prctl.model.coefficients import COEFFICIENT_NAMES
+from prctl.plant.actuated_ship import ControlledShip
+from prctl.plant.sensors import Measurement, SensorSuite
+from prctl.seas.waves import G
+from prctl.simulation.integrators import jit_function, rk4_step
 
 __all__ = ["WaveEKF", "EKFTuning", "omega_from_encounter"]
 

@@ -5,7 +5,8 @@ on a grid of the effective head-sea speed U_eff = −U cos χ [m/s], the wave fr
 amplitude A_w [m]. In this model the coefficients and ω_e depend on speed and heading only through U cos χ
 (head-sea coefficients at U|cos χ|, ω_e = ω − ω² U cos χ / g), so one map serves the speed, the heading
 and the combined actuator. It is computed from the core's Floquet grid of the controller's model
-(:func:`prctl.growth.floquet_grid`, :func:`prctl.mpc.studies.stability_map`) and handed to the controller as
+(:func:`prctl.stability.growth_grid.floquet_grid`, :func:`prctl.mpc.studies.stability_map`) and handed to the
+controller as
 plain data.
 
 In the OCP, :meth:`StabilityMap.line` at the estimated (ω̂, Â_w) gives the values on the U_eff grid (a
@@ -16,7 +17,8 @@ constraint at every node.
 **Basin-aware guidance** (``guidance="basin"``). The Floquet map knows only whether the upright ship is
 *linearly* stable; beyond a subcritical edge of the tongue a large roll orbit coexists with it, and a ship that
 already rolls more than the unstable orbit between them stays on the large one. With the map's ``capture``
-(:func:`prctl.bistability.capture_grid`: the smallest initial roll that ends on the large orbit, at every point),
+(:func:`prctl.stability.bistability.capture_grid`: the smallest initial roll that ends on the large orbit, at every
+point),
 :func:`basin_line` marks as unsafe every linearly stable U_eff whose capture amplitude is at most ``margin`` times
 the roll the ship has now, chooses the safe interval (stable to ``target`` and not unsafe) nearest to the present
 U_eff — the one chosen before while it is still safe — and hands the NMPC a line that is the Floquet line inside
@@ -33,9 +35,9 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from prctl.actuated import ACTUATOR_KINDS
 from prctl.errors import ConditionError
-from prctl.waves import encounter_frequency
+from prctl.plant.actuated_ship import ACTUATOR_KINDS
+from prctl.seas.waves import encounter_frequency
 
 __all__ = ["StabilityMap", "GuidanceLine", "basin_line", "smooth_line", "MU_TARGET", "GUIDANCES", "default_guidance",
            "check_guidance"]
@@ -83,7 +85,7 @@ class StabilityMap:
     A_w: np.ndarray
     log_mu: np.ndarray  # (nU, nω, nA)
     U_table: tuple[float, float]
-    capture: np.ndarray | None = None  # (nU, nω, nA) [rad], see prctl.bistability.capture_grid
+    capture: np.ndarray | None = None  # (nU, nω, nA) [rad], see prctl.stability.bistability.capture_grid
 
     def line(self, omega: float, A_w: float) -> np.ndarray:
         """ln max|μ| on the U_eff grid at (ω, A_w), bilinear in (ω, A_w), clamped to the grid."""
@@ -93,7 +95,7 @@ class StabilityMap:
         """The capture amplitude [rad] on the U_eff grid at (ω, A_w) (``capture`` required; +inf, "nothing large
         within reach", is taken as 90° for the interpolation)."""
         if self.capture is None:
-            raise ValueError("this stability map has no capture amplitudes (prctl.bistability.capture_grid)")
+            raise ValueError("this stability map has no capture amplitudes (prctl.stability.bistability.capture_grid)")
         return self._bilinear(np.minimum(self.capture, np.pi / 2), omega, A_w)
 
     def _bilinear(self, L: np.ndarray, omega: float, A_w: float) -> np.ndarray:
@@ -159,7 +161,7 @@ def basin_line(smap: StabilityMap, omega: float, A_w: float, *, U_eff: float, ro
     map along the way, ln a_j = ln a + Σ max(ln max|μ|(u), 0) · Δt(u)/T_e(u) over the grid points between (T_e =
     2π/ω_e, the multiplier's period; growth only — the upright ship's decay is no help to a ship on the large
     orbit), with Δt(u) the time the speed actuator ``speed`` (a
-    :class:`~prctl.actuators.SpeedActuator`: its lag T_U, limits and accelerations) needs per grid step at full
+    :class:`~prctl.plant.actuators.SpeedActuator`: its lag T_U, limits and accelerations) needs per grid step at full
     order (the grid's U_eff taken as the speed: exact in head seas; with a heading change U_eff ≤ U and the
     reach is approximate); without ``speed`` the present roll is used. Of the safe points the one reached
     soonest decides the interval (the run of safe points around it); ``keep``, the interval chosen at the

@@ -32,8 +32,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from prctl.errors import PrctlError
-from prctl.factors import apply_factors, check_factors
-from prctl.model import ShipModel
+from prctl.model.factors import apply_factors, check_factors
+from prctl.model.third_order import ShipModel
 
 __all__ = ["Mismatch", "PROFILES", "draw_mismatch"]
 
@@ -95,7 +95,7 @@ def draw_mismatch(profile: str, seed: int | None = None) -> Mismatch:
 
 def calibrated_replicates(ship: str = CALIBRATED_SHIP) -> list[dict]:
     """The bootstrap replicates of a calibrated ship (``[calibration] bootstrap``), factors by group."""
-    from prctl.ships import load_ship
+    from prctl.model.ships import load_ship
 
     s = load_ship(ship)
     path = s.bootstrap_file

@@ -27,9 +27,9 @@ from typing import Literal
 import casadi as ca
 import numpy as np
 
-from prctl.actuated import ControlledShip
-from prctl.cache import compile_cache, jit_available
+from prctl._runtime.cache import compile_cache, jit_available
 from prctl.errors import ConditionError
+from prctl.plant.actuated_ship import ControlledShip
 
 from .guidance import MU_TARGET, smooth_line
 
@@ -76,7 +76,7 @@ class NMPCConfig:
 
     @classmethod
     def for_kind(cls, kind: str, **kw) -> NMPCConfig:
-        from prctl.actuated import ACTUATOR_KINDS
+        from prctl.plant.actuated_ship import ACTUATOR_KINDS
 
         k = ACTUATOR_KINDS[kind]
         if k.guided:

@@ -1,7 +1,8 @@
 """Closed-loop studies (library functions behind ``prctl mpc``, ``prctl mpc-compare`` and ``prctl mpc-robust``).
 
-The Floquet map of the controller's model (:func:`prctl.growth.floquet_grid`, core) feeds the speed/heading
-guidance and judges where a run ends; :class:`Loops` builds the plant (the true ship, :mod:`prctl.actuated`),
+The Floquet map of the controller's model (:func:`prctl.stability.growth_grid.floquet_grid`, core) feeds the
+speed/heading
+guidance and judges where a run ends; :class:`Loops` builds the plant (the true ship, :mod:`prctl.plant.actuated_ship`),
 the sensors and the controller (the paper's ship) and runs them.
 
 One :class:`~prctl.mpc.closed_loop.Scenario` value carries a run's condition, mode, feedback, noise,
@@ -18,15 +19,15 @@ from pathlib import Path
 
 import numpy as np
 
-from prctl.actuated import ACTUATOR_KINDS, KINDS, ControlledShip
-from prctl.bistability import capture_grid
-from prctl.engine import Workspace, run_tasks
+from prctl._runtime.formats import write_csv
 from prctl.errors import ConditionError
-from prctl.formats import write_csv
-from prctl.growth import floquet_grid
-from prctl.model import Condition, ShipModel, damping_of
-from prctl.sensors import SensorSuite
-from prctl.ship_floquet import ship_floquet
+from prctl.model.third_order import Condition, ShipModel, damping_of
+from prctl.plant.actuated_ship import ACTUATOR_KINDS, KINDS, ControlledShip
+from prctl.plant.sensors import SensorSuite
+from prctl.stability.bistability import capture_grid
+from prctl.stability.growth_grid import floquet_grid
+from prctl.stability.ship_floquet import ship_floquet
+from prctl.study_runner import Workspace, run_tasks
 
 from .closed_loop import ClosedLoopResult, Scenario, run_closed_loop, write_closed_loop
 from .controllers import EKFObserver, LQRTank, NMPCController, NoControl, SpeedRule, StateObserver
@@ -43,7 +44,7 @@ ACTUATORS = tuple(k for k in KINDS if k != "none")
 
 def stability_map(model: ShipModel, *, capture: bool = False) -> StabilityMap:
     """The guidance's map of the upright ship's Floquet multipliers over (U_eff, ω, A_w), built once per model;
-    ``capture``: with the large orbits' capture amplitudes (:func:`prctl.bistability.capture_grid`), which the
+    ``capture``: with the large orbits' capture amplitudes (:func:`prctl.stability.bistability.capture_grid`), which the
     basin-aware guidance needs. Both maps share one Floquet grid."""
     def build():
         g = model.functions.get(("guidance_floquet_grid",), lambda: floquet_grid(model))

@@ -20,7 +20,7 @@ from collections import deque
 import numpy as np
 
 from prctl.errors import ConditionError
-from prctl.sensors import Measurement
+from prctl.plant.sensors import Measurement
 
 from .nmpc import ControlStep
 

@@ -1,19 +1,20 @@
 """prctl: parametric roll resonance of ships.
 
 The 3-DOF container-ship benchmark of Holden et al. (2007) built symbolically in CasADi, its simulation in
-regular waves and in seas of components (``prctl.seas``, ``prctl.irregular``), validation, Floquet stability,
+regular waves and in seas of components (``prctl.seas.spectra``, ``prctl.simulation.sea_runs``), validation, Floquet
+stability,
 exceedance, early warning and continuation (``prctl.analysis``), roll-prevention NMPC (``prctl.mpc``) and the
 application layer (``prctl.app``: CLI, reports, sweeps).
 """
 
-from .errors import ConditionError, DataError, OutOfTableError, PrctlError, UnknownExperimentError
-from .irregular import SeaRun, sea_statistics, simulate_sea
-from .linear import linearize, natural_modes
-from .model import Condition, ShipModel
-from .seas import Jonswap, PiersonMoskowitz, Sea
-from .simulate import SimulationResult, simulate, simulate_batch
-from .tables import load_ship_data
-from .waves import encounter_frequency
+from prctl.errors import ConditionError, DataError, OutOfTableError, PrctlError, UnknownExperimentError
+from prctl.model.linearisation import linearize, natural_modes
+from prctl.model.tables import load_ship_data
+from prctl.model.third_order import Condition, ShipModel
+from prctl.seas.spectra import Jonswap, PiersonMoskowitz, Sea
+from prctl.seas.waves import encounter_frequency
+from prctl.simulation.sea_runs import SeaRun, sea_statistics, simulate_sea
+from prctl.simulation.simulator import SimulationResult, simulate, simulate_batch
 
 __version__ = "0.1.0"
 

@@ -17,12 +17,12 @@ from pathlib import Path
 
 import numpy as np
 
-from prctl import seas
-from prctl.formats import write_csv
+from prctl._runtime.formats import write_csv
 from prctl.hull.ship import HullShip, load_model
 from prctl.hull.timedomain import bem_linear_response
-from prctl.hull_model import _sea_batch
-from prctl.irregular import SeaRun
+from prctl.seas import spectra as seas
+from prctl.simulation.hull_sea import hull_sea_batch
+from prctl.simulation.sea_runs import SeaRun
 
 
 def main():
@@ -34,7 +34,7 @@ def main():
     A, h, T, keep = 0.05, 0.2, 600.0, 300.0
     cases = [(w, c) for c in (90.0, 120.0, 150.0) for w in (0.25, 0.5, 0.7)]
     runs = [SeaRun(sea=seas.regular(A, w), U=0.0, chi=np.radians(c), phi0=0.0) for w, c in cases]
-    traj, X0, _, _, n = _sea_batch(hm, runs, duration=T, h=h, extrapolate=False, capsize_deg=60.0, compiled=True)
+    traj, X0, _, _, n = hull_sea_batch(hm, runs, duration=T, h=h, extrapolate=False, capsize_deg=60.0, compiled=True)
     t = np.arange(1, n + 1) * h
     sel = t > T - keep
     rows = []

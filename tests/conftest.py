@@ -7,7 +7,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 
 from hypothesis import settings  # noqa: E402
 
-from prctl.model import ShipModel  # noqa: E402
+from prctl.model.third_order import ShipModel  # noqa: E402
 
 # deterministic property tests: the same examples on every run and machine (a failure reproduces)
 settings.register_profile("prctl", derandomize=True, deadline=None)

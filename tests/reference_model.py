@@ -1,7 +1,7 @@
 """An independent NumPy implementation of the Holden et al. (2007) model, for tests and benchmarks.
 
-Written from the paper's equations (2)-(6), (20)-(21), (31)-(35) without using prctl.model or
-prctl.interp: coefficients are looked up directly in the table rows of one experiment, the mass matrix
+Written from the paper's equations (2)-(6), (20)-(21), (31)-(35) without using prctl.model.third_order or
+prctl.model.coefficients: coefficients are looked up directly in the table rows of one experiment, the mass matrix
 is solved with numpy.linalg.solve, and the restoring terms are written as polynomials in matrix form.
 """
 
@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from prctl.tables import ShipData
+from prctl.model.tables import ShipData
 
 
 def table_coefficients(data: ShipData, exp: int) -> dict[str, float]:

@@ -13,9 +13,9 @@ import pytest
 
 from prctl.analysis.bifurcation import BifurcationSpec, bifurcation_diagram, edge_table, flip_points, ship_shooting_map
 from prctl.analysis.orbits import ShootingMap, continue_orbit, newton_orbit
-from prctl.model import Condition
-from prctl.ship_floquet import ship_floquet_batch
-from prctl.simulate import simulate
+from prctl.model.third_order import Condition
+from prctl.simulation.simulator import simulate
+from prctl.stability.ship_floquet import ship_floquet_batch
 
 
 def _mathieu_duffing(eps):
@@ -192,9 +192,9 @@ def test_bistable_grid_agrees_with_the_continuation():
     grid from 7.5 to 9.5 m/s marks 8.25-9.5): the mask's edge within one grid step of the continuation's; and the
     capture amplitude against the continuation's unstable orbit."""
     from prctl.analysis import BifurcationSpec, bifurcation_diagram
-    from prctl.bistability import bistable_grid
-    from prctl.growth import floquet_grid
-    from prctl.model import ShipModel
+    from prctl.model.third_order import ShipModel
+    from prctl.stability.bistability import bistable_grid
+    from prctl.stability.growth_grid import floquet_grid
 
     m = ShipModel()
     U = np.arange(7.5, 9.5 + 1e-9, 0.25)
@@ -213,7 +213,7 @@ def test_bistable_grid_agrees_with_the_continuation():
     # orbit (the saddle between the upright state and the large orbit), where both exist: measured 0.78-0.83 of
     # its amplitude (a start at rest at wave phase 0 sits inside the saddle's amplitude; bisection resolution
     # 0.94°), so between 0.6 and 1.05 of it; zero where the upright ship is unstable
-    from prctl.bistability import capture_grid
+    from prctl.stability.bistability import capture_grid
 
     cap = np.degrees(capture_grid(m, g)[:, 0, 1])
     assert np.all(cap[g.log_mu[:, 0, 1] > 0] == 0)

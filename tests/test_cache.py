@@ -7,7 +7,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from prctl.cache import CompileCache, FunctionCache
+from prctl._runtime.cache import CompileCache, FunctionCache
 
 pytestmark = pytest.mark.skipif(CompileCache().compiler() is None, reason="no C compiler")
 
@@ -79,7 +79,7 @@ def test_background_build_never_outlives_its_owner(tmp_path):
     """The cold-cache compile is a tracked child: finish_builds(0) stops it and its compiler (process group) and
     removes its temporary files and marker; nothing keeps running after its owner (the CLI waits or stops, the
     interpreter's exit stops)."""
-    from prctl.cache import jit_available
+    from prctl._runtime.cache import jit_available
 
     if not jit_available():
         pytest.skip("no C compiler: no background build")

@@ -10,11 +10,11 @@ import pytest
 
 from prctl.analysis.calibration import CalibrationSettings, _Problem, calibrate, fit_factors
 from prctl.errors import DataError, PrctlError
-from prctl.factors import FACTOR_GROUPS, apply_factors, wavelength_scale
 from prctl.hull.ship import load_model
-from prctl.model import ShipModel
+from prctl.model.factors import FACTOR_GROUPS, apply_factors, wavelength_scale
+from prctl.model.third_order import ShipModel
 from prctl.mpc.mismatch import calibrated_replicates, draw_mismatch
-from prctl.simulate import simulate_batch
+from prctl.simulation.simulator import simulate_batch
 
 EXPS = (1172, 1176, 1183, 1192)  # resonant and not, three amplitudes, two speeds
 
@@ -81,7 +81,7 @@ def test_factors_at_one_reproduce_the_paper_model_exactly(tmp_path, paper):
 
 def test_the_committed_calibrated_ship_is_the_paper_times_its_factors(paper):
     m = load_model("container-2007-calibrated")
-    from prctl.ships import load_ship
+    from prctl.model.ships import load_ship
 
     s = load_ship("container-2007-calibrated")
     want = apply_factors(paper, s.factors)

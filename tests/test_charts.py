@@ -9,7 +9,7 @@ import pytest
 from prctl.analysis.charts import ChartSpec, amplitude_map, boundary, stability_chart, tuning_to_condition
 from prctl.app.cli import main
 from prctl.errors import ConditionError, OutOfTableError, PrctlError
-from prctl.ship_floquet import ship_floquet_batch
+from prctl.stability.ship_floquet import ship_floquet_batch
 
 SMALL = ChartSpec(sweep="U", n_tuning=6, A_min=0.5, A_max=3.0, n_amp=5)
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from prctl.errors import DataError, UnknownExperimentError
-from prctl.tables import load_ship_data
+from prctl.model.tables import load_ship_data
 
 PAPER = Path(__file__).resolve().parents[2] / "shared" / "reference" / "parametric-roll-paper.md"
 DATA = Path(__file__).resolve().parents[1] / "data"

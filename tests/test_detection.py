@@ -156,7 +156,7 @@ def test_simulated_ship_resonant_alarms_decaying_and_forced_silent(model):
     """Noisy records of the model: 1172 (resonant) alarms before 5°, 1173 (decaying) and a steady forced roll
     at ω_e in 1173's waves stay silent."""
     from prctl.analysis.monitor_eval import FORCED_WARMUP_S, forced_roll_function, measure_record
-    from prctl.simulate import simulate
+    from prctl.simulation.simulator import simulate
 
     out = {}
     for e in (1172, 1173):

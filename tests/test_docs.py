@@ -7,6 +7,7 @@ description; the tutorial's commands must parse and its files must be a valid sh
 """
 
 import argparse
+import pkgutil
 import re
 import shlex
 import sys
@@ -14,8 +15,8 @@ from pathlib import Path
 
 import pytest
 
-from prctl import ship_toml_docs, ships
 from prctl.app.cli.parser import build_parser
+from prctl.model import ship_toml_docs, ships
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
@@ -94,7 +95,7 @@ def test_ship_toml_reference_has_every_table_and_key():
 def test_every_ship_toml_key_is_described_and_nothing_else():
     described = {(t, k) for t, keys in ship_toml_docs.KEYS.items() for k in keys}
     schema = set(_schema_keys())
-    assert schema - described == set(), "keys of the schema without a description in prctl/ship_toml_docs.py"
+    assert schema - described == set(), "keys of the schema without a description in prctl/model/ship_toml_docs.py"
     assert described - schema == set(), "descriptions of keys the schema does not have"
     tables = {t for t, _ in gen_reference.ship_toml_tables()}
     assert tables <= set(ship_toml_docs.SECTIONS) and set(ship_toml_docs.SECTIONS) <= tables
@@ -155,13 +156,18 @@ def test_tutorial_ship_is_valid(tmp_path, monkeypatch):
 
 
 def test_api_pages_cover_every_module_of_the_subpackages():
-    core = (DOCS / "reference" / "api" / "core.md").read_text()
-    for m in ("prctl.model", "prctl.simulate", "prctl.floquet", "prctl.hull_model", "prctl.wetted", "prctl.radiation"):
-        assert f".. automodule:: {m}\n" in core, m
-    for package, page, some in (("prctl.hull", "hull", "prctl.hull.is_code"), ("prctl.analysis", "analysis",
-                                "prctl.analysis.validation"), ("prctl.mpc", "mpc", "prctl.mpc.nmpc")):
+    # every public module of every package has its section (the core's sub-packages included; the private
+    # prctl._runtime is not public API)
+    import prctl
+
+    core = [f"prctl.{m.name}" for m in pkgutil.iter_modules(prctl.__path__) if m.ispkg and not m.name.startswith("_")]
+    assert sorted(core) == ["prctl.model", "prctl.plant", "prctl.seas", "prctl.simulation", "prctl.stability"]
+    for package, page, some in [(p, p.split(".")[1], None) for p in core] + [
+            ("prctl.hull", "hull", "prctl.hull.is_code"), ("prctl.analysis", "analysis", "prctl.analysis.validation"),
+            ("prctl.mpc", "mpc", "prctl.mpc.nmpc")]:
         text = gen_reference.expand((DOCS / "reference" / "api" / f"{page}.md").read_text())
         modules = gen_reference.package_modules(package)
-        assert some in modules and len(modules) >= 8
+        assert some is None or (some in modules and len(modules) >= 8)
+        assert modules, package
         for m in modules:
             assert f".. automodule:: {m}\n" in text, m

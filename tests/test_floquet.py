@@ -5,10 +5,10 @@ import pytest
 from scipy.optimize import brentq
 from scipy.special import mathieu_a, mathieu_b
 
-from prctl.floquet import HillMap, classify, floquet_multipliers, hill_monodromy
-from prctl.model import Condition
-from prctl.ship_floquet import ship_floquet, ship_floquet_batch
-from prctl.simulate import simulate
+from prctl.model.third_order import Condition
+from prctl.simulation.simulator import simulate
+from prctl.stability.floquet import HillMap, classify, floquet_multipliers, hill_monodromy
+from prctl.stability.ship_floquet import ship_floquet, ship_floquet_batch
 
 QS = (0.25, 1.0, 3.0)
 
@@ -169,7 +169,7 @@ def test_batch_equals_single(model):
 
 def test_calm_water_multipliers_are_free_decay(model):
     """A_w = 0: the orbit is rest and the roll multipliers are exp(λT) of the calm-water roll eigenvalues."""
-    from prctl.linear import linearize
+    from prctl.model.linearisation import linearize
 
     c = Condition(omega=0.464, U=5.4806, A_w=0.0)
     f = ship_floquet(model, c, method="cvodes")

@@ -6,7 +6,7 @@ import pytest
 
 fmpy = pytest.importorskip("fmpy")
 
-from prctl.simulate import simulate  # noqa: E402
+from prctl.simulation.simulator import simulate  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -66,8 +66,8 @@ def test_utank_fmu_equals_prctls_plant(tmp_path, model):
     series within 1e-3 of its peak over 400 s (both rtol 1e-10)."""
     import casadi as ca
 
-    from prctl.actuated import ControlledShip
     from prctl.app.cli import main
+    from prctl.plant.actuated_ship import ControlledShip
 
     p = tmp_path / "utank.fmu"
     assert main(["export-fmu", "--actuator", "utank", "--out", str(p)]) == 0
@@ -105,7 +105,7 @@ def test_closed_loop_through_the_fmu_equals_prctls(fmu, model):
     from fmpy import extract, read_model_description
     from fmpy.fmi3 import FMU3Model
 
-    from prctl.actuated import ControlledShip
+    from prctl.plant.actuated_ship import ControlledShip
 
     c = model.condition(1172)
     pl = ControlledShip(model, "tank")

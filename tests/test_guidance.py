@@ -7,9 +7,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from prctl.actuators import SpeedActuator
 from prctl.errors import ConditionError
 from prctl.mpc.guidance import MU_TARGET, StabilityMap, basin_line, check_guidance, default_guidance
+from prctl.plant.actuators import SpeedActuator
 
 U = np.round(np.arange(2.5, 9.5 + 1e-9, 0.125), 6)
 LT = np.log(MU_TARGET)

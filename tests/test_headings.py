@@ -14,9 +14,9 @@ import pytest
 
 from prctl.hull.hydrostatics import Pose, Wave
 from prctl.hull.ship import HullShip, load_model
-from prctl.hull_floquet import hull_floquet, roll_state_indices
-from prctl.model import Condition
-from prctl.wetted import wetted_forces
+from prctl.model.third_order import Condition
+from prctl.model.wetted import wetted_forces
+from prctl.stability.hull_floquet import hull_floquet, roll_state_indices
 
 
 @pytest.fixture(scope="module")
@@ -66,8 +66,7 @@ def test_head_seas_through_the_oblique_path_equal_the_head_sea_model(hm):
     """At chi = 180 deg the oblique sea function (tilted cuts, lateral gradients, roll excitation) equals the
     head-sea one to 1e-9 relative at states away from equilibrium; so does the sections' force with explicit
     kx = k, ky = 0 against the default (head seas)."""
-    from prctl import seas
-
+    from prctl.seas import spectra as seas
     sea = seas.Jonswap(6.0, 10.0).realise(3, seed=4)
     p, _, _, oblique = hm.sea_parameters(sea.amplitude, sea.omega, sea.phase, 4.0, chi=np.pi)
     assert not oblique and np.all(p[2:].reshape(3, -1)[:, 3] == 0.0)  # ky exactly 0
@@ -117,8 +116,7 @@ def test_small_amplitude_excitation_is_the_bem_excitation(hull, hm):
 def test_mirror_headings_give_mirror_motions(hm):
     """The right-hand side at chi and 360 - chi with the roll states mirrored (phi, phi_dot and the roll
     radiation states negated): heave and pitch rates equal, roll rates opposite, to 1e-9."""
-    from prctl import seas
-
+    from prctl.seas import spectra as seas
     sea = seas.Jonswap(6.0, 11.0).realise(2, seed=2)
     pa, *_ = hm.sea_parameters(sea.amplitude, sea.omega, sea.phase, 3.0, chi=np.radians(120.0))
     pb, *_ = hm.sea_parameters(sea.amplitude, sea.omega, sea.phase, 3.0, chi=np.radians(240.0))

@@ -226,7 +226,7 @@ def test_wave_pressure_vanishes_for_zero_amplitude(s175):
 def _ship_dir(tmp_path, **edits):
     import shutil
 
-    from prctl.ships import load_ship
+    from prctl.model.ships import load_ship
 
     src = load_ship("s175").folder
     d = tmp_path / "myship"
@@ -315,7 +315,7 @@ def test_fitted_container_hull_has_the_papers_particulars():
     (its own integrals, 1e-6), and the committed offsets are what make_offsets.py writes (no hand edits)."""
     from prctl.hull.fit import fit_container_hull
     from prctl.hull.geometry import read_offsets_csv
-    from prctl.ships import load_ship
+    from prctl.model.ships import load_ship
 
     off, rep = fit_container_hull(L=281.0, B=32.26, T=11.75, D=24.0, volume=76468.0, A_wp=7.9882e7 / RG,
                                   xf_minus_lcb=-7.6622e8 / 7.9882e7, dA_dz=3.0014e6 / RG, lcb=-2.81)
@@ -330,7 +330,7 @@ def test_fitted_container_hull_has_the_papers_particulars():
 
 
 def test_with_omega_coefficients_replaces_only_the_given_terms(model):
-    from prctl.interp import COEFFICIENT_NAMES
+    from prctl.model.coefficients import COEFFICIENT_NAMES
 
     cm = model.coefficients
     om = np.linspace(0.3, 0.7, 9)

@@ -13,14 +13,14 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from prctl.family import FAMILIES, ModelFamily, register_family
 from prctl.hull.hydrostatics import Pose, Wave
 from prctl.hull.ship import HullShip, load_model
 from prctl.hull.timedomain import hull_model_data
-from prctl.hull_model import HullModel
-from prctl.model import Condition, ShipModel
-from prctl.simulate import simulate, simulate_batch
-from prctl.wetted import HullSections, section_quantities, wetted_forces
+from prctl.model.family import FAMILIES, ModelFamily, register_family
+from prctl.model.hull_model import HullModel
+from prctl.model.third_order import Condition, ShipModel
+from prctl.model.wetted import HullSections, section_quantities, wetted_forces
+from prctl.simulation.simulator import simulate, simulate_batch
 
 
 @pytest.fixture(scope="module")
@@ -151,9 +151,9 @@ def test_hull_model_sea_and_family_interface(hm):
     """Both families satisfy the interface; a 2-component sea equals the regular-wave run when the second component
     has zero amplitude (the same physics through the two parameterisations, to rounding)."""
     assert isinstance(hm, ModelFamily) and isinstance(ShipModel(), ModelFamily)
-    from prctl import seas
-    from prctl.hull_model import simulate_hull_sea
-    from prctl.irregular import SeaRun
+    from prctl.seas import spectra as seas
+    from prctl.simulation.hull_sea import simulate_hull_sea
+    from prctl.simulation.sea_runs import SeaRun
 
     cond = Condition(omega=0.5935, U=4.0, A_w=2.0, phi0=np.radians(2.0))
     reg = simulate(hm, cond, t_final=100.0, h=0.5, compiled=False)  # interpreted: 200 steps cost less than a compile
@@ -172,7 +172,7 @@ class _Mathieu:
     n_states = 7
 
     def __init__(self, w0=0.3, zeta=0.01):
-        from prctl.cache import FunctionCache
+        from prctl._runtime.cache import FunctionCache
 
         self.w0, self.zeta = w0, zeta
         self.functions = FunctionCache()
@@ -287,7 +287,7 @@ def test_hull_floquet_multiplier_equals_the_simulated_growth(hm):
     roll amplitude grows by |mu|^12 (tolerance 2 % on the growth per period: the simulation's amplitude is read at
     its samples' peaks). Both interpreted (CasADi's VM: compiling costs more than these few periods). Unstable at
     tuning 2.1, A_w 2 m; stable (|mu| < 1) at tuning 2.1, A_w 1 m, as the tongue's simulations say (README)."""
-    from prctl.hull_floquet import hull_floquet
+    from prctl.stability.hull_floquet import hull_floquet
 
     om, w0 = 0.5935, hm.roll_natural_frequency()
     U = (2.1 * w0 - om) * 9.81 / om**2

@@ -7,7 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from prctl.errors import OutOfTableError
-from prctl.interp import COEFFICIENT_NAMES, Spline1D
+from prctl.model.coefficients import COEFFICIENT_NAMES, Spline1D
 
 
 def test_exact_at_every_experiment(model):

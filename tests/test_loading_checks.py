@@ -11,7 +11,7 @@ import pytest
 
 from prctl.errors import DataError
 from prctl.hull.ship import HullShip, draught_tolerance
-from prctl.ships import load_ship, ship_names
+from prctl.model.ships import load_ship, ship_names
 
 S175 = {"draught": "draught_m = 9.5\n", "mass": "mass_kg = 24609620.0\n", "KG": "KG_m = 9.55\n",
         "LCG": "LCG_m = -2.5474801\n", "r_x": "r_x_m = 8.331000531412196\n", "r_y": "r_y_m = 42.00000015479816\n"}

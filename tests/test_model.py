@@ -7,11 +7,11 @@ from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
 from prctl.errors import ConditionError, OutOfTableError
-from prctl.integrators import rk4_step
-from prctl.linear import linearize, natural_modes
-from prctl.model import Condition
-from prctl.simulate import simulate, simulate_batch
-from prctl.waves import encounter_frequency
+from prctl.model.linearisation import linearize, natural_modes
+from prctl.model.third_order import Condition
+from prctl.seas.waves import encounter_frequency
+from prctl.simulation.integrators import rk4_step
+from prctl.simulation.simulator import simulate, simulate_batch
 
 from reference_model import ReferenceShip
 

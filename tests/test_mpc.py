@@ -8,8 +8,6 @@ import numpy as np
 import pytest
 import scipy.stats as st
 
-from prctl.actuated import ControlledShip
-from prctl.actuators import default_utank
 from prctl.app.cli import main
 from prctl.errors import ConditionError, PrctlError
 from prctl.mpc.closed_loop import Scenario, run_closed_loop
@@ -18,9 +16,11 @@ from prctl.mpc.estimator import EKFTuning, WaveEKF
 from prctl.mpc.mismatch import draw_mismatch
 from prctl.mpc.nmpc import NMPCConfig
 from prctl.mpc.studies import Loops, judge_run
-from prctl.sensors import Measurement, SensorSuite
-from prctl.simulate import simulate
-from prctl.waves import encounter_frequency
+from prctl.plant.actuated_ship import ControlledShip
+from prctl.plant.actuators import default_utank
+from prctl.plant.sensors import Measurement, SensorSuite
+from prctl.seas.waves import encounter_frequency
+from prctl.simulation.simulator import simulate
 
 
 @pytest.fixture(scope="module")

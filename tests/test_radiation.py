@@ -1,4 +1,4 @@
-"""Cummins' radiation model (prctl.radiation): rational fit of the S175 BEM kernels, closed-form truth, energy."""
+"""Cummins' radiation model (prctl.model.radiation): rational fit of the S175 BEM kernels, closed-form truth, energy."""
 
 from pathlib import Path
 
@@ -7,7 +7,7 @@ import pytest
 import xarray as xr
 from scipy import signal
 
-from prctl import radiation as rad
+from prctl.model import radiation as rad
 
 BEM = Path(__file__).resolve().parents[1] / "data" / "ships" / "s175" / "bem.nc"
 ENTRIES = {"33": (0, 0), "35": (0, 2), "53": (2, 0), "55": (2, 2), "44": (1, 1)}

@@ -14,11 +14,11 @@ import numpy as np
 import pytest
 from scipy import integrate, signal, stats
 
-from prctl import seas
 from prctl.analysis.exceedance import ExceedanceSpec, clopper_pearson, exceedance, poisson_interval
 from prctl.errors import ConditionError
-from prctl.irregular import SeaRun, sea_statistics, simulate_sea
-from prctl.simulate import simulate
+from prctl.seas import spectra as seas
+from prctl.simulation.sea_runs import SeaRun, sea_statistics, simulate_sea
+from prctl.simulation.simulator import simulate
 
 TP = 2 * np.pi / 0.464
 

@@ -19,10 +19,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from prctl.actuators import PAPER_B_M, actuator_spec
 from prctl.errors import DataError
 from prctl.hull.ikeda import ZETA_FLOOR, damping_problems, equivalent_zeta
-from prctl.ships import load_ship
+from prctl.model.ships import load_ship
+from prctl.plant.actuators import PAPER_B_M, actuator_spec
 
 BARGE_TOML = """name = "barge"
 kind = "hull"
@@ -254,16 +254,16 @@ def test_impossible_actuators_are_one_line(tmp_path, run_cli, no_bem, lines, pat
     rc, err = run_cli(["simulate", "--ship", str(d), "--omega", "0.5", "--U", "3", "--A-w", "1", "--out", str(out)])
     _one_line(rc, err, out, r"ship.toml: \[actuators\].*" + pattern)
     with pytest.raises(DataError):
-        load_ship(d)
+        actuator_spec(load_ship(d))  # the library's check (load_model and every actuated plant call it)
 
 
 def test_nmpc_speed_orders_within_the_ships_range(tmp_path):
     """The NLP's bounds: every engine order U_c in [order_min, U_max] (no astern, none above the maximum
     speed), the speed state in [U_min, U_max]; the ship's [actuators] values reach them. The paper's model
     carries the actuators of an edited ship (a cheap model; the bounds do not depend on the coefficients)."""
-    from prctl.actuated import ControlledShip
-    from prctl.model import ModelSource, ShipModel
+    from prctl.model.third_order import ModelSource, ShipModel
     from prctl.mpc.nmpc import NMPC, NMPCConfig
+    from prctl.plant.actuated_ship import ControlledShip
 
     d = _s175(tmp_path, {'tank = "container-2007"\n': "speed_max_m_s = 11.0\nspeed_min_m_s = 5.0\n"
                                                       "order_min_m_s = 1.0\n"}, bem=False)

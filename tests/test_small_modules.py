@@ -7,9 +7,9 @@ import io
 import numpy as np
 import pytest
 
+from prctl._runtime.formats import csv_cell, write_csv
 from prctl.app.progress import Progress
 from prctl.errors import PrctlError
-from prctl.formats import csv_cell, write_csv
 
 
 def test_csv_conventions(tmp_path):
@@ -35,9 +35,9 @@ def test_progress_lines_in_a_log():
 def test_floquet_grid_equals_single_calls(model):
     """The guidance's batched grid against ship_floquet at the same conditions (the same numbers), and its
     extrapolation flags against the table's speed range."""
-    from prctl.growth import floquet_grid
-    from prctl.model import Condition
-    from prctl.ship_floquet import ship_floquet
+    from prctl.model.third_order import Condition
+    from prctl.stability.growth_grid import floquet_grid
+    from prctl.stability.ship_floquet import ship_floquet
 
     U = np.array([4.0, 5.4806, 7.0])
     g = floquet_grid(model, U_eff=U, omega=np.array([0.464]), A_w=np.array([0.0, 2.5]), n_steps=48)
@@ -68,8 +68,8 @@ def test_one_thread_policy(monkeypatch):
     a pool worker runs with one thread (no oversubscription)."""
     import os
 
+    from prctl._runtime.threads import ENV, batch_threads, worker_initializer
     from prctl.errors import PrctlError
-    from prctl.threads import ENV, batch_threads, worker_initializer
 
     monkeypatch.delenv(ENV, raising=False)
     assert batch_threads() == max(1, min(2, os.cpu_count() or 1))
@@ -86,7 +86,7 @@ def test_one_thread_policy(monkeypatch):
 
 def test_csv_table_appends_with_per_column_formats(tmp_path):
     """CsvTable (the engine's writer) keeps the header of an existing file and formats columns as told."""
-    from prctl.formats import CsvTable
+    from prctl._runtime.formats import CsvTable
 
     p = tmp_path / "a.csv"
     with CsvTable(p, ["t_s", "x_m"], float_fmt={"t_s": ".3g"}) as t:
@@ -97,8 +97,8 @@ def test_csv_table_appends_with_per_column_formats(tmp_path):
 
 
 def test_schema_refuses_unknown_keys_and_wrong_types():
+    from prctl._runtime.schema import Key, check_table, exactly_one
     from prctl.errors import PrctlError
-    from prctl.schema import Key, check_table, exactly_one
 
     schema = {"n": Key(kind="integer", minimum=4), "x_m": Key(kind="number", positive=True, required=True),
               "mode": Key(kind="string", choices=("a", "b"))}
@@ -117,7 +117,7 @@ def test_schema_refuses_unknown_keys_and_wrong_types():
 def test_engine_workspace_is_per_run_and_rows_resume(tmp_path):
     """A serial run builds in a fresh workspace (nothing kept in the calling process between runs); a point
     may return several rows; a re-run skips the finished points; a failing point is a row with its error."""
-    from prctl.engine import Workspace, run_tasks
+    from prctl.study_runner import Workspace, run_tasks
 
     built = []
 

@@ -10,16 +10,16 @@ import numpy as np
 import pytest
 
 from prctl.app.supervise import SuperviseSpec, summarise, supervise_realisation
-from prctl.engine import Workspace
 from prctl.errors import ConditionError
-from prctl.irregular import SeaRun, simulate_sea
-from prctl.model import ShipModel
+from prctl.model.third_order import ShipModel
 from prctl.mpc.closed_loop import Scenario, run_closed_loop
 from prctl.mpc.studies import Loops
 from prctl.mpc.supervisor import ForcedAlarm, Supervisor
-from prctl.sea_plant import SeaPlant, sea_condition
-from prctl.seas import Jonswap
-from prctl.sensors import Measurement
+from prctl.plant.sea_plant import SeaPlant, sea_condition
+from prctl.plant.sensors import Measurement
+from prctl.seas.spectra import Jonswap
+from prctl.simulation.sea_runs import SeaRun, simulate_sea
+from prctl.study_runner import Workspace
 
 U = 5.4806
 SHORT = dict(Hs=9.0, Tp=13.54, U=U, hours=0.1, components=12)  # 360 s, 12 components: cheap, still resonant
@@ -37,7 +37,8 @@ def sea():
 
 
 def test_sea_plant_equals_the_sea_simulator(sea, tank_loops):
-    """The closed loop's sea plant with the actuator idle against prctl.irregular.simulate_sea (its own RK4 with
+    """The closed loop's sea plant with the actuator idle against prctl.simulation.sea_runs.simulate_sea (its own RK4
+    with
     rotated phasors, a separate implementation): the same physics, so equal to rounding (1e-8 deg)."""
     loops = tank_loops
     cond = sea_condition(sea, U, phi0=np.radians(0.5))
@@ -55,11 +56,11 @@ def test_sea_plant_equals_the_sea_simulator(sea, tank_loops):
 def test_sea_plant_refuses_what_it_cannot_model(sea, tank_loops):
     loops = tank_loops
     plant = SeaPlant(loops.plant(Scenario(condition=sea_condition(sea, U), sea=sea)), sea)
-    from prctl.model import Condition
+    from prctl.model.third_order import Condition
 
     with pytest.raises(ConditionError, match="not this sea's nominal"):
         plant.parameters(Condition(omega=0.46, U=U, A_w=2.5))
-    from prctl.actuated import ControlledShip
+    from prctl.plant.actuated_ship import ControlledShip
 
     with pytest.raises(ConditionError, match="head seas"):
         SeaPlant(ControlledShip(loops.model, "heading"), sea)

@@ -154,9 +154,9 @@ def test_closed_loop_rows_are_the_conditions_that_ran(tmp_path):
 
 
 def test_one_condition_resolver():
-    from prctl.conditions import DEFAULT_PHI0, resolve_condition
     from prctl.errors import ConditionError
-    from prctl.model import ShipModel
+    from prctl.model.conditions import DEFAULT_PHI0, resolve_condition
+    from prctl.model.third_order import ShipModel
 
     m = ShipModel()
     c = resolve_condition(m, exp=1172, phi0=np.radians(3.0), z0=0.1)

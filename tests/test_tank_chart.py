@@ -10,7 +10,7 @@ from scipy.linalg import expm
 
 from prctl.analysis.charts import ChartSpec, tuning_to_condition
 from prctl.analysis.tank_chart import _period_map, tank_chart, tank_modes
-from prctl.floquet import floquet_multipliers
+from prctl.stability.floquet import floquet_multipliers
 
 
 def test_calm_water_multipliers_are_the_matrix_exponential(model):

@@ -11,8 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from prctl.conditions import check_breaking, check_heading, resolve_condition
 from prctl.errors import PrctlError
+from prctl.model.conditions import check_breaking, check_heading, resolve_condition
 
 from ..progress import Progress
 
@@ -143,16 +143,18 @@ _NO_SHIP_COMMANDS = ("report", "detect")
 
 def ship_check(args) -> None:
     """The ``--ship`` of a command checked before the command does any work or creates ``--out``: the ship.toml
-    (:func:`prctl.ships.load_ship`: keys, types, ranges and the static impossibilities of the loading) and, for a
+    (:func:`prctl.model.ships.load_ship`: keys, types, ranges and the static impossibilities of the loading) and, for a
     hull ship, its loading condition against the hull's hydrostatics (``HullShip.equilibrium``: LCG within the
     hull, the stated draught against the one the mass implies, GM_t > 0; a fraction of a second, no BEM) and, for
     every command that uses the roll damping, Ikeda's limits and signs (``HullShip.check_damping``). Run once for
     every command by :func:`prctl.app.cli.run_command`."""
     if getattr(args, "ship", None) is None or getattr(args, "cmd", None) in _NO_SHIP_COMMANDS:
         return
-    from prctl.ships import load_ship
+    from prctl.model.ships import load_ship
+    from prctl.plant.actuators import actuator_spec
 
     s = load_ship(args.ship)
+    actuator_spec(s)  # the actuators' physical checks (a tank that fits the beam, a speed range) up front
     if s.kind == "hull":
         from prctl.hull.ship import HullShip
 
@@ -164,7 +166,7 @@ def ship_check(args) -> None:
 
 def paper_only(args, what: str) -> None:
     """Commands that need the tank experiments refuse another ship before any work."""
-    from prctl.ships import load_ship
+    from prctl.model.ships import load_ship
 
     s = load_ship(getattr(args, "ship", None))
     if not s.is_paper:
@@ -195,7 +197,7 @@ def condition_options(args) -> None:
 
 
 def condition_from_args(args, model):
-    """The run's Condition from --exp or --omega/--U/--A-w (:func:`prctl.conditions.resolve_condition`); the CLI's
+    """The run's Condition from --exp or --omega/--U/--A-w (:func:`prctl.model.conditions.resolve_condition`); the CLI's
     own checks first, so that their messages name the options."""
     condition_options(args)
     if args.exp is None and args.omega is not None and args.A_w is not None:
@@ -215,8 +217,8 @@ SEA_ONLY = ("Hs", "Tp", "gamma", "components", "seed", "band", "phase_deg")
 def sea_run_from_args(args, model):
     """The SeaRun of ``prctl simulate --sea jonswap|pm|components`` (checked before any work); ``model`` None for a
     model that needs no coefficient band (the hull model: every component modelled, no band policy)."""
-    from prctl import seas
-    from prctl.irregular import SeaRun
+    from prctl.seas import spectra as seas
+    from prctl.simulation.sea_runs import SeaRun
 
     if args.exp is not None:
         raise PrctlError(f"--sea {args.sea} describes the sea itself; --exp is for the tank experiments' regular waves")
@@ -302,7 +304,7 @@ SCHEDULER = re.compile(r"^(tcp|tls|inproc|ucx|ws|wss)://[^\s:/]+(:\d+)?/?$|^[A-Z
 def finish_builds(wait: bool) -> None:
     """No process outlives the command: wait for a background compile this command started (it fills the cache
     for the next run), or stop it."""
-    from prctl.cache import compile_cache
+    from prctl._runtime.cache import compile_cache
 
     c = compile_cache()
     if wait and c.building:

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from prctl.conditions import resolve_condition
 from prctl.errors import PrctlError
+from prctl.model.conditions import resolve_condition
 
 from .common import (
     DEFAULT_PHI0_DEG,
@@ -56,7 +56,7 @@ def cmd_mpc_sea(args) -> int:
           f"[output feedback unless --feedback state: {spec.feedback}]: max roll {row['max_roll_supervised_deg']:.2f} "
           f"deg (uncontrolled {row['max_roll_uncontrolled_deg']:.2f}), {row['engagements']} engagement(s), "
           f"{row['time_engaged_s']:.0f} s engaged -> {out}")
-    from prctl.model import damping_line, damping_of
+    from prctl.model.third_order import damping_line, damping_of
 
     print(damping_line(damping_of(ship_model(args))))
     return EXIT_OK
@@ -75,7 +75,7 @@ def cmd_mpc(args) -> int:
         breaking_check(args.A_w, args.omega)
     cond = resolve_condition(model, exp=args.exp, omega=args.omega, U=args.U, A_w=args.A_w, z0=args.z0,
                              phi0=None if args.phi0_deg is None else np.radians(args.phi0_deg))
-    from prctl.actuated import ACTUATOR_KINDS
+    from prctl.plant.actuated_ship import ACTUATOR_KINDS
 
     if args.controller == "lqr" and not ACTUATOR_KINDS[args.actuator].tank:
         raise PrctlError(f"the LQR baseline is for the tank actuators, not {args.actuator!r}")
@@ -97,7 +97,7 @@ def cmd_mpc(args) -> int:
           f"(uncontrolled {s['uncontrolled_max_roll_deg']:.2f}), "
           f"final amplitude {s['final_roll_amplitude_deg']:.2f} deg,"
           f" failures {s['failures']}" + (f", solve median {st['median']:.1f} ms" if st else "") + f"{flag} -> {out}")
-    from prctl.model import damping_line
+    from prctl.model.third_order import damping_line
 
     print(damping_line(s["damping"]))
     for n in s["actuator_hardware"].get("notes", []):

@@ -7,12 +7,12 @@ import sys
 
 import numpy as np
 
-from prctl.conditions import resolve_condition
 from prctl.errors import PrctlError
-from prctl.linear import natural_modes
-from prctl.model import damping_line, damping_of
-from prctl.simulate import simulate
-from prctl.waves import HEAD_SEA_RANGE, TESTED_A_W_MAX, heading_offset
+from prctl.model.conditions import resolve_condition
+from prctl.model.linearisation import natural_modes
+from prctl.model.third_order import damping_line, damping_of
+from prctl.seas.waves import HEAD_SEA_RANGE, TESTED_A_W_MAX, heading_offset
+from prctl.simulation.simulator import simulate
 
 from ..progress import Progress
 from .common import (
@@ -98,8 +98,8 @@ def cmd_calibrate(args) -> int:
 
 
 def cmd_simulate(args) -> int:
-    from prctl import seas
     from prctl.analysis.plots import plot_time_series
+    from prctl.seas import spectra as seas
 
     whole_steps("--t-final", args.t_final, args.h)
     if args.model == "hull":
@@ -124,7 +124,7 @@ def cmd_simulate(args) -> int:
         sea_d = {**sea.to_dict(), "band_energy_fraction": 0.0 if res.extrapolated else 1.0,
                  "extrapolated": bool(res.extrapolated)}
     else:
-        from prctl.irregular import simulate_sea
+        from prctl.simulation.sea_runs import simulate_sea
 
         res = simulate_sea(model, run, t_final=args.t_final, h=args.h, extrapolate=args.extrapolate,
                            capsize_deg=args.capsize_deg)
@@ -174,11 +174,11 @@ def cmd_simulate(args) -> int:
 
 def _simulate_hull(args) -> int:
     """``prctl simulate --model hull``: every check before the model is built, then one run."""
-    from prctl import seas
     from prctl.analysis.plots import plot_time_series
     from prctl.hull.ship import hull_model_ship
-    from prctl.hull_model import simulate_hull_sea
-    from prctl.model import Condition
+    from prctl.model.third_order import Condition
+    from prctl.seas import spectra as seas
+    from prctl.simulation.hull_sea import simulate_hull_sea
 
     hull = hull_model_ship(getattr(args, "ship", None))
     ship = hull.ship
@@ -204,7 +204,7 @@ def _simulate_hull(args) -> int:
                          chi=np.radians(args.chi_deg), label="custom")
         run = None
         if abs(np.sin(cond.chi)) > 1e-12:  # across the hull: a sea of one component (the same wave)
-            from prctl.irregular import SeaRun
+            from prctl.simulation.sea_runs import SeaRun
 
             run = SeaRun(sea=seas.regular(cond.A_w, cond.omega), U=cond.U, chi=cond.chi, phi0=phi0, z0=cond.z0)
     else:
@@ -304,8 +304,8 @@ def cmd_large_roll(args) -> int:
                           for j in range(res.A_w_m.size))
         print(f"  {t:5.3f} (U {res.U_m_s[i]:5.2f} m/s): {cells}   (3rd-order / hull)")
     if args.onset_A_w is not None:
+        from prctl._runtime.formats import write_csv
         from prctl.analysis.large_roll import onset_comparison
-        from prctl.formats import write_csv
 
         print("Floquet onset of both models (the hull model's orbit from rest, then the roll monodromy)",
               file=sys.stderr)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from prctl import __version__
-from prctl.factors import DEFAULT_CALIBRATION_FACTORS, FACTOR_GROUPS
+from prctl.model.factors import DEFAULT_CALIBRATION_FACTORS, FACTOR_GROUPS
 
 from .common import (
     DEFAULT_PHI0_DEG,

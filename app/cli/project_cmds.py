@@ -58,7 +58,7 @@ def cmd_sweep(args) -> int:
 
 def cmd_ship(args) -> int:
     from prctl.hull.ship import HullShip
-    from prctl.ships import load_ship
+    from prctl.model.ships import load_ship
 
     from ..ship import check_ship_options, write_ship
 
@@ -79,7 +79,7 @@ def cmd_ship(args) -> int:
 
 
 def cmd_export_fmu(args) -> int:
-    from prctl.fmu import export_fmu, fmi3_headers
+    from prctl.plant.fmu import export_fmu, fmi3_headers
 
     if not str(args.out).endswith(".fmu"):
         raise PrctlError(f"--out must name the .fmu file to write, got {args.out!r}")
@@ -88,7 +88,7 @@ def cmd_export_fmu(args) -> int:
     model = ship_model(args)
     plant = None
     if args.actuator != "none":
-        from prctl.actuated import ControlledShip
+        from prctl.plant.actuated_ship import ControlledShip
 
         plant = ControlledShip(model, args.actuator)
     p = export_fmu(model, args.out, fmi=args.fmi, kind=args.kind, plant=plant)
@@ -99,7 +99,7 @@ def cmd_export_fmu(args) -> int:
 
 
 def cmd_cache(args) -> int:
-    from prctl.cache import compile_cache
+    from prctl._runtime.cache import compile_cache
 
     c = compile_cache()
     if args.action == "clear":

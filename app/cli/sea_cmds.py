@@ -50,8 +50,7 @@ def cmd_exceedance(args) -> int:
 
     scheduler_check(args)
     if args.band is None:
-        from prctl import seas
-
+        from prctl.seas import spectra as seas
         J = seas.Jonswap(args.Hs[0], args.Tp[0], args.gamma)
         r = ship_model(args).coefficients.range
         frac = J.energy_between(r.omega_min, r.omega_max) / J.m0
