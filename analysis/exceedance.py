@@ -28,7 +28,7 @@ from scipy import stats
 
 from prctl.errors import ConditionError
 from prctl.model.third_order import ShipModel
-from prctl.seas.spectra import BAND_POLICIES, Jonswap
+from prctl.seas.spectra import BAND_POLICIES, Jonswap, Spectrum
 from prctl.simulation.sea_runs import DEFAULT_LEVELS_DEG, SeaRun, sea_statistics
 
 __all__ = ["ExceedanceSpec", "ExceedanceResult", "exceedance", "clopper_pearson", "poisson_interval"]
@@ -61,7 +61,10 @@ class ExceedanceSpec:
     Attributes
     ----------
     Hs, Tp, gamma : float
-        JONSWAP significant height [m], peak period [s], peak enhancement [-].
+        JONSWAP significant height [m], peak period [s], peak enhancement [-] (gamma: 3.3 when not given).
+    spectrum : Spectrum, optional
+        Any other sea (:class:`prctl.seas.spectra.Spectrum`: Pierson-Moskowitz, a measured spectrum, one of
+        your own) instead of ``Hs``, ``Tp``, ``gamma``; giving both is an error.
     U : float
         Ship speed [m/s] in head seas.
     hours : float
@@ -79,10 +82,11 @@ class ExceedanceSpec:
         Of the intervals.
     """
 
-    Hs: float
-    Tp: float
     U: float
-    gamma: float = 3.3
+    Hs: float | None = None
+    Tp: float | None = None
+    gamma: float | None = None
+    spectrum: Spectrum | None = None
     hours: float = 1.0
     realisations: int = 200
     n_components: int = 30
@@ -92,7 +96,19 @@ class ExceedanceSpec:
     confidence: float = 0.95
     h: float = 1.0
 
-    def validate(self, model: ShipModel, *, extrapolate: bool = False) -> Jonswap:
+    def sea(self) -> Spectrum:
+        """The spectrum of this study: ``spectrum``, or the JONSWAP of ``Hs``, ``Tp``, ``gamma``."""
+        if self.spectrum is not None:
+            if any(v is not None for v in (self.Hs, self.Tp, self.gamma)):
+                raise ConditionError("give either a spectrum or Hs, Tp (and gamma), not both")
+            if not isinstance(self.spectrum, Spectrum):
+                raise ConditionError(f"spectrum must be a prctl.seas.spectra.Spectrum, got {type(self.spectrum)}")
+            return self.spectrum
+        if self.Hs is None or self.Tp is None:
+            raise ConditionError("an exceedance study needs Hs and Tp (a JONSWAP sea) or a spectrum")
+        return Jonswap(self.Hs, self.Tp, 3.3 if self.gamma is None else self.gamma)
+
+    def validate(self, model: ShipModel, *, extrapolate: bool = False) -> Spectrum:
         """Check every value (the sea's steepness, the speed against the tables) before any work."""
         if self.band not in BAND_POLICIES:
             raise ConditionError(f"band policy must be {' or '.join(BAND_POLICIES)}, got {self.band!r}")
@@ -110,7 +126,7 @@ class ExceedanceSpec:
         model.coefficients.check_speed(self.U, extrapolate=extrapolate)
         if self.U < 0:
             raise ConditionError(f"U must be non-negative, got {self.U}")
-        return Jonswap(self.Hs, self.Tp, self.gamma)
+        return self.sea()
 
 
 @dataclass(kw_only=True, frozen=True)
@@ -139,12 +155,15 @@ class ExceedanceResult:
     def row(self) -> dict:
         """A flat record (units in the names) for CSV output."""
         s = self.spec
-        out = {"Hs_m": s.Hs, "Tp_s": s.Tp, "gamma": s.gamma, "U_m_s": s.U, "hours": s.hours,
+        sea = s.sea()
+        out = {"Hs_m": sea.Hs, "Tp_s": sea.Tp, "gamma": sea.parameters().get("gamma"), "U_m_s": s.U, "hours": s.hours,
                "realisations": s.realisations, "n_components": s.n_components, "band_policy": s.band,
                "band_energy_fraction": self.band_energy_fraction,
                "represented_energy_fraction": self.represented_energy_fraction,
                "max_roll_median_deg": self.max_roll_median_deg, "max_roll_p90_deg": self.max_roll_p90_deg,
                "capsize_fraction": self.capsize_fraction}
+        if s.spectrum is not None:
+            out["spectrum"] = sea.kind
         for i, a in enumerate(s.levels_deg):
             tag = f"{a:g}deg"
             out.update({f"p_exceed_{tag}": float(self.p_exceed[i]), f"p_low_{tag}": float(self.p_low[i]),

@@ -48,7 +48,8 @@ from scipy import integrate
 from prctl.errors import ConditionError, finite_number
 from prctl.seas.waves import HEAD_SEAS, G, encounter_frequency
 
-__all__ = ["Sea", "regular", "components", "Jonswap", "PiersonMoskowitz", "BandError", "BAND_POLICIES",
+__all__ = ["Sea", "regular", "components", "Spectrum", "Jonswap", "PiersonMoskowitz", "MeasuredSpectrum",
+           "check_steepness", "BandError", "BAND_POLICIES",
            "steepness_limit", "RETAINED_ENERGY"]
 
 BandPolicy = Literal["truncate", "extrapolate"]
@@ -219,40 +220,36 @@ def steepness_limit(Tp: float) -> float:
     return 1 / 15 + (1 / 25 - 1 / 15) * (Tp - 8) / 7
 
 
-@dataclass(frozen=True)
-class Jonswap:
-    """JONSWAP spectrum for long-crested seas (Hasselmann et al. 1973), normalised to m0 = Hs²/16.
+def check_steepness(Hs: float, Tp: float) -> None:
+    """A sea steeper than DNV-RP-C205's limit 2π Hs/(g Tp²) would break: an error."""
+    Sp = 2 * np.pi * Hs / (G * Tp**2)
+    if Sp > steepness_limit(Tp):
+        raise ConditionError(f"Hs={Hs:g} m, Tp={Tp:g} s is a sea of steepness 2 pi Hs/(g Tp^2) = "
+                             f"{Sp:.4f} > {steepness_limit(Tp):.4f} (DNV-RP-C205's limit): it would break")
 
-    Parameters
-    ----------
-    Hs : float
-        Significant wave height [m].
-    Tp : float
-        Peak period [s] (ω_p = 2π/Tp).
-    gamma : float, default 3.3
-        Peak enhancement factor (1 gives Pierson-Moskowitz), 1 ≤ γ ≤ 7.
+
+class Spectrum:
+    """Base of every long-crested wave spectrum: a subclass gives S(ω), the base discretises it.
+
+    A subclass defines :meth:`spectrum` (S(ω) [m² s/rad], ω [rad/s]), the attributes ``Hs`` [m] and ``Tp`` [s]
+    (for a measured spectrum, 4 √m0 and the period of the largest S), ``kind`` (its name in every result) and
+    :meth:`parameters` (what describes it in a sea's provenance, units in the names). Everything else comes from
+    here: m0, the energy in a frequency band, the equal-energy realisation of :meth:`realise` (the module's notes)
+    and the band accounting against a model's data range. The cumulative energy is taken on a dense geometric
+    grid 0.2-20 ω_p (:meth:`frequency_grid`); a spectrum with energy elsewhere overrides that grid.
     """
 
+    kind: str = "spectrum"
     Hs: float
     Tp: float
-    gamma: float = 3.3
-    kind = "jonswap"
 
-    def __post_init__(self):
-        for n in ("Hs", "Tp", "gamma"):
-            object.__setattr__(self, n, finite_number(n, getattr(self, n)))
-        if self.Hs <= 0 or self.Tp <= 0:
-            raise ConditionError(f"Hs and Tp must be positive, got Hs={self.Hs} m, Tp={self.Tp} s")
-        if not 1.0 <= self.gamma <= 7.0:
-            raise ConditionError(f"JONSWAP gamma must be in [1, 7] (DNV-RP-C205), got {self.gamma}")
-        Sp = 2 * np.pi * self.Hs / (G * self.Tp**2)
-        if Sp > steepness_limit(self.Tp):
-            raise ConditionError(f"Hs={self.Hs:g} m, Tp={self.Tp:g} s is a sea of steepness 2 pi Hs/(g Tp^2) = "
-                                 f"{Sp:.4f} > {steepness_limit(self.Tp):.4f} (DNV-RP-C205's limit): it would break")
-        object.__setattr__(self, "_norm", 1.0)
-        if self.gamma != 1.0:
-            m0 = integrate.quad(self._unnormalised, 0.0, np.inf, limit=400, points=None)[0]
-            object.__setattr__(self, "_norm", (self.Hs**2 / 16) / m0)
+    def spectrum(self, omega) -> np.ndarray:
+        """S(ω) [m² s / rad]."""
+        raise NotImplementedError(f"{type(self).__name__} must define spectrum(omega)")
+
+    def parameters(self) -> dict:
+        """What describes the spectrum in a sea's provenance (units in the names)."""
+        return {"Hs_m": self.Hs, "Tp_s": self.Tp}
 
     @property
     def omega_peak(self) -> float:
@@ -260,24 +257,15 @@ class Jonswap:
 
     @property
     def m0(self) -> float:
-        """Zeroth moment Hs²/16 [m²]."""
-        return self.Hs**2 / 16
+        """Zeroth moment ∫ S dω [m²] (on the frequency grid)."""
+        return float(self._cumulative_grid()[1][-1])
 
-    def _unnormalised(self, w):
-        w = np.asarray(w, float)
-        wp = self.omega_peak
-        with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
-            pm = np.where(w > 0, 5 / 16 * self.Hs**2 * wp**4 / w**5 * np.exp(-1.25 * (wp / w) ** 4), 0.0)
-            sig = np.where(w <= wp, 0.07, 0.09)
-            peak = self.gamma ** np.exp(-((w - wp) ** 2) / (2 * sig**2 * wp**2))
-        return np.nan_to_num(pm * peak)
-
-    def spectrum(self, omega) -> np.ndarray:
-        """S(ω) [m² s / rad]."""
-        return self._norm * self._unnormalised(omega)
+    def frequency_grid(self) -> np.ndarray:
+        """The frequencies [rad/s] of the cumulative energy E(ω) = ∫_0^ω S."""
+        return self.omega_peak * np.geomspace(0.2, 20.0, 40001)
 
     def _cumulative_grid(self):
-        """(ω, E(ω)) on a dense grid, E(ω) = ∫_0^ω S: the PM part closed-form where γ = 1 (computed once)."""
+        """(ω, E(ω)) on :meth:`frequency_grid` (computed once)."""
         cached = self.__dict__.get("_grid")
         if cached is None:
             cached = self._build_cumulative_grid()
@@ -285,13 +273,9 @@ class Jonswap:
         return cached
 
     def _build_cumulative_grid(self):
-        wp = self.omega_peak
-        w = wp * np.geomspace(0.2, 20.0, 40001)
-        if self.gamma == 1.0:
-            return w, self.m0 * np.exp(-1.25 * (wp / w) ** 4)
+        w = self.frequency_grid()
         s = self.spectrum(w)
-        E = np.concatenate([[0.0], np.cumsum(np.diff(w) * (s[1:] + s[:-1]) / 2)])
-        return w, E * (self.m0 * np.exp(-1.25 * 20.0**-4) / E[-1])  # the tail beyond 20 ω_p as PM's
+        return w, np.concatenate([[0.0], np.cumsum(np.diff(w) * (s[1:] + s[:-1]) / 2)])
 
     def energy_between(self, w_a: float, w_b: float) -> float:
         """∫_{w_a}^{w_b} S dω [m²]."""
@@ -310,8 +294,8 @@ class Jonswap:
             Seed of the random frequencies within the bins and the phases (numpy's PCG64).
         band : {"truncate", "extrapolate"} or None
             Band policy; ``None`` raises :class:`BandError` when energy lies outside ``table``.
-        table : TableRange, optional
-            The coefficients' tabulated range (``model.coefficients.range``); ``None`` = no band (pure
+        table : FrequencyRange, optional
+            The model's data range (``model.coefficients.range``); ``None`` = no band (pure
             kinematics, e.g. to study the discretisation).
         """
         _check_policy(band)
@@ -337,12 +321,75 @@ class Jonswap:
         phase = rng.uniform(0, 2 * np.pi, size=n)
         amp = np.sqrt(2 * np.diff(edges_E))
         outside = ~_band_split(omega, table)
-        params = {"Hs_m": self.Hs, "Tp_s": self.Tp, "gamma": self.gamma, "seed": int(seed),
+        params = {**self.parameters(), "seed": int(seed),
                   "discretisation": "equal-energy bins, uniform frequency jitter within each bin"}
         return Sea(amplitude=amp, omega=omega, phase=phase, kind=self.kind, parameters=params, band_policy=band,
                    band_energy_fraction=float(inside),
                    represented_energy_fraction=float((Eb - Ea) / m0), extrapolated=bool(outside.any()),
                    omega_peak=self.omega_peak)
+
+
+@dataclass(frozen=True)
+class Jonswap(Spectrum):
+    """JONSWAP spectrum for long-crested seas (Hasselmann et al. 1973), normalised to m0 = Hs²/16.
+
+    Parameters
+    ----------
+    Hs : float
+        Significant wave height [m].
+    Tp : float
+        Peak period [s] (ω_p = 2π/Tp).
+    gamma : float, default 3.3
+        Peak enhancement factor (1 gives Pierson-Moskowitz), 1 ≤ γ ≤ 7.
+    """
+
+    Hs: float
+    Tp: float
+    gamma: float = 3.3
+    kind = "jonswap"
+
+    def __post_init__(self):
+        for n in ("Hs", "Tp", "gamma"):
+            object.__setattr__(self, n, finite_number(n, getattr(self, n)))
+        if self.Hs <= 0 or self.Tp <= 0:
+            raise ConditionError(f"Hs and Tp must be positive, got Hs={self.Hs} m, Tp={self.Tp} s")
+        if not 1.0 <= self.gamma <= 7.0:
+            raise ConditionError(f"JONSWAP gamma must be in [1, 7] (DNV-RP-C205), got {self.gamma}")
+        check_steepness(self.Hs, self.Tp)
+        object.__setattr__(self, "_norm", 1.0)
+        if self.gamma != 1.0:
+            m0 = integrate.quad(self._unnormalised, 0.0, np.inf, limit=400, points=None)[0]
+            object.__setattr__(self, "_norm", (self.Hs**2 / 16) / m0)
+
+    def parameters(self) -> dict:
+        return {"Hs_m": self.Hs, "Tp_s": self.Tp, "gamma": self.gamma}
+
+    @property
+    def m0(self) -> float:
+        """Zeroth moment Hs²/16 [m²]."""
+        return self.Hs**2 / 16
+
+    def _unnormalised(self, w):
+        w = np.asarray(w, float)
+        wp = self.omega_peak
+        with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+            pm = np.where(w > 0, 5 / 16 * self.Hs**2 * wp**4 / w**5 * np.exp(-1.25 * (wp / w) ** 4), 0.0)
+            sig = np.where(w <= wp, 0.07, 0.09)
+            peak = self.gamma ** np.exp(-((w - wp) ** 2) / (2 * sig**2 * wp**2))
+        return np.nan_to_num(pm * peak)
+
+    def spectrum(self, omega) -> np.ndarray:
+        """S(ω) [m² s / rad]."""
+        return self._norm * self._unnormalised(omega)
+
+    def _build_cumulative_grid(self):
+        wp = self.omega_peak
+        w = wp * np.geomspace(0.2, 20.0, 40001)
+        if self.gamma == 1.0:
+            return w, self.m0 * np.exp(-1.25 * (wp / w) ** 4)
+        s = self.spectrum(w)
+        E = np.concatenate([[0.0], np.cumsum(np.diff(w) * (s[1:] + s[:-1]) / 2)])
+        return w, E * (self.m0 * np.exp(-1.25 * 20.0**-4) / E[-1])  # the tail beyond 20 ω_p as PM's
 
 
 @dataclass(frozen=True)
@@ -356,3 +403,82 @@ class PiersonMoskowitz(Jonswap):
         if float(self.gamma) != 1.0:
             raise ConditionError("the Pierson-Moskowitz spectrum has gamma = 1")
         super().__post_init__()
+
+
+@dataclass(frozen=True, eq=False)
+class MeasuredSpectrum(Spectrum):
+    """A spectrum given as numbers: S(ω) at frequencies (a wave buoy's, a hindcast's, a tank's), linear between
+    them and zero outside (no tail is invented: the energy is what the numbers hold).
+
+    Hs = 4 √m0 and Tp = 2π/ω of the largest S; the sea's steepness is checked as a JONSWAP's.
+
+    Parameters
+    ----------
+    omega : array
+        Wave frequencies [rad/s], increasing, ≥ 0, at least 3.
+    density : array
+        S(ω) [m² s / rad], ≥ 0, not all zero.
+    source : str
+        Where the numbers come from (in every sea's provenance).
+    """
+
+    omega: np.ndarray
+    density: np.ndarray
+    source: str = ""
+    kind = "measured"
+
+    def __post_init__(self):
+        w = np.asarray(self.omega, float).ravel()
+        S = np.asarray(self.density, float).ravel()
+        if w.size != S.size or w.size < 3:
+            raise ConditionError(f"a measured spectrum needs at least 3 (omega, S) pairs of equal length, got "
+                                 f"{w.size} and {S.size}")
+        if not (np.all(np.isfinite(w)) and np.all(np.isfinite(S))):
+            raise ConditionError("a measured spectrum's omega and S must be finite numbers")
+        if w[0] < 0 or np.any(np.diff(w) <= 0):
+            raise ConditionError("a measured spectrum's frequencies must be >= 0 and strictly increasing")
+        if np.any(S < 0) or not np.any(S > 0):
+            raise ConditionError("a measured spectrum's S must be >= 0 and not all zero")
+        object.__setattr__(self, "omega", w)
+        object.__setattr__(self, "density", S)
+        E = np.concatenate([[0.0], np.cumsum(np.diff(w) * (S[1:] + S[:-1]) / 2)])
+        object.__setattr__(self, "_grid", (w, E))
+        object.__setattr__(self, "Hs", 4.0 * float(np.sqrt(E[-1])))
+        object.__setattr__(self, "Tp", 2 * np.pi / float(w[np.argmax(S)]))
+        if w[np.argmax(S)] <= 0:
+            raise ConditionError("a measured spectrum's peak must be at a positive frequency")
+        check_steepness(self.Hs, self.Tp)
+
+    def spectrum(self, omega) -> np.ndarray:
+        return np.interp(np.asarray(omega, float), self.omega, self.density, left=0.0, right=0.0)
+
+    def frequency_grid(self) -> np.ndarray:
+        return self.omega
+
+    def parameters(self) -> dict:
+        return {"Hs_m": self.Hs, "Tp_s": self.Tp, "omega_min_rad_s": float(self.omega[0]),
+                "omega_max_rad_s": float(self.omega[-1]), "source": self.source}
+
+    @classmethod
+    def from_csv(cls, path) -> MeasuredSpectrum:
+        """Read a CSV with the header row ``omega_rad_s,S_m2_s_rad`` (other columns are an error)."""
+        import csv
+        from pathlib import Path
+
+        path = Path(path)
+        try:
+            with path.open(newline="") as fh:
+                rows = list(csv.DictReader(fh))
+        except OSError as exc:
+            raise ConditionError(f"{path}: cannot read the spectrum ({exc.strerror})") from None
+        cols = ("omega_rad_s", "S_m2_s_rad")
+        if not rows or tuple(rows[0]) != cols:
+            got = tuple(rows[0]) if rows else ()
+            raise ConditionError(f"{path}: a spectrum file has the header row {','.join(cols)}, got {','.join(got)}")
+        try:
+            w = [float(r[cols[0]]) for r in rows]
+            S = [float(r[cols[1]]) for r in rows]
+        except (TypeError, ValueError):
+            raise ConditionError(f"{path}: every omega_rad_s and S_m2_s_rad must be a number") from None
+        return cls(omega=np.array(w), density=np.array(S), source=str(path.name))
+
