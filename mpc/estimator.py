@@ -93,10 +93,8 @@ class WaveEKF:
         qd = np.zeros(self.n)
         lab = model.state_labels
         for name, v in (("z_dot", tu.q_z_dot), ("phi_dot", tu.q_phi_dot), ("theta_dot", tu.q_theta_dot),
-                        ("psi", tu.q_psi), ("tau_dot", tu.q_actuator), ("U", tu.q_actuator),
-                        ("r", tu.q_actuator)):
-            if name in lab:
-                qd[lab.index(name)] = v
+                        ("psi", tu.q_psi), *((n, tu.q_actuator) for n in model.actuator.noisy_states)):
+            qd[lab.index(name)] = v
         qd[self.i_om], qd[self.i_A] = tu.q_omega, tu.q_A
         self.Q = np.diag((qd**2) * self.dt)
         self.x = self.P = None

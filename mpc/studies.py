@@ -39,6 +39,7 @@ __all__ = ["CompareSpec", "RobustSpec", "scenario", "run_scenario", "compare_con
            "CONTROLLERS", "ACTUATORS", "Loops", "judge_run", "stability_map", "shared_loops"]
 
 CONTROLLERS = ("nmpc", "lqr", "rule", "none")
+#: the built-in actuators a closed loop can use (registered ones are taken by name too)
 ACTUATORS = tuple(k for k in KINDS if k != "none")
 
 
@@ -63,8 +64,9 @@ class Loops:
     guidance: str | None = None  # None: the kind's default (prctl.mpc.guidance.default_guidance)
 
     def __post_init__(self):
-        if self.actuator not in ACTUATORS:
-            raise ConditionError(f"unknown actuator {self.actuator!r}; choose one of {', '.join(ACTUATORS)}")
+        if self.actuator == "none" or self.actuator not in ACTUATOR_KINDS:
+            known = [k for k in ACTUATOR_KINDS if k != "none"]
+            raise ConditionError(f"unknown actuator {self.actuator!r}; choose one of {', '.join(known)}")
         self.guidance = check_guidance(self.actuator, self.guidance)
         self.ctl_model = ControlledShip(self.model, self.actuator)  # the controller's model: the paper's ship
         self.cfg = NMPCConfig.for_kind(self.actuator, compiled=self.compiled)
@@ -166,8 +168,11 @@ def run_scenario(sc: Scenario, actuator: str, *, controller: str = "nmpc", model
     return s
 
 
-_COMPARE = {"tank": ("nmpc", "lqr", "none"), "utank": ("nmpc", "lqr", "none"), "speed": ("nmpc", "rule", "none"),
-            "heading": ("nmpc", "none"), "speed+heading": ("nmpc", "none")}
+def _compared(actuator: str) -> tuple:
+    """The controllers compared on one actuator: the NMPC and the actuator's baselines (:class:`Actuator`)."""
+    return ("nmpc", *ACTUATOR_KINDS[actuator].baselines)
+
+
 COMPARE_COLUMNS = ("exp", "actuator", "controller", "guidance", "feedback", "mode", "max_roll_deg",
                    "max_roll_after_engage_deg",
                    "rms_roll_deg", "final_roll_amplitude_deg", "speed_loss_m_s", "final_U_m_s",
@@ -261,13 +266,13 @@ def compare_controllers(spec: CompareSpec, out: str | Path, *, compiled: bool = 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     rows = []
-    total = sum(len(_COMPARE[a]) for a in spec.actuators) * len(exps)
+    total = sum(len(_compared(a)) for a in spec.actuators) * len(exps)
     for a in spec.actuators:
         loops = Loops(model, a, compiled=compiled, guidance=_guidance_for(a, spec.guidance))
         for e in exps:
             sc = scenario(model, e, mode=spec.mode, t_final=spec.t_final, t_engage=spec.t_engage,
                           feedback=spec.feedback, noise=spec.noise)
-            for cname in _COMPARE[a]:
+            for cname in _compared(a):
                 r = loops.run(cname, sc)
                 s = {**r.summary(), **judge_run(r, model, loops.map)}
                 rows.append(_row(e, a, cname, s))

@@ -34,24 +34,49 @@ from prctl.plant.actuators import HeadingActuator, IdealTank, SpeedActuator, UTa
 from prctl.seas.waves import G
 from prctl.simulation.integrators import jit_function, rk4_step
 
-__all__ = ["ControlledShip", "KINDS", "InputBounds", "ActuatorKind", "ACTUATOR_KINDS"]
+__all__ = ["ControlledShip", "KINDS", "InputBounds", "Actuator", "UTankActuator", "ACTUATOR_KINDS",
+           "register_actuator", "actuator_kind"]
 
 _U, _CHI, _R = ("U", "m/s"), ("chi", "rad"), ("r", "rad/s")
 
 
 @dataclass(kw_only=True, frozen=True)
-class ActuatorKind:
-    """What an actuator does, as data (no substring tests): its extra states and inputs (name, unit), whether its
-    input is a roll moment on the hull (ideal tank), whether it has the U-tank's fluid states, whether it changes
-    the speed or the heading (then the coefficients follow the speed and a Floquet map guides it)."""
+class Actuator:
+    """What an actuator is to the plant, the controllers and the studies: the protocol every actuator implements
+    (this class is also the built-ins' implementation; subclass it for a new one and :func:`register_actuator`).
+
+    Attributes (data, no substring tests)
+    -------------------------------------
+    name : str
+        The registered name (``--actuator NAME``, every result's ``actuator``).
+    states, inputs : tuple of (label, unit)
+        Its states (after the ship's seven) and inputs [SI].
+    roll_moment : bool
+        Its first input is a roll moment on the hull (ideal tank).
+    u_tank : bool
+        It has the U-tank's fluid states (the tank-angle path constraints of the NMPC, the LQR's tank states).
+    speed, heading : bool
+        It changes the speed / the heading: the coefficients then follow U|cos χ| and a Floquet map guides it.
+    baselines : tuple of str
+        The controllers :func:`prctl.mpc.studies.compare_controllers` runs beside the NMPC.
+    noisy_states : tuple of str
+        Its states the controller's EKF gives process noise (``EKFTuning.q_actuator``).
+
+    Methods (the ship ``ship`` is the :class:`ControlledShip`; x, u symbolic)
+    -------------------------------------------------------------------------
+    :meth:`rhs` (the whole ẋ: the ship with this actuator; default: the ship with :meth:`roll_moment_on_hull`
+    plus :meth:`dynamics`), :meth:`input_bounds`, :meth:`input_scale`, :meth:`initial_state`, :meth:`idle_input`.
+    """
 
     name: str
-    states: tuple
-    inputs: tuple
+    states: tuple = ()
+    inputs: tuple = ()
     roll_moment: bool = False
     u_tank: bool = False
     speed: bool = False
     heading: bool = False
+    baselines: tuple = ("none",)
+    noisy_states: tuple = ()
 
     @property
     def guided(self) -> bool:
@@ -62,17 +87,132 @@ class ActuatorKind:
         """A roll-moment tank (ideal or U-tank): what the LQR baseline drives."""
         return (self.roll_moment or self.u_tank) and self.name != "none"
 
+    # ------------------------------------------------------------------ dynamics
+    def roll_moment_on_hull(self, ship: ControlledShip, x, u):
+        """The roll moment [N m] the actuator puts on the hull (symbolic)."""
+        return u[0] if self.roll_moment else 0.0
 
-ACTUATOR_KINDS = {k.name: k for k in (
-    ActuatorKind(name="none", states=(), inputs=(("K_u", "N m"),), roll_moment=True),
-    ActuatorKind(name="tank", states=(), inputs=(("K_u", "N m"),), roll_moment=True),
-    ActuatorKind(name="utank", states=(("tau", "rad"), ("tau_dot", "rad/s")), inputs=(("u_pump", "N m"),), u_tank=True),
-    ActuatorKind(name="speed", states=(_U,), inputs=(("U_c", "m/s"),), speed=True),
-    ActuatorKind(name="heading", states=(_CHI, _R), inputs=(("delta", "rad"),), heading=True),
-    ActuatorKind(name="speed+heading", states=(_U, _CHI, _R), inputs=(("U_c", "m/s"), ("delta", "rad")), speed=True,
-                 heading=True),
+    def dynamics(self, ship: ControlledShip, x, u) -> list:
+        """The derivatives of its own states, in the order of :attr:`states` (symbolic)."""
+        out = []
+        if self.speed:
+            s = ship.speed
+            U = x[ship.index("U")]
+            Uc = u[ship.input_labels.index("U_c")]
+            out.append(ca.fmin(ca.fmax((Uc - U) / s.T_U, -s.a_dec), s.a_acc))
+        if self.heading:
+            h = ship.heading
+            r = x[ship.index("r")]
+            delta = u[ship.input_labels.index("delta")]
+            out += [r, (h.K_N * delta - r) / h.T_N]
+        return out
+
+    def rhs(self, ship: ControlledShip, x, u, c, w, psi_rate):
+        """ẋ of the ship with this actuator for the wave signals ``w`` (:meth:`ControlledShip.rhs_signals`)."""
+        m = ship.model
+        base = ca.vertcat(m.sea_rhs_expr(x[0:6], ca.vertcat(self.roll_moment_on_hull(ship, x, u)), c, w), psi_rate)
+        return ca.vertcat(base, *self.dynamics(ship, x, u))
+
+    # ------------------------------------------------------------------ bounds and defaults
+    def input_bounds(self, ship: ControlledShip) -> list[tuple[float, float, float]]:
+        """(lower, upper, |rate|) of each of its inputs [SI]."""
+        out = []
+        for name, _ in self.inputs:
+            if name == "K_u":
+                out.append((-ship.tank.max_moment, ship.tank.max_moment, ship.tank.rate_max))
+            elif name == "u_pump":
+                out.append((-ship.utank.u_max, ship.utank.u_max, ship.utank.u_rate_max))
+            elif name == "U_c":  # the engine order within the ship's range: no astern, none above U_max
+                lo_o, hi_o = ship.speed.order_range
+                out.append((lo_o, hi_o, np.inf))
+            elif name == "delta":
+                h = ship.heading
+                out.append((-h.delta_max, h.delta_max, h.delta_rate_max))
+            else:
+                raise ConditionError(f"actuator {self.name!r} gives no bounds for its input {name!r}")
+        return out
+
+    def input_scale(self, ship: ControlledShip) -> list[float]:
+        """Typical size of each of its inputs [SI], for cost scaling."""
+        table = {"K_u": ship.tank.max_moment, "u_pump": ship.utank.u_max, "U_c": 1.0, "delta": ship.heading.delta_max}
+        return [table[name] for name, _ in self.inputs]
+
+    def initial_state(self, ship: ControlledShip, cond: Condition) -> dict:
+        """Its states at t = 0 of a run in ``cond`` (label -> value; the others start at 0)."""
+        out = {}
+        if self.speed:
+            out["U"] = cond.U
+        if self.heading:
+            out["chi"] = cond.chi
+        return out
+
+    def idle_input(self, ship: ControlledShip, cond: Condition) -> dict:
+        """The input of an inactive controller (label -> value; the others 0): hold the ordered speed."""
+        return {"U_c": cond.U} if self.speed else {}
+
+
+@dataclass(kw_only=True, frozen=True)
+class UTankActuator(Actuator):
+    """The U-tank: its fluid couples into the roll inertia (the 2×2 roll-tank block), so it gives the whole ẋ."""
+
+    def rhs(self, ship: ControlledShip, x, u, c, w, psi_rate):
+        m = ship.model
+        xs = x[:7]
+        t = ship.utank
+        tau, taud = x[7], x[8]
+        cs = m.scale_coefficients(c)
+        F = m.force_from_signals(xs[0:6], cs, w)
+        M = m.mass_matrix(cs)
+        # roll + tank 2x2 block: [I44 a_4t; a_t4 a_tt] [phi''; tau''] = rhs
+        I44 = M[1, 1]
+        r1 = F[1] - t.c_t4 * tau
+        r2 = -t.b_tt * taud - t.c_tt * tau - t.c_t4 * xs[1] + u[0]
+        if ship.end_stop:  # the fluid meets the reservoir end: stiff spring + damper beyond tau_stop
+            k_s = 100.0 * t.c_tt
+            d_s = 2.0 * np.sqrt(k_s * t.a_tt)
+            pen = ca.fmax(tau - t.tau_stop, 0) + ca.fmin(tau + t.tau_stop, 0)
+            r2 = r2 - k_s * pen - d_s * taud * ca.if_else(pen != 0, 1, 0)
+        det = I44 * t.a_tt - t.a_t4 * t.a_t4
+        phdd = (t.a_tt * r1 - t.a_t4 * r2) / det
+        taudd = (-t.a_t4 * r1 + I44 * r2) / det
+        base = m.sea_rhs_expr(xs[0:6], ca.DM.zeros(1), c, w)
+        return ca.vertcat(base[0:4], phdd, base[5], psi_rate, taud, taudd)
+
+
+#: name -> actuator: the built-ins, and any registered with :func:`register_actuator`
+ACTUATOR_KINDS: dict[str, Actuator] = {k.name: k for k in (
+    Actuator(name="none", states=(), inputs=(("K_u", "N m"),), roll_moment=True),
+    Actuator(name="tank", states=(), inputs=(("K_u", "N m"),), roll_moment=True, baselines=("lqr", "none")),
+    UTankActuator(name="utank", states=(("tau", "rad"), ("tau_dot", "rad/s")), inputs=(("u_pump", "N m"),),
+                  u_tank=True, baselines=("lqr", "none"), noisy_states=("tau_dot",)),
+    Actuator(name="speed", states=(_U,), inputs=(("U_c", "m/s"),), speed=True, baselines=("rule", "none"),
+             noisy_states=("U",)),
+    Actuator(name="heading", states=(_CHI, _R), inputs=(("delta", "rad"),), heading=True, noisy_states=("r",)),
+    Actuator(name="speed+heading", states=(_U, _CHI, _R), inputs=(("U_c", "m/s"), ("delta", "rad")), speed=True,
+             heading=True, noisy_states=("U", "r")),
 )}
+#: the built-in actuators' names (the CLI's choices)
 KINDS = tuple(ACTUATOR_KINDS)
+
+
+def register_actuator(actuator: Actuator) -> None:
+    """Register ``actuator`` under its name: the plant, the NMPC, the closed loops and the studies then take it
+    by name (a second registration of a name replaces the first; the built-ins cannot be replaced)."""
+    if not isinstance(actuator, Actuator):
+        raise TypeError(f"an actuator is an Actuator (prctl.plant.actuated_ship), got {type(actuator).__name__}")
+    if actuator.name in KINDS:
+        raise ConditionError(f"{actuator.name!r} is a built-in actuator; register yours under another name")
+    labels = [n for n, _ in actuator.states]
+    if set(labels) & set(STATE_LABELS) or len(set(labels)) != len(labels) or not actuator.inputs:
+        raise ConditionError(f"actuator {actuator.name!r}: its states must be new and distinct, and it needs an input")
+    ACTUATOR_KINDS[actuator.name] = actuator
+
+
+def actuator_kind(name: str) -> Actuator:
+    """The registered actuator ``name``, or a :class:`ConditionError` naming the registered ones."""
+    if name not in ACTUATOR_KINDS:
+        raise ConditionError(f"unknown actuator {name!r}; choose one of {', '.join(ACTUATOR_KINDS)}")
+    return ACTUATOR_KINDS[name]
 
 
 @dataclass(frozen=True)
@@ -103,11 +243,9 @@ class ControlledShip:
     def __init__(self, model: ShipModel, kind: str, *, utank: UTank | None = None, tank: IdealTank | None = None,
                  speed: SpeedActuator | None = None, heading: HeadingActuator | None = None,
                  end_stop: bool = False):
-        if kind not in KINDS:
-            raise ConditionError(f"unknown actuator {kind!r}; choose one of {', '.join(KINDS)}")
+        self.actuator = actuator_kind(kind)
         self.model = model
         self.kind = kind
-        self.actuator = ACTUATOR_KINDS[kind]
         w0 = model.roll_natural_frequency()
         spec = dict(getattr(getattr(model, "source", None), "actuators", None) or {})
         self.actuator_notes = tuple(spec.get("notes", ()))
@@ -194,43 +332,8 @@ class ControlledShip:
     def rhs_signals(self, x, u, c, w, psi_rate):
         """ẋ for the nine wave signals ``w`` of any sea (:meth:`ShipModel.wave_signals_expr`, summed over the
         components, from the scaled coefficients), radiation coefficients ``c`` and ψ̇ = ``psi_rate``; the
-        regular wave of :meth:`rhs` is the one-component case."""
-        m = self.model
-        xs = x[:7]
-        if self.actuator.u_tank:
-            t = self.utank
-            tau, taud = x[7], x[8]
-            cs = m.scale_coefficients(c)
-            F = m.force_from_signals(xs[0:6], cs, w)
-            M = m.mass_matrix(cs)
-            # roll + tank 2x2 block: [I44 a_4t; a_t4 a_tt] [phi''; tau''] = rhs
-            I44 = M[1, 1]
-            r1 = F[1] - t.c_t4 * tau
-            r2 = -t.b_tt * taud - t.c_tt * tau - t.c_t4 * xs[1] + u[0]
-            if self.end_stop:  # the fluid meets the reservoir end: stiff spring + damper beyond tau_stop
-                k_s = 100.0 * t.c_tt
-                d_s = 2.0 * np.sqrt(k_s * t.a_tt)
-                pen = ca.fmax(tau - t.tau_stop, 0) + ca.fmin(tau + t.tau_stop, 0)
-                r2 = r2 - k_s * pen - d_s * taud * ca.if_else(pen != 0, 1, 0)
-            det = I44 * t.a_tt - t.a_t4 * t.a_t4
-            phdd = (t.a_tt * r1 - t.a_t4 * r2) / det
-            taudd = (-t.a_t4 * r1 + I44 * r2) / det
-            base = m.sea_rhs_expr(xs[0:6], ca.DM.zeros(1), c, w)
-            return ca.vertcat(base[0:4], phdd, base[5], psi_rate, taud, taudd)
-        K = u[0] if self.actuator.roll_moment else 0.0
-        base = ca.vertcat(m.sea_rhs_expr(xs[0:6], ca.vertcat(K), c, w), psi_rate)
-        extra = []
-        if self.has_U:
-            s = self.speed
-            U = x[self.index("U")]
-            Uc = u[self.input_labels.index("U_c")]
-            extra.append(ca.fmin(ca.fmax((Uc - U) / s.T_U, -s.a_dec), s.a_acc))
-        if self.has_chi:
-            h = self.heading
-            r = x[self.index("r")]
-            delta = u[self.input_labels.index("delta")]
-            extra += [r, (h.K_N * delta - r) / h.T_N]
-        return ca.vertcat(base, *extra)
+        regular wave of :meth:`rhs` is the one-component case. The actuator gives it (:meth:`Actuator.rhs`)."""
+        return self.actuator.rhs(self, x, u, c, w, psi_rate)
 
     # ------------------------------------------------------------------ helpers
     def parameters(self, cond: Condition, *, extrapolate: bool = False) -> np.ndarray:
@@ -245,49 +348,24 @@ class ControlledShip:
     def initial_state(self, cond: Condition) -> np.ndarray:
         x0 = np.zeros(self.nx)
         x0[:7] = cond.initial_state()
-        if self.has_U:
-            x0[self.index("U")] = cond.U
-        if self.has_chi:
-            x0[self.index("chi")] = cond.chi
+        for name, v in self.actuator.initial_state(self, cond).items():
+            x0[self.index(name)] = v
         return x0
 
     def idle_input(self, cond: Condition) -> np.ndarray:
         """The input of an inactive controller: no tank force, hold the ordered speed, rudder amidships."""
         u = np.zeros(self.nu)
-        if self.has_U:
-            u[self.input_labels.index("U_c")] = cond.U
+        for name, v in self.actuator.idle_input(self, cond).items():
+            u[self.input_labels.index(name)] = v
         return u
 
     def input_bounds(self) -> InputBounds:
-        lo, hi, rate = [], [], []
-        for name in self.input_labels:
-            if name == "K_u":
-                lo.append(-self.tank.max_moment)
-                hi.append(self.tank.max_moment)
-                rate.append(self.tank.rate_max)
-            elif name == "u_pump":
-                lo.append(-self.utank.u_max)
-                hi.append(self.utank.u_max)
-                rate.append(self.utank.u_rate_max)
-            elif name == "U_c":  # the engine order within the ship's range: no astern, none above U_max
-                lo_o, hi_o = self.speed.order_range
-                lo.append(lo_o)
-                hi.append(hi_o)
-                rate.append(np.inf)
-            elif name == "delta":
-                h = self.heading
-                lo.append(-h.delta_max)
-                hi.append(h.delta_max)
-                rate.append(h.delta_rate_max)
-        return InputBounds(np.array(lo), np.array(hi), np.array(rate))
+        lo, hi, rate = (np.array(v, float) for v in zip(*self.actuator.input_bounds(self), strict=True))
+        return InputBounds(lo, hi, rate)
 
     def input_scale(self) -> np.ndarray:
         """Typical size of each input, for cost scaling."""
-        s = []
-        for name in self.input_labels:
-            s.append({"K_u": self.tank.max_moment, "u_pump": self.utank.u_max, "U_c": 1.0,
-                      "delta": self.heading.delta_max}[name])
-        return np.array(s)
+        return np.array(self.actuator.input_scale(self), float)
 
     def step_function(self, Ts: float, h: float = 1.0, *, compiled: bool = True, substeps: bool = False
                       ) -> ca.Function:
