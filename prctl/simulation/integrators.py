@@ -1,12 +1,23 @@
-"""Integrator building blocks shared by the simulator, the Floquet solver and the NMPC."""
+"""Integrators as objects, and the building blocks shared by the simulator, the Floquet solver and the NMPC.
+
+A fixed-step integrator is an object with a ``name``, its ``order`` and ``step(f, h)`` (the CasADi Function of one
+step of ``f(x, u, p) -> ẋ``); :func:`prctl.simulation.simulator.simulate_batch` takes one as ``method`` (or its
+registered name), batches it over the steps and the cases and compiles it. :data:`INTEGRATORS` holds the
+registered ones: the paper's classical RK4 (``"rk4"``, Section 4) and the adaptive BDF of SUNDIALS
+(``"cvodes"``, its own path: output every ``h`` seconds at ``rtol``/``atol``).
+"""
 
 from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
 
 import casadi as ca
 
 from prctl._runtime.cache import compile_cache, jit_available
 
-__all__ = ["rk4_step", "jit_function", "jit_available", "symbol_type"]
+__all__ = ["FixedStep", "RK4", "CVODES", "INTEGRATORS", "integrator", "rk4_step", "jit_function", "jit_available",
+           "symbol_type"]
 
 
 def symbol_type(f: ca.Function):
@@ -42,3 +53,54 @@ def jit_function(name, inputs, outputs, *, compiled: bool = True, flags: tuple[s
     if compiled and jit_available():
         return compile_cache().function(f, flags)
     return f
+
+
+@runtime_checkable
+class FixedStep(Protocol):
+    """A fixed-step integrator: ``step(f, h)`` returns ``F(x, u, p) -> x(t + h)`` (u and p held over the step)."""
+
+    name: str
+    order: int
+
+    def step(self, f: ca.Function, h: float) -> ca.Function:
+        ...
+
+
+@dataclass(frozen=True)
+class RK4:
+    """The classical explicit Runge-Kutta method of order 4 (the paper's Section 4, h = 1 s)."""
+
+    name: str = "rk4"
+    order: int = 4
+
+    def step(self, f: ca.Function, h: float) -> ca.Function:
+        return rk4_step(f, h)
+
+
+@dataclass(frozen=True)
+class CVODES:
+    """SUNDIALS CVODES (adaptive BDF) at ``rtol``/``atol`` given to the simulator; output every ``h`` seconds."""
+
+    name: str = "cvodes"
+    order: int = 0  # variable
+
+
+#: name -> integrator
+INTEGRATORS: dict = {"rk4": RK4(), "cvodes": CVODES()}
+
+
+def integrator(method) -> FixedStep | CVODES:
+    """The integrator object of ``method``: a registered name, or any object with ``name``, ``order`` and
+    ``step(f, h)``."""
+    from prctl.errors import ConditionError
+
+    if isinstance(method, str):
+        if method not in INTEGRATORS:
+            raise ConditionError(f"unknown method {method!r}; choose one of {', '.join(INTEGRATORS)} or pass an "
+                                 "integrator object")
+        return INTEGRATORS[method]
+    if isinstance(method, FixedStep):
+        return method
+    raise ConditionError(f"method must be a name ({', '.join(INTEGRATORS)}) or an integrator with name, order and "
+                         f"step(f, h), got {type(method).__name__}")
+

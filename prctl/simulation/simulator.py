@@ -19,7 +19,7 @@ from prctl._runtime.formats import write_csv
 from prctl._runtime.threads import batch_threads
 from prctl.errors import ConditionError
 from prctl.model.third_order import N_INPUTS, N_STATES, STATE_LABELS, STATE_UNITS, Condition, ShipModel
-from prctl.simulation.integrators import jit_function, rk4_step, symbol_type
+from prctl.simulation.integrators import CVODES, RK4, integrator, jit_function, symbol_type
 
 __all__ = ["SimulationResult", "simulate", "simulate_batch", "METHODS", "step_count", "truncate_at_failure",
            "rk4_batch", "result_labels"]
@@ -144,9 +144,10 @@ class _RK4Batch:
     JIT-compiled.
     """
 
-    def __init__(self, model: ShipModel, h: float, n_steps: int, compiled: bool = True, f: ca.Function | None = None):
+    def __init__(self, model: ShipModel, h: float, n_steps: int, compiled: bool = True, f: ca.Function | None = None,
+                 method=None):
         f = model.f if f is None else f
-        step = rk4_step(f, h)
+        step = (method or RK4()).step(f, h)
         nx = f.size1_in(0)
         self.nx = nx
         sym = symbol_type(f)
@@ -174,12 +175,13 @@ class _RK4Batch:
 
 
 def rk4_batch(model: ShipModel, h: float, n_steps: int, compiled: bool = True, f: ca.Function | None = None,
-              key_extra=()) -> _RK4Batch:
-    """The batched fixed-step RK4 of ``model`` (or of its function ``f``) over ``n_steps`` steps of ``h`` [s], built
-    once
-    per model and settings (memoised in ``model.functions``)."""
-    key = ("rk4", float(h), n_steps, compiled, *key_extra)
-    return model.functions.get(key, lambda: _RK4Batch(model, h, n_steps, compiled, f))
+              key_extra=(), method=None) -> _RK4Batch:
+    """The batched fixed-step trajectories of ``model`` (or of its function ``f``) over ``n_steps`` steps of ``h``
+    [s] by RK4 (or the fixed-step integrator ``method``), built once per model and settings (memoised in
+    ``model.functions``)."""
+    key = ("rk4", float(h), n_steps, compiled, *key_extra) if method is None or method == RK4() else (
+        "fixed-step", method, float(h), n_steps, compiled, *key_extra)
+    return model.functions.get(key, lambda: _RK4Batch(model, h, n_steps, compiled, f, method))
 
 
 def _cvodes(model: ShipModel, h: float, n_out: int, rtol: float, atol: float) -> ca.Function:
@@ -222,7 +224,7 @@ def simulate_batch(
     conditions: Sequence[Condition],
     *,
     t_final: float = 1000.0,
-    method: str = "rk4",
+    method="rk4",
     h: float = 1.0,
     x0: Sequence | None = None,
     extrapolate: bool = False,
@@ -239,9 +241,10 @@ def simulate_batch(
     conditions : sequence of Condition
     t_final : float
         End time [s] (start at 0).
-    method : {"rk4", "cvodes"}
+    method : {"rk4", "cvodes"} or integrator
         ``"rk4"``: fixed step ``h`` (paper: h = 1 s), all cases in one compiled CasADi call.
         ``"cvodes"``: adaptive BDF (SUNDIALS CVODES) at ``rtol``/``atol``, output every ``h`` seconds.
+        Any fixed-step integrator object (:class:`prctl.simulation.integrators.FixedStep`) runs as ``"rk4"`` does.
     x0 : sequence of arrays, optional
         Initial states (6 or 7 entries each); default from each condition (z0, phi0, others zero).
     extrapolate : bool
@@ -252,8 +255,7 @@ def simulate_batch(
         JIT-compile the RK4 step with the system C compiler where one works (same arithmetic, faster);
         falls back to CasADi's virtual machine otherwise.
     """
-    if method not in METHODS:
-        raise ConditionError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
+    method = integrator(method)
     if not capsize_deg > 0:  # also rejects NaN; inf disables the capsize check
         raise ConditionError(f"capsize_deg must be positive, got {capsize_deg}")
     n = step_count(t_final, h)
@@ -265,15 +267,15 @@ def simulate_batch(
     time = np.arange(n + 1) * h
     cap = np.radians(capsize_deg)
     out = []
-    if method == "rk4":
+    if not isinstance(method, CVODES):
         X0 = np.stack(x0s, axis=1)
         P = np.stack([p for p, _ in params], axis=1)
         with np.errstate(all="ignore"):
-            traj = rk4_batch(model, h, n, compiled)(X0, P)  # (7, n * ncases)
+            traj = rk4_batch(model, h, n, compiled, method=None if method == RK4() else method)(X0, P)
         for i, c in enumerate(conds):
             X = np.concatenate([x0s[i][:, None], traj[:, i * n : (i + 1) * n]], axis=1).T
             t, X, st, msg, te = truncate_at_failure(time, X, cap)
-            out.append(SimulationResult(time=t, states=X, status=st, message=msg, t_event=te, method="rk4",
+            out.append(SimulationResult(time=t, states=X, status=st, message=msg, t_event=te, method=method.name,
                                         condition=c, extrapolated=params[i][1], **result_labels(model)))
         return out
     n_chunk = max(1, int(round(_CHUNK / h)))
@@ -304,7 +306,7 @@ def simulate_batch(
     return out
 
 
-def simulate(model: ShipModel, condition: Condition, *, t_final: float = 1000.0, method: str = "rk4",
+def simulate(model: ShipModel, condition: Condition, *, t_final: float = 1000.0, method="rk4",
              h: float = 1.0, x0=None, extrapolate: bool = False, rtol: float = 1e-10, atol: float = 1e-12,
              capsize_deg: float = 60.0, compiled: bool = True) -> SimulationResult:
     """Simulate one condition; options as :func:`simulate_batch` (``x0`` a single state)."""
