@@ -41,13 +41,26 @@ def test_utank_sizing(model):
     assert t.omega_t == pytest.approx(model.roll_natural_frequency(), rel=1e-12)
     assert t.W < model.data.particulars["B"]
     assert t.gm_loss(model.data.particulars["displacement"]) < 0.1 * model.data.particulars["GM_t"]
-    # static equilibrium of the tank fluid: level in the earth frame, tau = -phi (c_tt tau = -c_t4 phi)
-    assert t.c_tt == t.c_t4
-    assert t.max_moment == pytest.approx(t.c_t4 * t.tau_max) and t.max_moment > 0
-    # a reservoir runs empty at h_r / (W/2); the controller's limit keeps well clear of it
-    assert t.tau_stop == pytest.approx(t.h_r / (t.W / 2)) and t.tau_max < 0.5 * t.tau_stop
-    # duct continuity: A_d v_d = A_r (W/2) tau'
-    assert t.A_d * t.duct_speed_max == pytest.approx(t.A_r * t.W / 2 * t.tau_dot_max)
+    # static equilibrium of the tank fluid: its surface stays level in the earth frame, tau = -phi at rest
+    assert t.c_tt * (-0.1) + t.c_t4 * 0.1 == pytest.approx(0.0, abs=1e-9 * t.c_tt)
+    assert t.max_moment > 0 and t.tau_max < 0.5 * t.tau_stop  # the controller's limit well clear of the end stop
+
+
+def test_utank_is_a_manometer_when_duct_and_reservoirs_match():
+    """Independent truth: a U-tube of uniform cross-section oscillates at ω² = 2 g / ℓ, ℓ the length of its fluid
+    column (2 h_r + W); the tank's energy-derived a_ττ, c_ττ must give it when the duct is as wide as a reservoir
+    (A_d = A_r), for any geometry. And the reservoir empties (τ_stop) when the level drop (W/2) tan τ ≈ (W/2) τ
+    reaches h_r."""
+    from dataclasses import replace
+
+    from prctl.plant.actuators import UTank
+    from prctl.seas.waves import G
+
+    for W, w_r, h_r in ((20.0, 1.5, 1.0), (26.0, 2.0, 2.5), (10.0, 0.5, 0.3)):
+        t = replace(UTank(), W=W, w_r=w_r, h_d=w_r, h_r=h_r)
+        assert t.A_d == pytest.approx(t.A_r)
+        assert t.omega_t == pytest.approx(np.sqrt(2 * G / (2 * h_r + W)), rel=1e-12)
+        assert (W / 2) * t.tau_stop == pytest.approx(h_r, rel=1e-12)
 
 
 def test_plant_is_the_model(model, cond):

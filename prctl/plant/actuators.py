@@ -25,7 +25,7 @@ every default stated in the results' notes.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -266,17 +266,6 @@ class HeadingActuator:
     @property
     def K_N(self) -> float:
         return self.r_max / self.delta_max
-
-
-@dataclass(kw_only=True, frozen=True)
-class ActuatorSet:
-    """Actuator parameters for one closed loop."""
-
-    kind: str
-    utank: UTank | None = None
-    tank: IdealTank | None = None
-    speed: SpeedActuator = field(default_factory=SpeedActuator)
-    heading: HeadingActuator = field(default_factory=HeadingActuator)
 
 
 def _fmt(v: float) -> str:
