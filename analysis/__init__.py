@@ -6,7 +6,8 @@ upright orbit is physics the controllers need too (guidance, judging a run), so 
 re-exported here:
 
 * ``bifurcation``: ``BifurcationSpec``, ``BifurcationResult``, ``ship_shooting_map``, ``bifurcation_diagram``,
-  ``SWEEPS``, ``flip_points``, ``branch_rows``, ``special_rows``, ``edge_table``, ``basin``, ``write_basin``,
+  ``SWEEPS``, ``flip_points``, ``branch_rows``, ``special_rows``, ``edge_table``, ``basin``, ``BasinResult``,
+  ``write_basin``,
   ``write_rows``, ``write_bifurcation``
 * ``prctl.stability.bistability`` (core, re-exported): ``bistable_grid``, ``capture_grid``
 * ``calibration``: ``CalibrationSettings``, ``CalibrationResult``, ``FactorBatch``, ``Fit``, ``calibrate``,
@@ -49,6 +50,7 @@ _WHERE = {
     "edge_table": "bifurcation",
     "basin": "bifurcation",
     "write_basin": "bifurcation",
+    "BasinResult": "bifurcation",
     "write_rows": "bifurcation",
     "write_bifurcation": "bifurcation",
     "bistable_grid": "prctl.stability.bistability",

@@ -373,11 +373,42 @@ def edge_table(model: ShipModel, *, t_test: float = 1000.0, resonance_deg: float
     return rows
 
 
+@dataclass(kw_only=True, frozen=True)
+class BasinResult:
+    """A basin of attraction in (φ0, φ̇0) with the settings that produced it (:func:`basin`).
+
+    ``steady_roll_deg[j, i]`` and ``status[j, i]`` at (``phidot0_deg_s[j]``, ``phi0_deg[i]``); the steady roll is
+    max |φ| over the last ``window_s`` of a ``t_final_s`` RK4 run of step ``h_s``; resonant above ``resonant_deg``.
+    """
+
+    ship: str
+    condition: Condition
+    tuning: float
+    phi0_deg: np.ndarray
+    phidot0_deg_s: np.ndarray
+    steady_roll_deg: np.ndarray
+    status: np.ndarray
+    smallest_resonant_phi0_deg: float | None
+    largest_upright_phi0_deg: float | None
+    resonant_fraction: float
+    extrapolated: bool
+    t_final_s: float
+    window_s: float
+    resonant_deg: float
+    h_s: float = 1.0
+
+    @property
+    def criterion(self) -> str:
+        return (f"steady roll (max |phi| over the last {self.window_s:g} s of an RK4 h = {self.h_s:g} s run of "
+                f"{self.t_final_s:g} s) above {self.resonant_deg:g} deg")
+
+
 def basin(model: ShipModel, condition: Condition, *, phi0_deg=None, phidot0_deg_s=None, t_final: float = 1500.0,
-          window: float = 300.0, resonant_deg: float = 1.0, extrapolate: bool = False) -> dict:
+          window: float = 300.0, resonant_deg: float = 1.0, extrapolate: bool = False) -> BasinResult:
     """Basin of attraction in (φ0, φ̇0) (other states as the condition's start): steady roll max |φ| over the
     last ``window`` s of an RK4 run (h = 1 s, all starts in one batched call); resonant if above
-    ``resonant_deg``. Returns the grid, the steady roll [deg], and the smallest |φ0| (φ̇0 = 0) that resonates."""
+    ``resonant_deg``. Returns the grid, the steady roll [deg], and the smallest |φ0| (φ̇0 = 0) that resonates, with
+    the settings (:class:`BasinResult`)."""
     from prctl.simulation.simulator import simulate_batch
 
     p0 = np.linspace(0.0, 30.0, 61) if phi0_deg is None else np.asarray(phi0_deg, float)
@@ -392,11 +423,13 @@ def basin(model: ShipModel, condition: Condition, *, phi0_deg=None, phidot0_deg_
     hit = np.flatnonzero((line > resonant_deg) & (p0 > 0))
     smallest = float(p0[hit[0]]) if hit.size else None
     below = p0[(p0 > 0) & (p0 < (smallest if smallest is not None else np.inf)) & (line <= resonant_deg)]
-    return {"phi0_deg": p0, "phidot0_deg_s": d0, "steady_roll_deg": steady, "status": status,
-            "smallest_resonant_phi0_deg": smallest,
-            "largest_upright_phi0_deg": float(below.max()) if below.size else None,
-            "resonant_fraction": float(np.mean(steady > resonant_deg)),
-            "extrapolated": bool(res[0].extrapolated)}
+    return BasinResult(ship=model.ship, condition=condition,
+                       tuning=float(condition.omega_e / model.roll_natural_frequency()), phi0_deg=p0,
+                       phidot0_deg_s=d0, steady_roll_deg=steady, status=status, smallest_resonant_phi0_deg=smallest,
+                       largest_upright_phi0_deg=float(below.max()) if below.size else None,
+                       resonant_fraction=float(np.mean(steady > resonant_deg)),
+                       extrapolated=bool(res[0].extrapolated), t_final_s=float(t_final), window_s=float(window),
+                       resonant_deg=float(resonant_deg))
 
 
 # ---------------------------------------------------------------------------------------------- files
@@ -515,36 +548,36 @@ def plot_bifurcation(model: ShipModel, results: list[BifurcationResult], path) -
     fig.savefig(path, dpi=110)
 
 
-def write_basin(b: dict, cond: Condition, model: ShipModel, out: Path) -> None:
-    """basin.csv, basin.png and summary.json of a :func:`basin` result into ``out``."""
+def write_basin(b: BasinResult, out: Path) -> None:
+    """basin.csv, basin.png and summary.json of a :func:`basin` result into ``out`` (its own settings)."""
     import json
 
     from matplotlib.figure import Figure
 
     write_csv(out / "basin.csv",
-              [{"phi0_deg": float(a), "phidot0_deg_s": float(d), "steady_roll_deg": float(b["steady_roll_deg"][j, i]),
-                "resonant": bool(b["steady_roll_deg"][j, i] > 1.0), "status": b["status"][j, i]}
-               for j, d in enumerate(b["phidot0_deg_s"]) for i, a in enumerate(b["phi0_deg"])],
+              [{"phi0_deg": float(a), "phidot0_deg_s": float(d), "steady_roll_deg": float(b.steady_roll_deg[j, i]),
+                "resonant": bool(b.steady_roll_deg[j, i] > b.resonant_deg), "status": b.status[j, i]}
+               for j, d in enumerate(b.phidot0_deg_s) for i, a in enumerate(b.phi0_deg)],
               ["phi0_deg", "phidot0_deg_s", "steady_roll_deg", "resonant", "status"], float_fmt=".6g")
+    cond = b.condition
     fig = Figure(figsize=(6, 4.5))
     ax = fig.subplots()
-    im = ax.pcolormesh(b["phi0_deg"], b["phidot0_deg_s"], b["steady_roll_deg"], shading="nearest", cmap="viridis")
+    im = ax.pcolormesh(b.phi0_deg, b.phidot0_deg_s, b.steady_roll_deg, shading="nearest", cmap="viridis")
     fig.colorbar(im, ax=ax, label="steady roll amplitude [deg]")
-    ax.contour(b["phi0_deg"], b["phidot0_deg_s"], b["steady_roll_deg"], levels=[1.0], colors="w", linewidths=1)
+    ax.contour(b.phi0_deg, b.phidot0_deg_s, b.steady_roll_deg, levels=[b.resonant_deg], colors="w", linewidths=1)
     ax.set_xlabel("initial roll phi0 [deg]")
     ax.set_ylabel("initial roll rate [deg/s]")
-    tun = cond.omega_e / model.roll_natural_frequency()
-    ax.set_title(f"basin of parametric roll: omega={cond.omega:g} rad/s, U={cond.U:g} m/s, A_w={cond.A_w:g} m "
-                 f"(tuning {tun:.3f})", fontsize=8)
+    ax.set_title(f"{b.ship}: basin of parametric roll, omega={cond.omega:g} rad/s, U={cond.U:g} m/s, "
+                 f"A_w={cond.A_w:g} m (tuning {b.tuning:.3f})", fontsize=8)
     fig.tight_layout()
     fig.savefig(out / "basin.png", dpi=110)
     (out / "summary.json").write_text(json.dumps({
-        "ship": model.ship,
+        "ship": b.ship,
         "condition": {"omega_rad_s": cond.omega, "U_m_s": cond.U, "A_w_m": cond.A_w, "z0_m": cond.z0,
                       "experiment": int(cond.label) if cond.label.isdigit() else None},
-        "tuning": tun, "smallest_resonant_phi0_deg": b["smallest_resonant_phi0_deg"],
-        "largest_upright_phi0_deg": b["largest_upright_phi0_deg"],
+        "tuning": b.tuning, "smallest_resonant_phi0_deg": b.smallest_resonant_phi0_deg,
+        "largest_upright_phi0_deg": b.largest_upright_phi0_deg,
         "note": "on the grid (phidot0 = 0): the threshold lies between largest_upright_phi0_deg and "
                 "smallest_resonant_phi0_deg (null when none on the grid)",
-        "resonant_fraction": b["resonant_fraction"], "extrapolated": b["extrapolated"],
-        "criterion": "steady roll (max |phi| over the last 300 s of an RK4 h = 1 s run) above 1 deg"}, indent=2))
+        "resonant_fraction": b.resonant_fraction, "extrapolated": b.extrapolated,
+        "criterion": b.criterion}, indent=2))

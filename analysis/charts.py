@@ -132,6 +132,8 @@ class ChartResult:
     fields: dict
     extrapolated: bool
     quantity: str
+    #: the model's data range (its coefficient tables or BEM-derived grid): (ω_min, ω_max) [rad/s], (U_min, U_max) [m/s]
+    table_range: tuple = ()
 
     def field(self, name: str) -> np.ndarray:
         return self.fields[name]
@@ -169,8 +171,13 @@ class ChartResult:
         spec = {k: ("" if v is None else v) for k, v in asdict(self.spec).items()}
         spec = {k: (int(v) if isinstance(v, bool) else v) for k, v in spec.items()}
         return xr.Dataset(data, coords=coords, attrs={"quantity": self.quantity, "extrapolated": int(self.extrapolated),
-                                                      "table_range_omega_rad_s": "0.4425-0.4893",
-                                                      "table_range_U_m_s": "4.6555-7.6675", **spec})
+                                                      **self._range_attrs(), **spec})
+
+    def _range_attrs(self) -> dict:
+        if not self.table_range:
+            return {}
+        (w0, w1), (u0, u1) = self.table_range
+        return {"table_range_omega_rad_s": f"{w0:g}-{w1:g}", "table_range_U_m_s": f"{u0:g}-{u1:g}"}
 
     def to_netcdf(self, path) -> Path:
         """Write :meth:`to_dataset` to NetCDF-4 (h5netcdf engine)."""
@@ -219,7 +226,7 @@ def _run_rows(model, spec, tag, cols, evaluate, out, resume, progress):
     return spec, by_amp, conds0
 
 
-def _assemble(spec, rows, conds0, names, quantity, numeric):
+def _assemble(model, spec, rows, conds0, names, quantity, numeric):
     n_a, n_t = spec.n_amp, spec.n_tuning
     fields = {}
     for n in names:
@@ -232,7 +239,13 @@ def _assemble(spec, rows, conds0, names, quantity, numeric):
                 fields[n][i, j] = float(r[n]) if n in numeric else r[n]
             extrap |= str(r["extrapolated"]) in ("True", "true", "1")
     return ChartResult(spec=spec, tuning=spec.tunings, A_w=spec.amplitudes, omega=np.array([c.omega for c in conds0]),
-                       U=np.array([c.U for c in conds0]), fields=fields, extrapolated=extrap, quantity=quantity)
+                       U=np.array([c.U for c in conds0]), fields=fields, extrapolated=extrap, quantity=quantity,
+                       table_range=_table_range(model))
+
+
+def _table_range(model) -> tuple:
+    r = model.coefficients.range
+    return ((float(r.omega_min), float(r.omega_max)), (float(r.U_min), float(r.U_max)))
 
 
 def stability_chart(
@@ -253,7 +266,7 @@ def stability_chart(
                  "extrapolated": r.extrapolated} for r in res]
 
     spec_r, rows, conds0 = _run_rows(model, spec, f"floquet_n{n_steps}", _FLOQ_COLS, evaluate, out, resume, progress)
-    return _assemble(spec_r, rows, conds0, ["max_abs_multiplier", "exponent", "kind", "residual",
+    return _assemble(model, spec_r, rows, conds0, ["max_abs_multiplier", "exponent", "kind", "residual",
                                             "liouville_error", "status", "extrapolated"], "floquet",
                      {"max_abs_multiplier", "exponent", "residual", "liouville_error"})
 
@@ -283,7 +296,7 @@ def amplitude_map(
 
     tag = f"amplitude_T{t_final:g}_w{window:g}_phi{phi0:.6g}_z{z0:g}"
     spec_r, rows, conds0 = _run_rows(model, spec, tag, _AMP_COLS, evaluate, out, resume, progress)
-    return _assemble(spec_r, rows, conds0, ["steady_roll_deg", "max_roll_deg", "status", "extrapolated"],
+    return _assemble(model, spec_r, rows, conds0, ["steady_roll_deg", "max_roll_deg", "status", "extrapolated"],
                      "amplitude", {"steady_roll_deg", "max_roll_deg"})
 
 

@@ -224,3 +224,23 @@ def test_bistable_grid_agrees_with_the_continuation():
     for u in (8.5, 9.0, 9.25):
         ref = np.interp(u, lam[order], amp[order])
         assert 0.6 * ref <= cap[np.isclose(U, u)][0] <= 1.05 * ref, (u, ref)
+
+
+def test_basin_result_carries_its_settings_to_every_output(tmp_path):
+    """The written criterion and the resonant column are the run's own (window, threshold), not fixed ones."""
+    import csv
+    import json
+
+    from prctl.analysis.bifurcation import basin, write_basin
+    from prctl.model.third_order import ShipModel
+
+    model = ShipModel()
+    cond = model.condition(1172)
+    b = basin(model, cond, phi0_deg=[0.5, 5.0], phidot0_deg_s=[-0.5, 0.0], t_final=400.0, window=100.0, resonant_deg=2.0)
+    assert (b.t_final_s, b.window_s, b.resonant_deg, b.ship) == (400.0, 100.0, 2.0, model.ship)
+    write_basin(b, tmp_path)
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert "last 100 s" in s["criterion"] and "of 400 s" in s["criterion"] and "above 2 deg" in s["criterion"]
+    with (tmp_path / "basin.csv").open(newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert [r["resonant"] == "true" for r in rows] == [float(r["steady_roll_deg"]) > 2.0 for r in rows]

@@ -403,9 +403,9 @@ def cmd_basin(args) -> int:
     b = basin(model, cond, phi0_deg=np.linspace(0, args.phi0_max_deg, args.n), t_final=args.t_final,
               phidot0_deg_s=np.linspace(-args.phidot0_max_deg_s, args.phidot0_max_deg_s, args.n),
               extrapolate=args.extrapolate)
-    write_basin(b, cond, model, out)
-    s = b["smallest_resonant_phi0_deg"]
-    print(f"basin: {100 * b['resonant_fraction']:.1f} % of the starts end in parametric roll; smallest resonant "
+    write_basin(b, out)
+    s = b.smallest_resonant_phi0_deg
+    print(f"basin: {100 * b.resonant_fraction:.1f} % of the starts end in parametric roll; smallest resonant "
           f"phi0 (phidot0 = 0): {'none' if s is None else f'{s:g} deg'} -> {out / 'basin.csv'}")
     return EXIT_OK
 
