@@ -54,6 +54,22 @@ def poisson_interval(k, exposure, confidence: float = 0.95):
     return lo / exposure, hi / exposure
 
 
+def check_monte_carlo(*, hours: float, h: float, confidence: float, **counts) -> None:
+    """The settings every Monte Carlo study of sea runs shares, checked before any work: a positive exposure
+    ``hours`` [h] that is a whole number of RK4 steps ``h`` [s], a confidence in (0, 1), and positive integer
+    ``counts`` (realisations, components, ...)."""
+    if not (np.isfinite(hours) and hours > 0):
+        raise ConditionError(f"hours must be positive, got {hours}")
+    T = hours * 3600
+    if not (np.isfinite(h) and h > 0 and abs(round(T / h) * h - T) <= 1e-9 * T):
+        raise ConditionError(f"the exposure {T:g} s is not a whole number of {h:g} s steps")
+    for n, v in counts.items():
+        if isinstance(v, bool) or int(v) != v or v < 1:
+            raise ConditionError(f"{n} must be a positive integer, got {v!r}")
+    if not 0 < confidence < 1:
+        raise ConditionError(f"confidence must be in (0, 1), got {confidence}")
+
+
 @dataclass(kw_only=True, frozen=True)
 class ExceedanceSpec:
     """One sea state and speed of an exceedance study.
@@ -112,17 +128,8 @@ class ExceedanceSpec:
         """Check every value (the sea's steepness, the speed against the tables) before any work."""
         if self.band not in BAND_POLICIES:
             raise ConditionError(f"band policy must be {' or '.join(BAND_POLICIES)}, got {self.band!r}")
-        if not (np.isfinite(self.hours) and self.hours > 0):
-            raise ConditionError(f"hours must be positive, got {self.hours}")
-        T = self.hours * 3600
-        if abs(round(T / self.h) * self.h - T) > 1e-9 * T:
-            raise ConditionError(f"the exposure {T:g} s is not a whole number of {self.h:g} s steps")
-        for n in ("realisations", "n_components"):
-            v = getattr(self, n)
-            if int(v) != v or v < 1:
-                raise ConditionError(f"{n} must be a positive integer, got {v!r}")
-        if not 0 < self.confidence < 1:
-            raise ConditionError(f"confidence must be in (0, 1), got {self.confidence}")
+        check_monte_carlo(hours=self.hours, h=self.h, confidence=self.confidence, realisations=self.realisations,
+                          n_components=self.n_components)
         model.coefficients.check_speed(self.U, extrapolate=extrapolate)
         if self.U < 0:
             raise ConditionError(f"U must be non-negative, got {self.U}")

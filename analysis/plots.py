@@ -108,6 +108,10 @@ Line2D([], [], marker="o", ls="", mfc="red", mec="k", label="exp. resonant, sim.
             Line2D([], [], marker="s", ls="", mfc="none", mec="k", label="exp. none, sim. none")]
 
 
+#: one knot [m/s] (1852 m per hour)
+KNOT_M_S = 1852.0 / 3600.0
+
+
 def _sweep_text(chart):
     s = chart.spec
     t = f"ω swept at U = {s.fixed:.4f} m/s" if s.sweep == "omega" else f"U swept at ω = {s.fixed:.4f} rad/s"
@@ -130,6 +134,45 @@ def plot_stability_chart(chart, path, *, cases=None) -> Path:
     if handles:
         ax.legend(handles=handles, fontsize=7, loc="upper left")
     ax.set_xlim(chart.tuning[0], chart.tuning[-1])
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    return Path(path)
+
+
+def ship_axis(chart) -> tuple[np.ndarray, str]:
+    """The chart's sweep axis in the units a master reads: ship speed [kn] when U is swept at a fixed wave, the
+    wave period 2π/ω [s] when ω is swept at a fixed speed (one value per tuning column)."""
+    if chart.spec.sweep == "U":
+        return np.asarray(chart.U, float) / KNOT_M_S, "ship speed [kn] (head seas)"
+    return 2 * np.pi / np.asarray(chart.omega, float), "wave period T_w = 2π/ω [s]"
+
+
+def plot_chart_ship_units(chart, path, *, ship: str, amplitude=None) -> Path:
+    """The Floquet chart (and, given, the steady roll of the nonlinear map) over ship speed or wave period ×
+    wave height H = 2 A_w [m] (regular head waves), titled with the ship: the chart as a naval architect or a
+    master reads it. Same data as :func:`plot_stability_chart`, other axes."""
+    x, xlabel = ship_axis(chart)
+    H = 2 * np.asarray(chart.A_w, float)
+    order = np.argsort(x)
+    F = chart.field("max_abs_multiplier")[:, order]
+    n = 2 if amplitude is not None else 1
+    fig = Figure(figsize=(8, 4.2 * n))
+    axes = np.atleast_1d(fig.subplots(n, 1))
+    levels = np.linspace(min(0.85, np.nanmin(F)), max(1.4, np.nanmax(F)), 23)
+    cs = axes[0].contourf(x[order], H, F, levels=levels, cmap="RdBu_r")
+    fig.colorbar(cs, ax=axes[0], label="max |μ| (Floquet multiplier)")
+    axes[0].contour(x[order], H, F, levels=[1.0], colors="k", linewidths=2)
+    axes[0].set_title(f"{ship}: parametric roll onset (black: |μ| = 1; inside it the upright ship is unstable)\n"
+                      f"{_sweep_text(chart)}", fontsize=9)
+    if amplitude is not None:
+        A = amplitude.field("steady_roll_deg")[:, order]
+        ca = axes[1].contourf(x[order], H, A, levels=np.linspace(0, max(5.0, np.nanmax(A)), 21), cmap="viridis")
+        fig.colorbar(ca, ax=axes[1], label="steady roll amplitude [deg]")
+        axes[1].contour(x[order], H, F, levels=[1.0], colors="w", linewidths=2, linestyles="--")
+        axes[1].set_title(f"{ship}: steady roll of the nonlinear runs (white dashed: |μ| = 1)", fontsize=9)
+    for ax in axes:
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel("wave height H = 2 A_w [m]")
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     return Path(path)

@@ -37,6 +37,8 @@ from prctl.seas.spectra import Jonswap
 from prctl.simulation.sea_runs import SeaRun
 from prctl.study_runner import Workspace, run_tasks
 
+from .exceedance import check_monte_carlo
+
 __all__ = ["PolarSpec", "PolarResult", "polar_map", "polar_cell", "hull_exceedance", "nearest_safe", "write_polar",
            "plot_polar", "POLAR_COLUMNS"]
 
@@ -109,19 +111,10 @@ class PolarSpec:
             model.check_heading(np.radians(c))
         if len(set(self.speeds_m_s)) != len(self.speeds_m_s) or len(set(self.headings_deg)) != len(self.headings_deg):
             raise ConditionError("speeds and headings must not repeat")
-        if not (np.isfinite(self.hours) and self.hours > 0):
-            raise ConditionError(f"hours must be positive, got {self.hours}")
-        T = self.hours * 3600
-        if not (self.h > 0 and abs(round(T / self.h) * self.h - T) <= 1e-9 * T):
-            raise ConditionError(f"the exposure {T:g} s is not a whole number of {self.h:g} s steps")
-        for n in ("realisations", "n_components"):
-            v = getattr(self, n)
-            if int(v) != v or v < 1:
-                raise ConditionError(f"{n} must be a positive integer, got {v!r}")
+        check_monte_carlo(hours=self.hours, h=self.h, confidence=self.confidence, realisations=self.realisations,
+                          n_components=self.n_components)
         if not 0 < self.threshold_deg < self.capsize_deg:
             raise ConditionError(f"threshold_deg must lie in (0, {self.capsize_deg:g}) deg, got {self.threshold_deg}")
-        if not 0 < self.confidence < 1:
-            raise ConditionError(f"confidence must be in (0, 1), got {self.confidence}")
         return Jonswap(float(self.Hs), float(self.Tp), float(self.gamma))
 
     def settings(self) -> dict:
@@ -138,6 +131,8 @@ class PolarResult:
     model: str
     omega_0_rad_s: float
     notes: tuple
+    #: the ship's gravity [m/s²] (the Circ.1228 loci's wave celerity)
+    g_m_s2: float = 9.81
 
     @property
     def status(self) -> str:
@@ -258,7 +253,7 @@ def polar_map(model, spec: PolarSpec, out: str | Path, *, workers: int | None = 
         r["heading_deg"], r["mirror_of_deg"] = c, ("" if mirror is None else mirror)
         out_rows.append(r)
     return PolarResult(spec=spec, rows=tuple(out_rows), model="hull", omega_0_rad_s=model.roll_natural_frequency(),
-                       notes=tuple(model.notes))
+                       notes=tuple(model.notes), g_m_s2=float(model.data.g))
 
 
 def nearest_safe(result: PolarResult, speed_m_s: float, heading_deg: float, *, max_risk: float = 0.1) -> dict:
@@ -344,16 +339,16 @@ def plot_polar(result: PolarResult, path: Path) -> Path:
     (head seas up, following seas down; waves from starboard with the bow pointing left), speed as radius,
     colour = P(roll > threshold); headings given in 0-180° also fill their mirror images; the Circ.1228 loci
     T_E = T_R/2 and T_E = T_R of the sea's peak overlaid."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib import colormaps
+    from matplotlib.cm import ScalarMappable
+    from matplotlib.colors import Normalize
+    from matplotlib.figure import Figure
 
     s = result.spec
     U = np.array(s.speeds_m_s, float)
     chi = np.array(s.headings_deg, float)
     P = result.grid("p_exceed")
-    fig = plt.figure(figsize=(6.4, 6.0))
+    fig = Figure(figsize=(6.4, 6.0))
     ax = fig.add_subplot(projection="polar")
     ax.set_theta_zero_location("N")
     ax.set_theta_direction(-1)  # clockwise
@@ -369,14 +364,14 @@ def plot_polar(result: PolarResult, path: Path) -> Path:
     srt = np.sort(np.mod(th, 2 * np.pi))
     gaps = np.diff(np.concatenate([srt, srt[:1] + 2 * np.pi]))
     dth = gaps[gaps > 1e-9].min() if srt.size > 1 else np.radians(30.0)
-    cmap = plt.get_cmap("RdYlGn_r")
+    cmap = colormaps["RdYlGn_r"]
     for i, u in enumerate(U):
         for j in range(th.size):
             if np.isfinite(Pall[i, j]):
                 ax.bar(th[j], dU, width=dth, bottom=max(u - dU / 2, 0.0), color=cmap(Pall[i, j]), edgecolor="k",
                        linewidth=0.3, alpha=0.9)
     # the Circ.1228 loci for the peak wave: T_E/T_R = 0.5 and 1
-    g = 9.81
+    g = result.g_m_s2
     wp = 2 * np.pi / s.Tp
     TR = 2 * np.pi / result.omega_0_rad_s
     cc = np.linspace(0, 360, 721)
@@ -395,7 +390,7 @@ def plot_polar(result: PolarResult, path: Path) -> Path:
     ax.set_xticklabels(["head seas\nχ 180°", "χ 225°", "waves from port\nχ 270°", "χ 315°", "following\nχ 0°",
                         "χ 45°", "waves from\nstarboard\nχ 90°", "χ 135°"], fontsize=7)
     ax.set_rlabel_position(200)
-    sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(0, 1))
+    sm = ScalarMappable(cmap=cmap, norm=Normalize(0, 1))
     fig.colorbar(sm, ax=ax, shrink=0.7, pad=0.1, label=f"P(roll > {s.threshold_deg:g}°) in {s.hours:g} h")
     ax.legend(loc="lower left", bbox_to_anchor=(-0.15, -0.12), fontsize=7)
     ax.set_title(f"{s.ship} (hull model): JONSWAP Hs {s.Hs:g} m, Tp {s.Tp:g} s, γ {s.gamma:g}\n"
@@ -403,5 +398,4 @@ def plot_polar(result: PolarResult, path: Path) -> Path:
                  "ship's course as the angle, speed [m/s] as the radius", fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=90)
-    plt.close(fig)
     return path

@@ -66,6 +66,22 @@ def _write_grid(chart, path: Path, names):
 LARGE_PHI0_DEG = 25.0
 
 
+def _onset_in_ship_units(chart, edges) -> dict:
+    """The lowest onset as a naval architect states it: wave height H = 2 A_w [m] and the speed [kn] or the wave
+    period [s] where it occurs (the boundary's grid point)."""
+    onset = [r for r in edges if r["edge"] == "onset"]
+    if not onset:
+        return {"min_onset_wave_height_m": None}
+    r = min(onset, key=lambda r: r["A_w"])
+    j = int(np.argmin(np.abs(np.asarray(chart.tuning, float) - r["tuning"])))
+    out = {"min_onset_wave_height_m": 2 * float(r["A_w"])}
+    if chart.spec.sweep == "U":
+        out["min_onset_speed_kn"] = float(chart.U[j]) / (1852.0 / 3600.0)
+    else:
+        out["min_onset_wave_period_s"] = 2 * np.pi / float(chart.omega[j])
+    return out
+
+
 def write_chart(spec: ChartSpec, out: str | Path, *, model: ShipModel | None = None, amplitude: bool = True,
                 resume: bool = True, t_final: float = 1500.0, n_steps: int = 96, progress=None) -> dict:
     """Compute and write the Floquet chart (and the nonlinear amplitude map) into ``out``.
@@ -73,9 +89,10 @@ def write_chart(spec: ChartSpec, out: str | Path, *, model: ShipModel | None = N
     Files: ``chart.csv`` and ``chart.nc`` (grid; NetCDF with dims and units), ``chart.png``, ``boundary.csv``,
     ``floquet_cases.csv``, ``amplitude.csv``/``amplitude.nc``/``amplitude.png`` (unless ``amplitude=False``)
     and the same from a large initial roll (``amplitude_large_start.*``: both attractors where bistable),
+    ``chart_ship_units.png`` (the same chart over ship speed or wave period × wave height, titled with the ship),
     ``chart.json`` (settings and a summary); intermediate per-row results under ``out/partial`` make the run resumable.
     """
-    from .plots import plot_amplitude_map, plot_stability_chart
+    from .plots import plot_amplitude_map, plot_chart_ship_units, plot_stability_chart
 
     model = model or ShipModel()
     out = Path(out)
@@ -125,5 +142,7 @@ def write_chart(spec: ChartSpec, out: str | Path, *, model: ShipModel | None = N
         summary["large_start_phi0_deg"] = LARGE_PHI0_DEG
         summary["linear_stable_large_start_large"] = int(np.sum(~lin & large))
         summary["bistable_points"] = int(np.sum(~nonlin & large))
+    plot_chart_ship_units(fl, out / "chart_ship_units.png", ship=model.ship, amplitude=am if amplitude else None)
+    summary.update(_onset_in_ship_units(fl, b))
     (out / "chart.json").write_text(json.dumps(summary, indent=2))
     return summary

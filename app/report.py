@@ -184,8 +184,11 @@ def _model_section(cfg, out: Path) -> Section:
     om, U = cfg.get("omega", 0.464), cfg.get("U", 5.4806)
     s = Section(key="model", title="Model summary", command=f"prctl modes --omega {om} --U {U}")
     d = m.data
+    from prctl.model.third_order import damping_line, damping_of
+
     s.text.append("The 3-DOF heave-roll-pitch model of Holden et al. (2007), eq. (2) with (3)-(6), (20)-(21), "
                   "(31)-(35); coefficients from Tables 9-16 (data/*.csv, reconciliation in data/README.md).")
+    s.text.append(f"**{damping_line(damping_of(m))}.**")
     s.tables.append(Table(["quantity", "value"], [[k, _fmt(v)] for k, v in d.particulars.items()]
                           + [[k, _fmt(v)] for k, v in d.rigid.items()], "Table 1 and Table 9 (SI)"))
     modes = natural_modes(m, om, U)
@@ -538,6 +541,10 @@ def _hull_section(cfg, out: Path) -> Section:
     s.figures += [(d / "gz.png", "GZ at constant displacement, free sinkage and trim"),
                   (d / "gm_waves.png", "GM_t as the crest moves along the hull")]
     model = load_model(name)
+    from prctl.model.third_order import damping_line, damping_of
+
+    damping = damping_of(model)
+    s.text.insert(0, f"**Every result of this section: {damping_line(damping)}.**")
     om = np.linspace(model.coefficients.range.omega_min, model.coefficients.range.omega_max, 120)
     C, _ = model.coefficients.evaluate_many(om, np.zeros_like(om), extrapolate=True)
     from prctl.model.coefficients import COEFFICIENT_NAMES as CN
@@ -584,7 +591,8 @@ def _hull_section(cfg, out: Path) -> Section:
                   f"{100 * float(r['band_energy_fraction']):.1f} % of the energy inside the coefficients' grid; "
                   f"P(>10°) = {float(r['p_exceed_10deg']):.3f} [{float(r['p_low_10deg']):.3f}, "
                   f"{float(r['p_high_10deg']):.3f}], median max roll {float(r['max_roll_median_deg']):.2f}°.")
-    s.numbers = {"info": {k: info[k] for k in keys}, "gm_waves": gmw, "chart": summ, "exceedance": r}
+    s.numbers = {"info": {k: info[k] for k in keys}, "gm_waves": gmw, "chart": summ, "exceedance": r,
+                 "damping": damping}
     return s
 
 
@@ -701,7 +709,8 @@ def build_report(study: str | Path | None, out: str | Path, *, progress=None) ->
         hb.append(f"<p>Reproduce: <code>{html.escape(sec.command)}</code></p>")
         for t in sec.text:
             md += [t, ""]
-            hb.append(f"<p>{html.escape(t)}</p>")
+            bold = t.startswith("**") and t.endswith("**") and len(t) > 4  # a line the reader must not miss
+            hb.append(f"<p><strong>{html.escape(t[2:-2])}</strong></p>" if bold else f"<p>{html.escape(t)}</p>")
         for t in sec.tables:
             md += [_md_table(t), ""]
             hb.append(_html_table(t))

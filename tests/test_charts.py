@@ -96,6 +96,15 @@ def test_cli_chart_and_stability(tmp_path, capsys):
         assert (tmp_path / f).exists(), f
     s = json.loads((tmp_path / "chart.json").read_text())
     assert s["n_points"] == 20 and s["not_converged"] == 0
+    # the onset in the units of the user: wave height 2 A_w, and the speed of its column (U swept at fixed omega)
+    assert (tmp_path / "chart_ship_units.png").exists()
+    if s["min_onset_A_w"] is not None:
+        assert s["min_onset_wave_height_m"] == pytest.approx(2 * s["min_onset_A_w"], rel=1e-12)
+        edge = [r for r in csv.DictReader((tmp_path / "boundary.csv").open()) if r["edge"] == "onset"]
+        low = min(edge, key=lambda r: float(r["A_w_m"]))
+        col = [r for r in csv.DictReader((tmp_path / "chart.csv").open())
+               if float(r["tuning"]) == pytest.approx(float(low["tuning"]), rel=1e-9)]
+        assert s["min_onset_speed_kn"] == pytest.approx(float(col[0]["U_m_s"]) * 3600 / 1852, rel=1e-6)
     # NetCDF round trip: the same numbers as the CSV, with dims, coordinates and units
     import xarray as xr
 

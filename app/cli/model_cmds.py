@@ -464,8 +464,14 @@ def cmd_chart(args) -> int:
               file=sys.stderr)
         return 130
     flag = " (coefficients EXTRAPOLATED)" if s["extrapolated"] else ""
-    print(f"chart: {s['n_unstable']}/{s['n_points']} grid points unstable, lowest onset A_w = "
-          f"{s['min_onset_A_w']}{flag} -> {out}")
+    if s["min_onset_A_w"] is None:
+        onset = "no onset on the grid"
+    else:
+        where = (f" at {s['min_onset_speed_kn']:.1f} kn" if "min_onset_speed_kn" in s
+                 else f" at T_w = {s['min_onset_wave_period_s']:.2f} s" if "min_onset_wave_period_s" in s else "")
+        onset = (f"lowest onset A_w = {s['min_onset_A_w']:.3f} m (wave height {s['min_onset_wave_height_m']:.2f} m"
+                 f"{where})")
+    print(f"chart: {s['n_unstable']}/{s['n_points']} grid points unstable, {onset}{flag} -> {out}")
     print(damping_line(damping_of(ship_model(args))))
     return EXIT_OK
 
