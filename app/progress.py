@@ -2,6 +2,10 @@
 
 ``Progress(stage)(k, n)`` reports k of n done. On a TTY the line is redrawn (``\\r``); in a log (not a TTY) a
 line is printed at every tenth of the work and at the end, each ending in a newline, so logs stay readable.
+
+:func:`notices` prints the library's notices of long first-time jobs (:func:`prctl.cache.notice`: a compile, a
+BEM solve, said before they start and every few seconds while they run; never for a result from the cache) on
+the same stream, each line with the seconds since the command started.
 """
 
 from __future__ import annotations
@@ -34,3 +38,14 @@ class Progress:
         if tenth != self._last_tenth or k >= n:
             self._last_tenth = tenth
             print(f"[{self.stage}] {k}/{n}{unit} ({el:.0f} s)", file=self.stream, flush=True)
+
+
+def notices(stream=None):
+    """A sink for :func:`prctl.cache.set_notices`: each notice one line ``[+12 s] text`` on ``stream`` (stderr)."""
+    stream = stream if stream is not None else sys.stderr
+    t0 = time.monotonic()
+
+    def say(text: str) -> None:
+        print(f"[+{time.monotonic() - t0:.0f} s] {text}", file=stream, flush=True)
+
+    return say

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from prctl.cache import Ticker, notice
 from prctl.errors import ConditionError
 
 from .hydrostatics import Hydrostatics, Pose, clip_below
@@ -90,17 +91,19 @@ def check_mesh(body, omega_max: float, g: float = 9.81) -> dict:
             "first_irregular_frequency_estimate_rad_s": float(w_irr)}
 
 
-def solve_bem(H: Hydrostatics, pose: Pose, omega, *, rho: float = 1025.0, g: float = 9.81, lid: bool = True) -> dict:
+def solve_bem(H: Hydrostatics, pose: Pose, omega, *, rho: float = 1025.0, g: float = 9.81, lid: bool = True,
+              progress=None) -> dict:
     """Added mass, radiation damping and head-sea excitation on the frequency grid ``omega`` [rad/s].
 
     Returns a dict of arrays: ``A`` and ``B`` (n, 3, 3) indexed [ω, radiating dof, influenced dof], ``F_FK`` and
-    ``F_D`` (n, 3) complex (model convention), and ``mesh`` (panel counts and sizes)."""
+    ``F_D`` (n, 3) complex (model convention), and ``mesh`` (panel counts and sizes). ``progress``: as for
+    ``_solve``."""
     import capytaine as cpt
 
     omega = np.asarray(omega, dtype=float)
     body = floating_body(H, pose, lid=lid)
     info = check_mesh(body, float(omega.max()), g)
-    ds = _solve(body, omega, BEM_DOFS, [np.pi], rho=rho, g=g)
+    ds = _solve(body, omega, BEM_DOFS, [np.pi], rho=rho, g=g, progress=progress)
     sel = {"radiating_dof": list(BEM_DOFS), "influenced_dof": list(BEM_DOFS)}
     order = ("omega", "radiating_dof", "influenced_dof")
     A = ds["added_mass"].sel(**sel).transpose(*order).values
@@ -119,14 +122,22 @@ def solve_bem(H: Hydrostatics, pose: Pose, omega, *, rho: float = 1025.0, g: flo
 
 def _solve(body, omega, dofs, directions, *, rho: float, g: float, progress=None):
     """capytaine's dataset of radiation in ``dofs`` and diffraction from every wave direction [rad], frequency by
-    frequency (one solver per frequency: its matrices and their factorisation are freed after it)."""
+    frequency (one solver per frequency: its matrices and their factorisation are freed after it). Its progress,
+    one line per frequency (or fewer where they take under 2 s) with the time left extrapolated from the
+    frequencies solved, goes to ``progress`` (a callable taking a line) or else to :func:`prctl.cache.notice`."""
     import logging
 
     import capytaine as cpt
 
+    say = progress if progress is not None else notice
     log = logging.getLogger("capytaine")
     level = log.level
     log.setLevel(logging.ERROR)  # its mesh/frequency warnings are checked by check_mesh as errors; restored below
+    n_pb = len(dofs) + len(directions)
+    lid = body.lid_mesh.nb_faces if body.lid_mesh is not None else 0
+    say(f"BEM: {len(omega)} frequencies {float(omega.min()):.3g}-{float(omega.max()):.3g} rad/s, {n_pb} problems each, "
+        f"{body.mesh.nb_faces} hull + {lid} lid panels (half of them solved: symmetric); a line per frequency")
+    tick = Ticker("BEM", len(omega), "frequencies", every=2.0, say=say, always_end=True)
     try:
         results = []
         for i, w in enumerate(omega):
@@ -134,8 +145,7 @@ def _solve(body, omega, dofs, directions, *, rho: float, g: float, progress=None
             pbs += [cpt.DiffractionProblem(body=body, wave_direction=float(b), omega=float(w), rho=rho, g=g)
                     for b in directions]
             results += cpt.BEMSolver().solve_all(pbs, progress_bar=False, _check_wavelength=False)
-            if progress is not None:
-                progress(f"BEM: frequency {i + 1} of {len(omega)} ({w:.3f} rad/s)")
+            tick(i + 1)
         return cpt.assemble_dataset(results)
     finally:
         log.setLevel(level)

@@ -146,14 +146,19 @@ def _pair(C: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def compute_coefficients(H: Hydrostatics, eq_zG: float, eq_theta: float, omega, *, g: float = 9.81,
-                         steps: tuple[float, float, float] | None = None, smith: bool = True) -> HullCoefficients:
+                         steps: tuple[float, float, float] | None = None, smith: bool = True,
+                         progress=None) -> HullCoefficients:
     """All restoring and hull-wave coefficients of the hull ``H`` about the equilibrium (Z_G, θ); with
-    ``omega=None`` the restoring coefficients only (calm water, fast)."""
+    ``omega=None`` the restoring coefficients only (calm water, fast). ``progress(k, n)`` after each of the n
+    poses of the hull evaluated."""
     omega = np.atleast_1d(np.asarray([] if omega is None else omega, dtype=float))
     T = max(H.KG - H.z_keel - eq_zG, 1e-3)
     if steps is None:  # the stencil spans the motions the 3rd-order model is meant for (±2 steps)
         steps = (0.05 * T, np.radians(2.5), np.radians(0.5))
     k = omega**2 / g
+
+    n_poses = 7 + 2 * len(_stencil(steps))
+    done = [0]
 
     def evaluate_at(S):
         G = np.empty((len(S), 3))
@@ -163,6 +168,9 @@ def compute_coefficients(H: Hydrostatics, eq_zG: float, eq_theta: float, omega, 
             G[i] = -H.generalized_forces(pose)
             if len(k):
                 C[i] = -H.linear_fk(pose, k, smith=smith)
+            done[0] += 1
+            if progress is not None:
+                progress(done[0], n_poses)
         return G, C
 
     # exact first derivatives at the equilibrium (central differences with small steps), so that the linear

@@ -228,22 +228,32 @@ class HullShip:
             if cached is not None:
                 self._restoring = dict(cached.restoring)
             else:
+                from prctl.cache import Ticker
+
                 eq = self.equilibrium
-                self._restoring = compute_coefficients(self.hydrostatics, eq.zG, eq.theta, None, g=self.g).restoring
+                self._restoring = compute_coefficients(self.hydrostatics, eq.zG, eq.theta, None, g=self.g,
+                                                       progress=Ticker("restoring coefficients",
+                                                                       unit="poses of the hull")).restoring
         return self._restoring
 
     def cubic_roll_range(self, tol: float = 0.05, max_deg: float = 60.0, step_deg: float = 0.25) -> dict:
         """The roll angle [deg] up to which the model's restoring moment K_φ φ + K_φφφ φ³/6 (eqs. (31), (34) at the
         equilibrium heave and trim) stays within ``tol`` of the exact integral, and the same for the linear term."""
+        from prctl.cache import Ticker
+
         H, eq, r = self.hydrostatics, self.equilibrium, self.restoring()
         out = {"tolerance": tol, "cubic_deg": max_deg, "linear_deg": max_deg}
-        for d in np.arange(step_deg, max_deg + 1e-9, step_deg):
+        heels = np.arange(step_deg, max_deg + 1e-9, step_deg)
+        tick = Ticker("cubic roll range", len(heels), "heel angles")
+        for i, d in enumerate(heels):
+            tick(i)
             ph = np.radians(d)
             exact = -H.generalized_forces(Pose(eq.zG, ph, eq.theta))[1]
             cubic = r["K_ph"] * ph + r["K_phphph"] * ph**3 / 6
             for key, model in (("cubic_deg", cubic), ("linear_deg", r["K_ph"] * ph)):
                 if out[key] == max_deg and abs(model - exact) > tol * abs(exact):
                     out[key] = float(d - step_deg)
+        tick(len(heels))
         return out
 
     def omega_grid(self) -> np.ndarray:
@@ -268,8 +278,13 @@ class HullShip:
         path = hull_cache_dir() / f"{self.ship.name}-{key}.nc"
         hc = _read_cached(path) if cache else None
         if hc is None:
+            from prctl.cache import Ticker, notice
+
             eq = self.equilibrium
-            hc = compute_coefficients(self.hydrostatics, eq.zG, eq.theta, omega, g=self.g, smith=smith)
+            notice(f"computing the restoring and hull-wave coefficients of {self.ship.name} once on {len(omega)} "
+                   f"frequencies ({'cached afterwards in ' + str(path.parent) if cache else 'not cached'})")
+            hc = compute_coefficients(self.hydrostatics, eq.zG, eq.theta, omega, g=self.g, smith=smith,
+                                      progress=Ticker("coefficients", unit="poses of the hull", always_end=True))
             if cache:
                 _write_cached(path, hc, self)
         memo[key] = hc
@@ -331,6 +346,7 @@ class HullShip:
         if res is None:
             from .bem import solve_bem
 
+            _bem_notice(self.ship.name, "BEM", paths[-1].parent if cache else None)
             res = solve_bem(*self._bem_problem(s), rho=self.rho, g=self.g)
             res["key"], res["settings"] = key, s
             if cache:
@@ -366,6 +382,7 @@ class HullShip:
         if res is None:
             from .bem import solve_bem_headings
 
+            _bem_notice(self.ship.name, "BEM headings table", paths[-1].parent if cache else None)
             res = solve_bem_headings(*self._bem_problem(s), np.radians(s["headings_deg"]), rho=self.rho, g=self.g,
                                      progress=progress)
             res["key"], res["settings"] = key, s
@@ -614,6 +631,15 @@ class HullShip:
 
 
 # ---------------------------------------------------------------------------------------------- cache
+def _bem_notice(name: str, what: str, where: Path | None) -> None:
+    """The line before a BEM solve (minutes; nothing is said when the solution comes from a table or the cache)."""
+    from prctl.cache import notice
+
+    keep = f"cached afterwards in {where}" if where is not None else "not cached"
+    notice(f"solving the {what} of {name} once (minutes; the time left is estimated from the first frequencies; "
+           f"{keep})")
+
+
 def _write_cached(path: Path, hc: HullCoefficients, hs: HullShip) -> None:
     import xarray as xr
 

@@ -13,6 +13,10 @@ changes the process's working directory: sources and objects are written by path
 under a unique temporary name and then renamed into place (atomic, so concurrent processes and dask
 worker threads may build the same entry safely).
 
+A job this cache saves later runs from (a compile here, a BEM solve in :mod:`prctl.hull.ship`) says what it does
+before it starts, and how far it is while it runs, through :func:`notice` (silent unless a sink is set:
+the CLI sets one on stderr unless ``--quiet``); a result from the cache says nothing.
+
 Environment: ``PRCTL_CACHE_DIR`` (folder; default ``platformdirs.user_cache_dir("prctl")/jit``),
 ``PRCTL_NO_JIT=1`` (never compile: CasADi's virtual machine, same results, slower).
 """
@@ -33,7 +37,106 @@ from pathlib import Path
 
 import casadi as ca
 
-__all__ = ["CompileCache", "FunctionCache", "compile_cache", "jit_available", "CacheInfo", "cache_folder"]
+__all__ = ["CompileCache", "FunctionCache", "compile_cache", "jit_available", "CacheInfo", "cache_folder", "notice",
+           "set_notices", "compile_estimate_s", "duration", "HEARTBEAT_S", "Ticker"]
+
+
+# ---------------------------------------------------------------------- notices of long first-time jobs
+#: seconds between the progress lines of a job that would otherwise be silent (a compile, a BEM frequency)
+HEARTBEAT_S = 8.0
+#: gcc's time per MB of CasADi-generated C [s/MB] by optimisation flag, measured with a cold cache on this project's
+#: 2-core machine while another job used the second core, in a first ``prctl mpc --ship s175 --omega 0.5935 --U 3.2
+#: --A-w 1.2 --actuator tank --t-final 400``: the estimator's prediction, 2.19 MB at -O2, 156 s (71 s/MB); the NMPC's
+#: NLP, 1.79 MB at -O1 (niced, in the background), done within 29 s of its start (16 s/MB). Small functions (the
+#: plant, the period map: 0.08 MB) took 1-2 s. The estimate a compile announces is size x rate.
+GCC_S_PER_MB = {"-O1": 16.0, "-O2": 71.0}
+#: a compile estimated shorter than this is not announced (it is not a long job; its heartbeat still runs)
+ANNOUNCE_MIN_S = 3.0
+#: what the generated functions are, by name prefix (for the notices)
+_WHAT = (("nlp_nmpc", "the NMPC's NLP"), ("plant_step", "the closed loop's plant"),
+         ("ekf_predict", "the estimator's prediction"), ("rk4_batch", "the simulator"),
+         ("hull_monodromy", "the hull model's period map (Floquet)"), ("period_map", "the period map (Floquet)"),
+         ("sea_series", "the irregular-sea simulator"), ("sea_stats", "the irregular-sea statistics"),
+         ("sea_plant_step", "the irregular-sea plant"), ("newton_map", "the periodic-orbit Newton map"),
+         ("calibration_batch", "the calibration's simulator"))
+
+_SINK: Callable[[str], None] | None = None
+_SUBJECT: str | None = None
+
+
+def set_notices(sink: Callable[[str], None] | None, subject: str | None = None):
+    """Send the notices of long first-time jobs to ``sink`` (a callable taking one line; None: silent, the default
+    for a library) naming ``subject`` (e.g. the ship); returns the previous (sink, subject)."""
+    global _SINK, _SUBJECT
+    prev = (_SINK, _SUBJECT)
+    _SINK, _SUBJECT = sink, subject
+    return prev
+
+
+def notice(text: str) -> None:
+    """One line about a long job to the sink of :func:`set_notices` (nothing without one)."""
+    if _SINK is not None:
+        _SINK(text)
+
+
+def subject() -> str | None:
+    """The subject the notices name (the CLI's ship), or None."""
+    return _SUBJECT
+
+
+def duration(seconds: float) -> str:
+    """A duration as a person says it: "40 s", "about 3 min"."""
+    return f"{seconds:.0f} s" if seconds < 90 else f"{seconds / 60:.0f} min"
+
+
+class Ticker:
+    """``tick(k)`` after k of ``n`` parts of a long job: a notice ``label: k/n unit, 12 s (about 3 min left)`` when
+    ``every`` seconds have passed since the last one (the time left extrapolated from the parts done), and at the
+    end if any was said before (``always_end``: at the end in any case). A job shorter than ``every`` says nothing.
+    ``n`` may be set later (``tick.n = ...``) where the job learns it only once started."""
+
+    def __init__(self, label: str, n: int = 1, unit: str = "", *, every: float = HEARTBEAT_S, say=None,
+                 always_end: bool = False):
+        self.label, self.n, self.unit, self.every = label, n, unit, every
+        self.say = say if say is not None else notice
+        self.t0 = self.last = time.monotonic()
+        self.said = always_end
+
+    def __call__(self, k: int, n: int | None = None) -> None:
+        if n is not None:
+            self.n = n
+        now = time.monotonic()
+        end = k >= self.n
+        if (end and not self.said) or (not end and now - self.last < self.every):
+            return
+        self.last, self.said = now, True
+        el = now - self.t0
+        left = f" (about {duration(el / k * (self.n - k))} left)" if 0 < k < self.n else ""
+        self.say(f"{self.label}: {k}/{self.n}{' ' + self.unit if self.unit else ''}, {el:.0f} s{left}")
+
+
+def compile_estimate_s(n_bytes: int, flags: tuple[str, ...]) -> float:
+    """gcc's time for ``n_bytes`` of generated C at ``flags`` [s]: size x :data:`GCC_S_PER_MB`."""
+    rate = GCC_S_PER_MB["-O1" if "-O1" in flags or "-O0" in flags else "-O2"]
+    return rate * n_bytes / 1e6
+
+
+def _what(name: str) -> str:
+    for prefix, what in _WHAT:
+        if name.startswith(prefix):
+            return what
+    return name
+
+
+def _compile_notice(name: str, n_bytes: int, flags, where: Path, *, background: bool = False) -> float:
+    est = compile_estimate_s(n_bytes, flags)
+    if est >= ANNOUNCE_MIN_S:
+        of = f" of {_SUBJECT}" if _SUBJECT else ""
+        how = ("in the background (meanwhile this run solves it interpreted, slower; later runs start compiled)"
+               if background else "once")
+        notice(f"compiling {_what(name)}{of} {how}: {n_bytes / 1e6:.2f} MB of C, about {duration(est)} "
+               f"({GCC_S_PER_MB['-O1' if '-O1' in flags else '-O2']:g} s/MB measured); cached afterwards in {where}")
+    return est
 
 
 def cache_folder(env: str, sub: str) -> Path:
@@ -139,12 +242,35 @@ class CompileCache:
         obj = tmp.with_suffix(".so")
         try:
             src.write_text(source)
-            subprocess.run(self._compile_cmd(cc[0], src, obj, flags), check=True, capture_output=True, timeout=1800)
+            self._run_compiler(name, self._compile_cmd(cc[0], src, obj, flags), len(source), flags)
             os.replace(obj, so)
         finally:
             src.unlink(missing_ok=True)
             obj.unlink(missing_ok=True)
         return so
+
+    def _run_compiler(self, name: str, cmd: list[str], n_bytes: int, flags) -> None:
+        """Run the compiler (at most 1800 s), announced when it is estimated long, with a line every
+        :data:`HEARTBEAT_S` while it runs, and the time it took."""
+        est = _compile_notice(name, n_bytes, flags, self.directory)
+        t0 = time.monotonic()
+        proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        while True:
+            try:
+                out, err = proc.communicate(timeout=HEARTBEAT_S)
+                break
+            except subprocess.TimeoutExpired:
+                el = time.monotonic() - t0
+                if el > 1800:
+                    proc.kill()
+                    proc.communicate()
+                    raise subprocess.TimeoutExpired(cmd, 1800) from None
+                notice(f"compiling {_what(name)}: {el:.0f} s" + (f" of about {duration(est)}" if est >= 1 else ""))
+        if proc.returncode:
+            raise subprocess.CalledProcessError(proc.returncode, cmd, out, err)
+        el = time.monotonic() - t0
+        if est >= ANNOUNCE_MIN_S or el >= HEARTBEAT_S:
+            notice(f"compiled {_what(name)} in {el:.0f} s ({n_bytes / 1e6:.2f} MB of C, {' '.join(flags)})")
 
     def _load(self, name: str, source: str, flags, loader):
         for attempt in range(2):
@@ -206,6 +332,7 @@ class CompileCache:
         except FileNotFoundError:
             pass
         mark.write_text(str(os.getpid()))
+        _compile_notice(so.stem.rsplit("-", 1)[0], len(source), flags, so.parent, background=True)
         tmp = so.parent / f".{so.stem}-{uuid.uuid4().hex}"
         src, obj = tmp.with_suffix(".c"), tmp.with_suffix(".so")
         src.write_text(source)

@@ -2,6 +2,7 @@
 rebuilt, info/clear, and the NLP's cold-cache path (interpreted now, compiled after the background build)."""
 
 import os
+import re
 
 import casadi as ca
 import numpy as np
@@ -96,3 +97,60 @@ def test_background_build_never_outlives_its_owner(tmp_path):
         with pytest.raises(ProcessLookupError):
             os.killpg(pid, 0)
     assert not list(tmp_path.glob(".*")) and not list(tmp_path.glob("*.building"))
+
+
+def test_a_compile_says_so_before_and_while_it_runs_and_a_cached_one_says_nothing(tmp_path, monkeypatch):
+    """A cache miss announces the compile (what, for which subject, the estimate from the generated source's size,
+    where it is cached), says how far it is every HEARTBEAT_S, and when it is done; a hit says nothing."""
+    import prctl.cache as pc
+
+    monkeypatch.setattr(pc, "ANNOUNCE_MIN_S", 0.0)  # the probe is tiny: announce it anyway
+    monkeypatch.setattr(pc, "HEARTBEAT_S", 0.01)
+    lines = []
+    prev = pc.set_notices(lines.append, subject="the probe ship")
+    try:
+        c = CompileCache(tmp_path)
+        c.function(_f())
+        assert lines[0].startswith("compiling cache_probe of the probe ship once: ") and str(tmp_path) in lines[0]
+        n_bytes = float(re.search(r"([\d.]+) MB of C", lines[0]).group(1)) * 1e6
+        assert f"about {pc.duration(pc.compile_estimate_s(n_bytes, ('-O2',)))}" in lines[0]
+        assert any(ln.startswith("compiling cache_probe: ") for ln in lines[1:-1])  # the heartbeat
+        assert lines[-1].startswith("compiled cache_probe in ")
+        n = len(lines)
+        c.function(_f())  # from the cache: silent
+        assert len(lines) == n
+    finally:
+        pc.set_notices(*prev)
+    assert pc.compile_estimate_s(2_000_000, ("-O1",)) == 2 * pc.GCC_S_PER_MB["-O1"]
+
+
+def test_ticker_is_silent_for_a_short_job_and_extrapolates_a_long_one(monkeypatch):
+    from prctl.cache import Ticker
+
+    lines = []
+    t = Ticker("job", 4, "parts", every=3600.0, say=lines.append)
+    for k in range(1, 5):
+        t(k)
+    assert lines == []  # shorter than `every`: nothing, not even the end
+    t = Ticker("job", 4, "parts", every=0.0, say=lines.append)
+    for k in range(1, 5):
+        t(k)
+    assert [ln.split(",")[0] for ln in lines] == ["job: 1/4 parts", "job: 2/4 parts", "job: 3/4 parts",
+                                                  "job: 4/4 parts"]
+    assert "left)" in lines[0] and "left" not in lines[-1]
+
+
+def test_the_cli_prints_notices_on_stderr_unless_quiet(capsys):
+    """run_command sets the notice sink for the command (stderr; none with --quiet) and restores it afterwards."""
+    import argparse
+
+    import prctl.cache as pc
+    from prctl.app.cli import run_command
+
+    for quiet in (False, True):
+        args = argparse.Namespace(quiet=quiet, func=lambda a: pc.notice("a long job") or 0)
+        assert run_command(args) == 0
+        out, err = capsys.readouterr()
+        assert out == "" and (err == "" if quiet else re.fullmatch(r"\[\+\d+ s\] a long job\n", err))
+    pc.notice("after the command")
+    assert capsys.readouterr().err == ""

@@ -28,8 +28,15 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def run_command(args) -> int:
+    from prctl.cache import set_notices
+
+    from ..progress import notices
+
+    previous = set_notices(None)
     try:
         ship_check(args)  # an impossible ship (or loading condition) is an error before any command's work
+        # long first-time jobs (compiles, BEM solves) say so on stderr, unless --quiet
+        set_notices(None if getattr(args, "quiet", False) else notices(), subject=_ship_name(args))
         return args.func(args)
     except PrctlError as exc:
         print(f"prctl: error: {exc}", file=sys.stderr)
@@ -45,6 +52,20 @@ def run_command(args) -> int:
         msg = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
         print(f"prctl: error: runtime failure: {type(exc).__name__}: {msg[:300]}", file=sys.stderr)
         return EXIT_FAILURE
+    finally:
+        set_notices(*previous)
+
+
+def _ship_name(args) -> str | None:
+    """The name of the command's ship (checked by ship_check already), for the notices; None without one."""
+    if not hasattr(args, "ship"):
+        return None
+    from prctl.ships import load_ship
+
+    try:
+        return load_ship(getattr(args, "ship", None)).name
+    except Exception:  # noqa: BLE001 - the command itself reports a ship it cannot load
+        return None
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -212,8 +212,6 @@ def _simulate_hull(args) -> int:
     model = ship_model(args, family="hull")  # seconds (sections, Cummins fit, Ikeda); its errors before --out exists
     model.check_heading(np.radians(args.chi_deg))
     out = out_dir(args.out)
-    print(f"compiling the hull model's simulator for {ship.name} once (about a minute the first time; cached "
-          "afterwards)", file=sys.stderr)
     if run is None:
         res = simulate(model, cond, t_final=args.t_final, h=args.h, extrapolate=args.extrapolate,
                        capsize_deg=args.capsize_deg)
@@ -289,8 +287,6 @@ def cmd_large_roll(args) -> int:
     elif any(v is not None for v in sea_opts.values()):
         raise PrctlError(f"{', '.join(k for k, v in sea_opts.items() if v is not None)} describe the seas of --Hs")
     hull = ship_model(args, family="hull")  # seconds; its errors before --out exists
-    print(f"building the 3rd-order model of {ship.name} and compiling both models' simulators once (a minute or two "
-          "the first time)", file=sys.stderr)
     third = ship_model(args)
     out = out_dir(args.out)
     res = large_roll_comparison(third, hull, tunings=args.tunings,

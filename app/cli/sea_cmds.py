@@ -165,10 +165,13 @@ def cmd_polar(args) -> int:
     model = ship_model(args, family="hull")  # its errors before --out exists
     spec.validate(model)
     cells = len(spec.speeds_m_s) * len(spec.headings_deg)
-    print(f"polar: {hs.ship.name}, {cells} cells x {spec.realisations} realisations x {spec.hours:g} h on the hull "
-          "model (the first run compiles the simulators once: a few minutes; cached afterwards)", file=sys.stderr)
     out = out_dir(args.out)
     sched = args.scheduler if args.scheduler is not None else ("serial" if args.workers is None else None)
+    # a compile in this process says so itself (prctl.cache.notice); worker processes have no notices
+    workers = "" if sched == "serial" else " (on a first run each worker compiles the simulators once: a few " \
+        "minutes; cached afterwards)"
+    print(f"polar: {hs.ship.name}, {cells} cells x {spec.realisations} realisations x {spec.hours:g} h on the hull "
+          f"model{workers}", file=sys.stderr)
     try:
         res = polar_map(model, spec, out, workers=args.workers, scheduler=sched, resume=not args.restart,
                         progress=progress_for(args, "polar"))
