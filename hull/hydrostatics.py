@@ -287,11 +287,16 @@ class Hydrostatics:
 
     def gz_curve(self, eq: Equilibrium, heel_deg: np.ndarray) -> np.ndarray:
         """GZ [m] at the heels given [deg], at constant displacement with free sinkage and trim."""
+        from prctl.cache import Ticker
+
         out = []
         start = (eq.zG, eq.theta)
-        for h in np.asarray(heel_deg, dtype=float):
+        heels = np.asarray(heel_deg, dtype=float)
+        tick = Ticker("GZ", len(heels), "heel angles")  # silent unless it takes longer than a heartbeat
+        for i, h in enumerate(heels):
             phi = np.radians(h)
             start = self.balance(phi, start)
             Q = self.generalized_forces(Pose(start[0], phi, start[1]))
             out.append(-Q[1] / (self.mass * self.g))
+            tick(i + 1)
         return np.array(out)

@@ -44,12 +44,14 @@ __all__ = ["CompileCache", "FunctionCache", "compile_cache", "jit_available", "C
 # ---------------------------------------------------------------------- notices of long first-time jobs
 #: seconds between the progress lines of a job that would otherwise be silent (a compile, a BEM frequency)
 HEARTBEAT_S = 8.0
-#: gcc's time per MB of CasADi-generated C [s/MB] by optimisation flag, measured with a cold cache on this project's
-#: 2-core machine while another job used the second core, in a first ``prctl mpc --ship s175 --omega 0.5935 --U 3.2
-#: --A-w 1.2 --actuator tank --t-final 400``: the estimator's prediction, 2.19 MB at -O2, 156 s (71 s/MB); the NMPC's
-#: NLP, 1.79 MB at -O1 (niced, in the background), done within 29 s of its start (16 s/MB). Small functions (the
-#: plant, the period map: 0.08 MB) took 1-2 s. The estimate a compile announces is size x rate.
-GCC_S_PER_MB = {"-O1": 16.0, "-O2": 71.0}
+#: gcc's time for CasADi-generated C grows faster than its size (one long function body): t = a x MB^GCC_EXPONENT
+#: [s], with a per optimisation flag fitted through compiles measured with a cold cache on this project's 2-core
+#: machine while another job used the second core: at -O2 the estimator's prediction of a first ``prctl mpc --ship
+#: s175 --omega 0.5935 --U 3.2 --A-w 1.2 --actuator tank --t-final 400`` (2.19 MB, 156 s) and the period map and
+#: Newton map of a first ``prctl chart`` (0.08 and 0.11 MB, 1-2 s): exponent 1.4, a = 52 s; at -O1 the NMPC's NLP
+#: (1.79 MB, niced, in the background, done within 29 s of its start) with the same exponent: a = 13 s.
+GCC_EXPONENT = 1.4
+GCC_S_AT_1MB = {"-O1": 13.0, "-O2": 52.0}
 #: a compile estimated shorter than this is not announced (it is not a long job; its heartbeat still runs)
 ANNOUNCE_MIN_S = 3.0
 #: what the generated functions are, by name prefix (for the notices)
@@ -116,9 +118,12 @@ class Ticker:
 
 
 def compile_estimate_s(n_bytes: int, flags: tuple[str, ...]) -> float:
-    """gcc's time for ``n_bytes`` of generated C at ``flags`` [s]: size x :data:`GCC_S_PER_MB`."""
-    rate = GCC_S_PER_MB["-O1" if "-O1" in flags or "-O0" in flags else "-O2"]
-    return rate * n_bytes / 1e6
+    """gcc's time for ``n_bytes`` of generated C at ``flags`` [s]: :data:`GCC_S_AT_1MB` x MB^:data:`GCC_EXPONENT`."""
+    return GCC_S_AT_1MB[_level(flags)] * (n_bytes / 1e6) ** GCC_EXPONENT
+
+
+def _level(flags) -> str:
+    return "-O1" if "-O1" in flags or "-O0" in flags else "-O2"
 
 
 def _what(name: str) -> str:
@@ -134,8 +139,8 @@ def _compile_notice(name: str, n_bytes: int, flags, where: Path, *, background: 
         of = f" of {_SUBJECT}" if _SUBJECT else ""
         how = ("in the background (meanwhile this run solves it interpreted, slower; later runs start compiled)"
                if background else "once")
-        notice(f"compiling {_what(name)}{of} {how}: {n_bytes / 1e6:.2f} MB of C, about {duration(est)} "
-               f"({GCC_S_PER_MB['-O1' if '-O1' in flags else '-O2']:g} s/MB measured); cached afterwards in {where}")
+        notice(f"compiling {_what(name)}{of} {how}: {n_bytes / 1e6:.2f} MB of C, about {duration(est)} (the size "
+               f"x gcc's measured rate); cached afterwards in {where}")
     return est
 
 

@@ -121,7 +121,10 @@ def test_a_compile_says_so_before_and_while_it_runs_and_a_cached_one_says_nothin
         assert len(lines) == n
     finally:
         pc.set_notices(*prev)
-    assert pc.compile_estimate_s(2_000_000, ("-O1",)) == 2 * pc.GCC_S_PER_MB["-O1"]
+    assert pc.compile_estimate_s(1_000_000, ("-O1",)) == pc.GCC_S_AT_1MB["-O1"]
+    # the measurements the constants come from (prctl/cache.py), within 25 %
+    assert pc.compile_estimate_s(2_190_000, ("-O2",)) == pytest.approx(156, rel=0.25)
+    assert pc.compile_estimate_s(1_790_000, ("-O1",)) <= 29 * 1.25
 
 
 def test_ticker_is_silent_for_a_short_job_and_extrapolates_a_long_one(monkeypatch):

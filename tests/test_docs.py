@@ -128,27 +128,31 @@ def test_tutorial_commands_parse():
     assert any(c.startswith("prctl chart ") for c in cmds) and any(c.startswith("prctl mpc ") for c in cmds)
     for c in cmds:
         args = build_parser().parse_args(shlex.split(c)[1:])  # an unknown option or bad value exits 2 here
-        assert args.ship == "barge", c
+        assert args.ship in ("barge", "wigley"), c
+    assert {shlex.split(c)[1] for c in cmds if "--ship wigley" in c} >= {"ship", "chart", "mpc"}
 
 
 def test_tutorial_ship_is_valid(tmp_path, monkeypatch):
-    """The tutorial's two files, written as the tutorial says, make a ship that loads and passes the loading
-    checks that need no hull (the hull's own checks run in the tutorial's commands)."""
-    files = dict(_tutorial_files())
-    assert set(files) == {"make_offsets.py", "barge/ship.toml"}
-    monkeypatch.chdir(tmp_path)
-    (tmp_path / "make_offsets.py").write_text(files["make_offsets.py"])
-    exec(compile(files["make_offsets.py"], "tutorial make_offsets.py", "exec"), {"__name__": "__main__"})  # noqa: S102
-    (tmp_path / "barge" / "ship.toml").write_text(files["barge/ship.toml"])
-    ship = ships.load_ship(tmp_path / "barge")
-    assert ship.name == "barge" and ship.geometry_file.is_file()
+    """The tutorial's files (the barge's and the Wigley hull's script and ship.toml), written as the tutorial says,
+    make ships that load and pass the loading checks that need no hull (the hull's own checks run in the
+    tutorial's commands: tests/test_tutorial.py)."""
     import tomllib
 
+    files = dict(_tutorial_files())
+    assert set(files) == {"make_offsets.py", "barge/ship.toml", "make_wigley.py", "wigley/ship.toml"}
+    monkeypatch.chdir(tmp_path)
+    for name in ("barge", "wigley"):
+        script = "make_offsets.py" if name == "barge" else "make_wigley.py"
+        exec(compile(files[script], f"tutorial {script}", "exec"), {"__name__": "__main__"})  # noqa: S102
+        (tmp_path / name / "ship.toml").write_text(files[f"{name}/ship.toml"])
+        ship = ships.load_ship(tmp_path / name)
+        assert ship.name == name and ship.geometry_file.is_file()
+        doc = tomllib.loads(files[f"{name}/ship.toml"])
+        for table, keys in doc.items():
+            if isinstance(keys, dict):
+                for key in keys:
+                    assert (table, key) in set(_schema_keys()), (table, key)
     doc = tomllib.loads(files["barge/ship.toml"])
-    for table, keys in doc.items():
-        if isinstance(keys, dict):
-            for key in keys:
-                assert (table, key) in set(_schema_keys()), (table, key)
     # the mass is the one the script's volume gives (the draught check would refuse another)
     vol = float(re.search(r"volume below T = 5.0 m: ([\d.]+) m3", TUTORIAL.read_text()).group(1))
     assert doc["loading"]["mass_kg"] == pytest.approx(1025.0 * vol, rel=1e-4)
