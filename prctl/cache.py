@@ -49,7 +49,8 @@ HEARTBEAT_S = 8.0
 #: machine while another job used the second core: at -O2 the estimator's prediction of a first ``prctl mpc --ship
 #: s175 --omega 0.5935 --U 3.2 --A-w 1.2 --actuator tank --t-final 400`` (2.19 MB, 156 s) and the period map and
 #: Newton map of a first ``prctl chart`` (0.08 and 0.11 MB, 1-2 s): exponent 1.4, a = 52 s; at -O1 the NMPC's NLP
-#: (1.79 MB, niced, in the background, done within 29 s of its start) with the same exponent: a = 13 s.
+#: (1.79 MB, niced, in the background, done within 29 s of its start) with the same exponent: a = 13 s. With the
+#: second core idle the same 2.19 MB took 95 s: the estimate is the loaded machine's (an upper end).
 GCC_EXPONENT = 1.4
 GCC_S_AT_1MB = {"-O1": 13.0, "-O2": 52.0}
 #: a compile estimated shorter than this is not announced (it is not a long job; its heartbeat still runs)
