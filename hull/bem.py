@@ -92,18 +92,18 @@ def check_mesh(body, omega_max: float, g: float = 9.81) -> dict:
 
 
 def solve_bem(H: Hydrostatics, pose: Pose, omega, *, rho: float = 1025.0, g: float = 9.81, lid: bool = True,
-              progress=None) -> dict:
+              progress=None, title: str | None = None) -> dict:
     """Added mass, radiation damping and head-sea excitation on the frequency grid ``omega`` [rad/s].
 
     Returns a dict of arrays: ``A`` and ``B`` (n, 3, 3) indexed [ω, radiating dof, influenced dof], ``F_FK`` and
-    ``F_D`` (n, 3) complex (model convention), and ``mesh`` (panel counts and sizes). ``progress``: as for
-    ``_solve``."""
+    ``F_D`` (n, 3) complex (model convention), and ``mesh`` (panel counts and sizes). ``progress``, ``title``: as
+    for ``_solve``."""
     import capytaine as cpt
 
     omega = np.asarray(omega, dtype=float)
     body = floating_body(H, pose, lid=lid)
     info = check_mesh(body, float(omega.max()), g)
-    ds = _solve(body, omega, BEM_DOFS, [np.pi], rho=rho, g=g, progress=progress)
+    ds = _solve(body, omega, BEM_DOFS, [np.pi], rho=rho, g=g, progress=progress, title=title)
     sel = {"radiating_dof": list(BEM_DOFS), "influenced_dof": list(BEM_DOFS)}
     order = ("omega", "radiating_dof", "influenced_dof")
     A = ds["added_mass"].sel(**sel).transpose(*order).values
@@ -120,11 +120,13 @@ def solve_bem(H: Hydrostatics, pose: Pose, omega, *, rho: float = 1025.0, g: flo
             "capytaine_version": cpt.__version__}
 
 
-def _solve(body, omega, dofs, directions, *, rho: float, g: float, progress=None):
+def _solve(body, omega, dofs, directions, *, rho: float, g: float, progress=None, title: str | None = None):
     """capytaine's dataset of radiation in ``dofs`` and diffraction from every wave direction [rad], frequency by
     frequency (one solver per frequency: its matrices and their factorisation are freed after it). Its progress,
     one line per frequency (or fewer where they take under 2 s) with the time left extrapolated from the
-    frequencies solved, goes to ``progress`` (a callable taking a line) or else to :func:`prctl.cache.notice`."""
+    frequencies solved, goes to ``progress`` (a callable taking a line) or else to :func:`prctl.cache.notice`,
+    after a first line that starts with ``title`` (what is solved; called after the mesh checks, so that a mesh
+    refused is one error line)."""
     import logging
 
     import capytaine as cpt
@@ -135,8 +137,9 @@ def _solve(body, omega, dofs, directions, *, rho: float, g: float, progress=None
     log.setLevel(logging.ERROR)  # its mesh/frequency warnings are checked by check_mesh as errors; restored below
     n_pb = len(dofs) + len(directions)
     lid = body.lid_mesh.nb_faces if body.lid_mesh is not None else 0
-    say(f"BEM: {len(omega)} frequencies {float(omega.min()):.3g}-{float(omega.max()):.3g} rad/s, {n_pb} problems each, "
-        f"{body.mesh.nb_faces} hull + {lid} lid panels (half of them solved: symmetric); a line per frequency")
+    say(f"{title or 'solving the BEM'}: {len(omega)} frequencies {float(omega.min()):.3g}-{float(omega.max()):.3g} "
+        f"rad/s, {n_pb} problems each, {body.mesh.nb_faces} hull + {lid} lid panels (half of them solved: "
+        "symmetric); a line per frequency with the time left")
     tick = Ticker("BEM", len(omega), "frequencies", every=2.0, say=say, always_end=True)
     try:
         results = []
@@ -164,7 +167,7 @@ _SIGN5 = np.array([1.0, -1.0, 1.0, -1.0, 1.0])
 
 
 def solve_bem_headings(H: Hydrostatics, pose: Pose, omega, headings, *, rho: float = 1025.0, g: float = 9.81,
-                       lid: bool = True, progress=None) -> dict:
+                       lid: bool = True, progress=None, title: str | None = None) -> dict:
     """Radiation in sway, heave, roll, pitch and yaw and the excitation of waves from every heading in
     ``headings`` [rad] (the direction the waves travel in, relative to the bow: π head seas, 0 following seas, π/2
     waves travelling to port, i.e. coming from starboard; capytaine's wave direction), on ``omega`` [rad/s].
@@ -179,7 +182,7 @@ def solve_bem_headings(H: Hydrostatics, pose: Pose, omega, headings, *, rho: flo
     headings = np.asarray(headings, dtype=float)
     body = floating_body(H, pose, lid=lid, dofs=HEADING_DOFS)
     info = check_mesh(body, float(omega.max()), g)
-    ds = _solve(body, omega, HEADING_DOFS, headings, rho=rho, g=g, progress=progress)
+    ds = _solve(body, omega, HEADING_DOFS, headings, rho=rho, g=g, progress=progress, title=title)
     sel = {"radiating_dof": list(HEADING_DOFS), "influenced_dof": list(HEADING_DOFS)}
     order = ("omega", "radiating_dof", "influenced_dof")
     A = ds["added_mass"].sel(**sel).transpose(*order).values

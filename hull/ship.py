@@ -173,6 +173,8 @@ class HullShip:
     def info(self) -> dict:
         """Particulars, hydrostatics at the calm-water equilibrium (matrices about G) and natural periods."""
         H, eq, lo = self.hydrostatics, self.equilibrium, self.loading
+        if self.uses_bem:
+            self.bem()  # first: its mesh is checked before any other work (a refused mesh is the only line)
         pose = Pose(eq.zG, 0.0, eq.theta)
         vol, cb = H.volume_and_centre(pose)
         wp = H.waterplane(pose)
@@ -346,8 +348,8 @@ class HullShip:
         if res is None:
             from .bem import solve_bem
 
-            _bem_notice(self.ship.name, "BEM", paths[-1].parent if cache else None)
-            res = solve_bem(*self._bem_problem(s), rho=self.rho, g=self.g)
+            res = solve_bem(*self._bem_problem(s), rho=self.rho, g=self.g,
+                            title=_bem_title(self.ship.name, "BEM", paths[-1].parent if cache else None))
             res["key"], res["settings"] = key, s
             if cache:
                 write_bem(paths[-1], res)
@@ -382,9 +384,9 @@ class HullShip:
         if res is None:
             from .bem import solve_bem_headings
 
-            _bem_notice(self.ship.name, "BEM headings table", paths[-1].parent if cache else None)
             res = solve_bem_headings(*self._bem_problem(s), np.radians(s["headings_deg"]), rho=self.rho, g=self.g,
-                                     progress=progress)
+                                     progress=progress, title=_bem_title(self.ship.name, "BEM headings table",
+                                                                         paths[-1].parent if cache else None))
             res["key"], res["settings"] = key, s
             if cache:
                 write_bem_headings(paths[-1], res)
@@ -631,13 +633,11 @@ class HullShip:
 
 
 # ---------------------------------------------------------------------------------------------- cache
-def _bem_notice(name: str, what: str, where: Path | None) -> None:
-    """The line before a BEM solve (minutes; nothing is said when the solution comes from a table or the cache)."""
-    from prctl.cache import notice
-
+def _bem_title(name: str, what: str, where: Path | None) -> str:
+    """The start of the line before a BEM solve (minutes; nothing is said when the solution comes from a table or
+    the cache)."""
     keep = f"cached afterwards in {where}" if where is not None else "not cached"
-    notice(f"solving the {what} of {name} once (minutes; the time left is estimated from the first frequencies; "
-           f"{keep})")
+    return f"solving the {what} of {name} once ({keep})"
 
 
 def _write_cached(path: Path, hc: HullCoefficients, hs: HullShip) -> None:

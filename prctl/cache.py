@@ -82,13 +82,8 @@ def notice(text: str) -> None:
         _SINK(text)
 
 
-def subject() -> str | None:
-    """The subject the notices name (the CLI's ship), or None."""
-    return _SUBJECT
-
-
 def duration(seconds: float) -> str:
-    """A duration as a person says it: "40 s", "about 3 min"."""
+    """A duration as a person says it: "40 s", "3 min" (whole minutes from 90 s)."""
     return f"{seconds:.0f} s" if seconds < 90 else f"{seconds / 60:.0f} min"
 
 
@@ -124,7 +119,7 @@ def compile_estimate_s(n_bytes: int, flags: tuple[str, ...]) -> float:
 
 
 def _level(flags) -> str:
-    return "-O1" if "-O1" in flags or "-O0" in flags else "-O2"
+    return "-O1" if "-O1" in flags else "-O2"
 
 
 def _what(name: str) -> str:
