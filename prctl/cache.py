@@ -353,15 +353,24 @@ class CompileCache:
         """Whether a background build of this process is still running (timings taken now are perturbed)."""
         return any(p.poll() is None for p, _ in self._builds)
 
-    def finish_builds(self, timeout: float | None = 600.0) -> int:
+    def finish_builds(self, timeout: float | None = 600.0, progress=None) -> int:
         """Wait up to ``timeout`` s for this process's background builds, then stop what still runs (its whole
         process group, waiting until none of it is left) and remove its temporary files; returns how many were
-        stopped."""
-        deadline = None if timeout is None else time.monotonic() + timeout
+        stopped. ``progress(seconds waited)`` every :data:`HEARTBEAT_S` while it waits."""
+        t0 = time.monotonic()
+        deadline = None if timeout is None else t0 + timeout
         stopped = 0
         for proc, files in self._builds:
             try:
-                proc.wait(None if deadline is None else max(0.0, deadline - time.monotonic()))
+                while True:
+                    left = None if deadline is None else max(0.0, deadline - time.monotonic())
+                    try:
+                        proc.wait(left if progress is None else HEARTBEAT_S if left is None else min(left, HEARTBEAT_S))
+                        break
+                    except subprocess.TimeoutExpired:
+                        if progress is None or (deadline is not None and time.monotonic() >= deadline):
+                            raise
+                        progress(time.monotonic() - t0)
             except subprocess.TimeoutExpired:
                 _stop_group(proc)
                 stopped += 1

@@ -157,3 +157,18 @@ def test_the_cli_prints_notices_on_stderr_unless_quiet(capsys):
         assert out == "" and (err == "" if quiet else re.fullmatch(r"\[\+\d+ s\] a long job\n", err))
     pc.notice("after the command")
     assert capsys.readouterr().err == ""
+
+
+def test_waiting_for_the_background_build_says_how_long(tmp_path, monkeypatch):
+    import prctl.cache as pc
+
+    if not pc.jit_available():
+        pytest.skip("no C compiler: no background build")
+    monkeypatch.setattr(pc, "HEARTBEAT_S", 0.01)
+    x = ca.MX.sym("x", 2)
+    c = CompileCache(tmp_path)
+    _, compiled, so = c.nlpsol_or_build("probe3", "ipopt", {"x": x, "f": (x[0] - 3) ** 2 + x[1] ** 2},
+                                        {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes"})
+    waited = []
+    assert c.finish_builds(timeout=None, progress=waited.append) == 0
+    assert so.exists() and waited and waited == sorted(waited)  # the build (about a second) was waited for, said

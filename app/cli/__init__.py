@@ -24,7 +24,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return run_command(args)
     finally:
-        finish_builds(wait=not getattr(args, "_interrupted", False))
+        finish_builds(wait=not getattr(args, "_interrupted", False), quiet=getattr(args, "quiet", False))
 
 
 def run_command(args) -> int:

@@ -299,16 +299,20 @@ def scheduler_check(args):
 SCHEDULER = re.compile(r"^(tcp|tls|inproc|ucx|ws|wss)://[^\s:/]+(:\d+)?/?$|^[A-Za-z0-9.\-]+:\d+$")
 
 
-def finish_builds(wait: bool) -> None:
+def finish_builds(wait: bool, quiet: bool = False) -> None:
     """No process outlives the command: wait for a background compile this command started (it fills the cache
-    for the next run), or stop it."""
+    for the next run), or stop it; while waiting, a line every few seconds unless ``quiet``."""
     from prctl.cache import compile_cache
 
     c = compile_cache()
     if wait and c.building:
         print("prctl: waiting for the background compile of the NLP to finish (it fills the cache for the next run;"
               " Ctrl-C stops it)", file=sys.stderr)
+
+    def waited(seconds: float) -> None:
+        print(f"prctl: still waiting for the background compile: {seconds:.0f} s", file=sys.stderr, flush=True)
+
     try:
-        c.finish_builds(timeout=600.0 if wait else 0.0)
+        c.finish_builds(timeout=600.0 if wait else 0.0, progress=None if quiet or not wait else waited)
     except KeyboardInterrupt:
         c.finish_builds(timeout=0.0)
