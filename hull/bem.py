@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from prctl.cache import Ticker, notice
+from prctl.cache import Heartbeat, Ticker, notice
 from prctl.errors import ConditionError
 
 from .hydrostatics import Hydrostatics, Pose, clip_below
@@ -141,14 +141,19 @@ def _solve(body, omega, dofs, directions, *, rho: float, g: float, progress=None
         f"rad/s, {n_pb} problems each, {body.mesh.nb_faces} hull + {lid} lid panels (half of them solved: "
         "symmetric); a line per frequency with the time left")
     tick = Ticker("BEM", len(omega), "frequencies", every=2.0, say=say, always_end=True)
+    current = [0]
     try:
         results = []
-        for i, w in enumerate(omega):
-            pbs = [cpt.RadiationProblem(body=body, radiating_dof=d, omega=float(w), rho=rho, g=g) for d in dofs]
-            pbs += [cpt.DiffractionProblem(body=body, wave_direction=float(b), omega=float(w), rho=rho, g=g)
-                    for b in directions]
-            results += cpt.BEMSolver().solve_all(pbs, progress_bar=False, _check_wavelength=False)
-            tick(i + 1)
+        # a frequency that takes longer than a heartbeat (a fine mesh) says so while it runs
+        with Heartbeat(lambda el: f"BEM: frequency {current[0] + 1}/{len(omega)}, {el:.0f} s on it", say=say) as hb:
+            for i, w in enumerate(omega):
+                current[0] = i
+                pbs = [cpt.RadiationProblem(body=body, radiating_dof=d, omega=float(w), rho=rho, g=g) for d in dofs]
+                pbs += [cpt.DiffractionProblem(body=body, wave_direction=float(b), omega=float(w), rho=rho, g=g)
+                        for b in directions]
+                results += cpt.BEMSolver().solve_all(pbs, progress_bar=False, _check_wavelength=False)
+                tick(i + 1)
+                hb.beat()
         return cpt.assemble_dataset(results)
     finally:
         log.setLevel(level)

@@ -38,7 +38,7 @@ from pathlib import Path
 import casadi as ca
 
 __all__ = ["CompileCache", "FunctionCache", "compile_cache", "jit_available", "CacheInfo", "cache_folder", "notice",
-           "set_notices", "compile_estimate_s", "duration", "HEARTBEAT_S", "Ticker"]
+           "set_notices", "compile_estimate_s", "duration", "HEARTBEAT_S", "Ticker", "Heartbeat"]
 
 
 # ---------------------------------------------------------------------- notices of long first-time jobs
@@ -111,6 +111,39 @@ class Ticker:
         el = now - self.t0
         left = f" (about {duration(el / k * (self.n - k))} left)" if 0 < k < self.n else ""
         self.say(f"{self.label}: {k}/{self.n}{' ' + self.unit if self.unit else ''}, {el:.0f} s{left}")
+
+
+class Heartbeat:
+    """``with Heartbeat(text) as hb:`` around a long loop whose single steps may themselves be long (a BEM
+    frequency on a fine mesh): a daemon thread says ``text(seconds since the last beat)`` whenever
+    :data:`HEARTBEAT_S` pass without ``hb.beat()`` (called by the loop after each step, where it reports itself).
+    The thread runs while the step's numerical code releases the GIL (capytaine's solves do: measured)."""
+
+    def __init__(self, text: Callable[[float], str], *, say=None):
+        self.text, self.say = text, say if say is not None else notice
+        self._stop = threading.Event()
+        self._beat = self._said = time.monotonic()
+
+    def beat(self) -> None:
+        self._beat = self._said = time.monotonic()
+
+    def _run(self) -> None:
+        while not self._stop.wait(HEARTBEAT_S / 4):
+            now = time.monotonic()
+            if now - self._said >= HEARTBEAT_S:
+                self._said = now
+                self.say(self.text(now - self._beat))
+
+    def __enter__(self):
+        self.beat()
+        self._thread = threading.Thread(target=self._run, name="prctl-heartbeat", daemon=True)
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        self._stop.set()
+        self._thread.join()
+        return False
 
 
 def compile_estimate_s(n_bytes: int, flags: tuple[str, ...]) -> float:

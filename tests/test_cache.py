@@ -172,3 +172,21 @@ def test_waiting_for_the_background_build_says_how_long(tmp_path, monkeypatch):
     waited = []
     assert c.finish_builds(timeout=None, progress=waited.append) == 0
     assert so.exists() and waited and waited == sorted(waited)  # the build (about a second) was waited for, said
+
+
+def test_heartbeat_speaks_only_in_a_long_silence(monkeypatch):
+    import time
+
+    import prctl.cache as pc
+
+    monkeypatch.setattr(pc, "HEARTBEAT_S", 0.05)
+    lines = []
+    with pc.Heartbeat(lambda el: f"busy {el:.2f}", say=lines.append) as hb:
+        for _ in range(10):  # steps shorter than the heartbeat, each reported: silent
+            time.sleep(0.01)
+            hb.beat()
+        assert lines == []
+        time.sleep(0.3)  # one long step: the thread speaks, with the time since the last beat growing
+    assert len(lines) >= 3
+    el = [float(ln.split()[1]) for ln in lines]
+    assert el == sorted(el) and el[0] >= 0.05
