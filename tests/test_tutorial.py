@@ -179,3 +179,22 @@ def test_quick_pass_reaches_a_chart_and_a_closed_loop(hull, tmp_path, monkeypatc
         "the tutorial's quick output differs from what its commands print:\n" + "\n".join(got))
     assert main(shlex.split(cmds[0])[1:]) == 0  # again: the BEM from the cache, no notice of it
     assert "BEM" not in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["mpc", "--ship", "wigley", "--omega", "0.7866", "--U", "2", "--actuator", "tank"], "missing --A-w"),
+    (["mpc", "--ship", "wigley", "--omega", "0.7866", "--U", "2", "--A-w", "2", "--actuator", "tank", "--controller",
+      "rule"],
+     "speed actuator"),
+])
+def test_bad_input_on_a_cold_cache_is_one_line_before_any_work(argv, needle, tmp_path, monkeypatch, capsys):
+    """With empty caches (the model's coefficients would take a minute and print their progress) a bad option is
+    still the only line: checked before the model is built; no output folder."""
+    monkeypatch.setenv("PRCTL_HULL_CACHE_DIR", str(tmp_path / "hull"))
+    monkeypatch.setenv("PRCTL_CACHE_DIR", str(tmp_path / "jit"))
+    _write_ships(tmp_path, quick=False)
+    monkeypatch.chdir(tmp_path)
+    rc = main([*argv, "--out", "o"])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.startswith("prctl: error:") and err.count("\n") == 1 and needle in err, err
+    assert not Path("o").exists() and not (tmp_path / "hull").exists()

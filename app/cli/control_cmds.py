@@ -69,18 +69,19 @@ def cmd_mpc(args) -> int:
         return cmd_mpc_sea(args)
     if args.supervised or any(v is not None for v in (args.Hs, args.Tp)):
         raise PrctlError("--supervised, --Hs and --Tp need --sea jonswap")
-    model = ship_model(args)
+    # the options' own checks before the model is built (a first run computes its coefficients: a minute)
     condition_options(args)
     if args.exp is None:
         breaking_check(args.A_w, args.omega)
-    cond = resolve_condition(model, exp=args.exp, omega=args.omega, U=args.U, A_w=args.A_w, z0=args.z0,
-                             phi0=None if args.phi0_deg is None else np.radians(args.phi0_deg))
     from prctl.actuated import ACTUATOR_KINDS
 
     if args.controller == "lqr" and not ACTUATOR_KINDS[args.actuator].tank:
         raise PrctlError(f"the LQR baseline is for the tank actuators, not {args.actuator!r}")
     if args.controller == "rule" and not ACTUATOR_KINDS[args.actuator].speed:
         raise PrctlError(f"the speed-change rule needs a speed actuator, not {args.actuator!r}")
+    model = ship_model(args)
+    cond = resolve_condition(model, exp=args.exp, omega=args.omega, U=args.U, A_w=args.A_w, z0=args.z0,
+                             phi0=None if args.phi0_deg is None else np.radians(args.phi0_deg))
     t_engage = mpc_checks(args, [args.actuator], model)
     out = out_dir(args.out)
     sc = scenario(model, cond, mode=args.mode, t_final=args.t_final, t_engage=t_engage, feedback=args.feedback,
