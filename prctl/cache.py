@@ -299,7 +299,9 @@ class CompileCache:
                     proc.kill()
                     proc.communicate()
                     raise subprocess.TimeoutExpired(cmd, 1800) from None
-                notice(f"compiling {_what(name)}: {el:.0f} s" + (f" of about {duration(est)}" if est >= 1 else ""))
+                notice(f"compiling {_what(name)}: {el:.0f} s" + (
+                    "" if est < 1 else f" of about {duration(est)}" if el <= est else
+                    f" (estimated {duration(est)}: this machine is busier than the one measured)"))
         if proc.returncode:
             raise subprocess.CalledProcessError(proc.returncode, cmd, out, err)
         el = time.monotonic() - t0
