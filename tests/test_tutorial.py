@@ -137,8 +137,9 @@ def test_wigley_hydrostatics_match_the_closed_form(tmp_path, monkeypatch):
 
 
 def _same_line(shown: str, got: str) -> bool:
-    """``got`` as the page shows it: the same words, each number within one unit of its last printed digit (the
-    solve time, a measured duration, is not compared)."""
+    """``got`` as the page shows it: the same words, each number within one unit of its last printed digit or 1e-6
+    relatively, whichever is larger (a value printed in full, such as the chart's onset amplitude, may differ in its
+    last digits between machines' arithmetic); the solve time, a measured duration, is not compared."""
     num = r"-?\d+(?:\.\d+)?(?:e[+-]?\d+)?"
     shown = re.sub(r"solve median \S+ ms", "solve median ms", shown)
     got = re.sub(r"solve median \S+ ms", "solve median ms", got)
@@ -147,7 +148,7 @@ def _same_line(shown: str, got: str) -> bool:
     for a, b in zip(re.findall(num, shown), re.findall(num, got), strict=True):
         digits = len(a.split("e")[0].split(".")[1]) if "." in a.split("e")[0] else 0
         scale = 10 ** int(a.split("e")[1]) if "e" in a else 1.0
-        if abs(float(a) - float(b)) > 1.01 * 10**-digits * scale:
+        if abs(float(a) - float(b)) > max(1.01 * 10**-digits * scale, 1e-6 * abs(float(a))):
             return False
     return True
 
