@@ -128,7 +128,7 @@ class Heartbeat:
         self._beat = self._said = time.monotonic()
 
     def _run(self) -> None:
-        while not self._stop.wait(HEARTBEAT_S / 4):
+        while not self._stop.wait(HEARTBEAT_S / 16):  # within half a second of the heartbeat
             now = time.monotonic()
             if now - self._said >= HEARTBEAT_S:
                 self._said = now
