@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from prctl._runtime.cache import Heartbeat, Ticker, notice
 from prctl.errors import ConditionError
 
 from .hydrostatics import Hydrostatics, Pose, clip_below
@@ -90,17 +91,19 @@ def check_mesh(body, omega_max: float, g: float = 9.81) -> dict:
             "first_irregular_frequency_estimate_rad_s": float(w_irr)}
 
 
-def solve_bem(H: Hydrostatics, pose: Pose, omega, *, rho: float = 1025.0, g: float = 9.81, lid: bool = True) -> dict:
+def solve_bem(H: Hydrostatics, pose: Pose, omega, *, rho: float = 1025.0, g: float = 9.81, lid: bool = True,
+              progress=None, title: str | None = None) -> dict:
     """Added mass, radiation damping and head-sea excitation on the frequency grid ``omega`` [rad/s].
 
     Returns a dict of arrays: ``A`` and ``B`` (n, 3, 3) indexed [ω, radiating dof, influenced dof], ``F_FK`` and
-    ``F_D`` (n, 3) complex (model convention), and ``mesh`` (panel counts and sizes)."""
+    ``F_D`` (n, 3) complex (model convention), and ``mesh`` (panel counts and sizes). ``progress``, ``title``: as
+    for ``_solve``."""
     import capytaine as cpt
 
     omega = np.asarray(omega, dtype=float)
     body = floating_body(H, pose, lid=lid)
     info = check_mesh(body, float(omega.max()), g)
-    ds = _solve(body, omega, BEM_DOFS, [np.pi], rho=rho, g=g)
+    ds = _solve(body, omega, BEM_DOFS, [np.pi], rho=rho, g=g, progress=progress, title=title)
     sel = {"radiating_dof": list(BEM_DOFS), "influenced_dof": list(BEM_DOFS)}
     order = ("omega", "radiating_dof", "influenced_dof")
     A = ds["added_mass"].sel(**sel).transpose(*order).values
@@ -117,25 +120,40 @@ def solve_bem(H: Hydrostatics, pose: Pose, omega, *, rho: float = 1025.0, g: flo
             "capytaine_version": cpt.__version__}
 
 
-def _solve(body, omega, dofs, directions, *, rho: float, g: float, progress=None):
+def _solve(body, omega, dofs, directions, *, rho: float, g: float, progress=None, title: str | None = None):
     """capytaine's dataset of radiation in ``dofs`` and diffraction from every wave direction [rad], frequency by
-    frequency (one solver per frequency: its matrices and their factorisation are freed after it)."""
+    frequency (one solver per frequency: its matrices and their factorisation are freed after it). Its progress,
+    one line per frequency (or fewer where they take under 2 s) with the time left extrapolated from the
+    frequencies solved, goes to ``progress`` (a callable taking a line) or else to :func:`prctl._runtime.cache.notice`,
+    after a first line that starts with ``title`` (what is solved; called after the mesh checks, so that a mesh
+    refused is one error line)."""
     import logging
 
     import capytaine as cpt
 
+    say = progress if progress is not None else notice
     log = logging.getLogger("capytaine")
     level = log.level
     log.setLevel(logging.ERROR)  # its mesh/frequency warnings are checked by check_mesh as errors; restored below
+    n_pb = len(dofs) + len(directions)
+    lid = body.lid_mesh.nb_faces if body.lid_mesh is not None else 0
+    say(f"{title or 'solving the BEM'}: {len(omega)} frequencies {float(omega.min()):.3g}-{float(omega.max()):.3g} "
+        f"rad/s, {n_pb} problems each, {body.mesh.nb_faces} hull + {lid} lid panels (half of them solved: "
+        "symmetric); a line per frequency with the time left")
+    tick = Ticker("BEM", len(omega), "frequencies", every=2.0, say=say, always_end=True)
+    current = [0]
     try:
         results = []
-        for i, w in enumerate(omega):
-            pbs = [cpt.RadiationProblem(body=body, radiating_dof=d, omega=float(w), rho=rho, g=g) for d in dofs]
-            pbs += [cpt.DiffractionProblem(body=body, wave_direction=float(b), omega=float(w), rho=rho, g=g)
-                    for b in directions]
-            results += cpt.BEMSolver().solve_all(pbs, progress_bar=False, _check_wavelength=False)
-            if progress is not None:
-                progress(f"BEM: frequency {i + 1} of {len(omega)} ({w:.3f} rad/s)")
+        # a frequency that takes longer than a heartbeat (a fine mesh) says so while it runs
+        with Heartbeat(lambda el: f"BEM: frequency {current[0] + 1}/{len(omega)}, {el:.0f} s on it", say=say) as hb:
+            for i, w in enumerate(omega):
+                current[0] = i
+                pbs = [cpt.RadiationProblem(body=body, radiating_dof=d, omega=float(w), rho=rho, g=g) for d in dofs]
+                pbs += [cpt.DiffractionProblem(body=body, wave_direction=float(b), omega=float(w), rho=rho, g=g)
+                        for b in directions]
+                results += cpt.BEMSolver().solve_all(pbs, progress_bar=False, _check_wavelength=False)
+                tick(i + 1)
+                hb.beat()
         return cpt.assemble_dataset(results)
     finally:
         log.setLevel(level)
@@ -154,7 +172,7 @@ _SIGN5 = np.array([1.0, -1.0, 1.0, -1.0, 1.0])
 
 
 def solve_bem_headings(H: Hydrostatics, pose: Pose, omega, headings, *, rho: float = 1025.0, g: float = 9.81,
-                       lid: bool = True, progress=None) -> dict:
+                       lid: bool = True, progress=None, title: str | None = None) -> dict:
     """Radiation in sway, heave, roll, pitch and yaw and the excitation of waves from every heading in
     ``headings`` [rad] (the direction the waves travel in, relative to the bow: π head seas, 0 following seas, π/2
     waves travelling to port, i.e. coming from starboard; capytaine's wave direction), on ``omega`` [rad/s].
@@ -169,7 +187,7 @@ def solve_bem_headings(H: Hydrostatics, pose: Pose, omega, headings, *, rho: flo
     headings = np.asarray(headings, dtype=float)
     body = floating_body(H, pose, lid=lid, dofs=HEADING_DOFS)
     info = check_mesh(body, float(omega.max()), g)
-    ds = _solve(body, omega, HEADING_DOFS, headings, rho=rho, g=g, progress=progress)
+    ds = _solve(body, omega, HEADING_DOFS, headings, rho=rho, g=g, progress=progress, title=title)
     sel = {"radiating_dof": list(HEADING_DOFS), "influenced_dof": list(HEADING_DOFS)}
     order = ("omega", "radiating_dof", "influenced_dof")
     A = ds["added_mass"].sel(**sel).transpose(*order).values

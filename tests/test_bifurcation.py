@@ -236,7 +236,8 @@ def test_basin_result_carries_its_settings_to_every_output(tmp_path):
 
     model = ShipModel()
     cond = model.condition(1172)
-    b = basin(model, cond, phi0_deg=[0.5, 5.0], phidot0_deg_s=[-0.5, 0.0], t_final=400.0, window=100.0, resonant_deg=2.0)
+    b = basin(model, cond, phi0_deg=[0.5, 5.0], phidot0_deg_s=[-0.5, 0.0], t_final=400.0, window=100.0,
+              resonant_deg=2.0)
     assert (b.t_final_s, b.window_s, b.resonant_deg, b.ship) == (400.0, 100.0, 2.0, model.ship)
     write_basin(b, tmp_path)
     s = json.loads((tmp_path / "summary.json").read_text())

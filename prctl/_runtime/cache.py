@@ -13,6 +13,10 @@ changes the process's working directory: sources and objects are written by path
 under a unique temporary name and then renamed into place (atomic, so concurrent processes and dask
 worker threads may build the same entry safely).
 
+A job this cache saves later runs from (a compile here, a BEM solve in :mod:`prctl.hull.ship`) says what it does
+before it starts, and how far it is while it runs, through :func:`notice` (silent unless a sink is set:
+the CLI sets one on stderr unless ``--quiet``); a result from the cache says nothing.
+
 Environment: ``PRCTL_CACHE_DIR`` (folder; default ``platformdirs.user_cache_dir("prctl")/jit``),
 ``PRCTL_NO_JIT=1`` (never compile: CasADi's virtual machine, same results, slower).
 """
@@ -33,7 +37,140 @@ from pathlib import Path
 
 import casadi as ca
 
-__all__ = ["CompileCache", "FunctionCache", "compile_cache", "jit_available", "CacheInfo", "cache_folder"]
+__all__ = ["CompileCache", "FunctionCache", "compile_cache", "jit_available", "CacheInfo", "cache_folder", "notice",
+           "set_notices", "compile_estimate_s", "duration", "HEARTBEAT_S", "Ticker", "Heartbeat"]
+
+
+# ---------------------------------------------------------------------- notices of long first-time jobs
+#: seconds between the progress lines of a job that would otherwise be silent (a compile, a BEM frequency)
+HEARTBEAT_S = 8.0
+#: gcc's time for CasADi-generated C grows faster than its size (one long function body): t = a x MB^GCC_EXPONENT
+#: [s], with a per optimisation flag fitted through compiles measured with a cold cache on this project's 2-core
+#: machine while another job used the second core: at -O2 the estimator's prediction of a first ``prctl mpc --ship
+#: s175 --omega 0.5935 --U 3.2 --A-w 1.2 --actuator tank --t-final 400`` (2.19 MB, 156 s) and the period map and
+#: Newton map of a first ``prctl chart`` (0.08 and 0.11 MB, 1-2 s): exponent 1.4, a = 52 s; at -O1 the NMPC's NLP
+#: (1.79 MB, niced, in the background, done within 29 s of its start) with the same exponent: a = 13 s. With the
+#: second core idle the same 2.19 MB took 95 s: the estimate is the loaded machine's (an upper end).
+GCC_EXPONENT = 1.4
+GCC_S_AT_1MB = {"-O1": 13.0, "-O2": 52.0}
+#: a compile estimated shorter than this is not announced (it is not a long job; its heartbeat still runs)
+ANNOUNCE_MIN_S = 3.0
+#: what the generated functions are, by name prefix (for the notices)
+_WHAT = (("nlp_nmpc", "the NMPC's NLP"), ("plant_step", "the closed loop's plant"),
+         ("ekf_predict", "the estimator's prediction"), ("rk4_batch", "the simulator"),
+         ("hull_monodromy", "the hull model's period map (Floquet)"), ("period_map", "the period map (Floquet)"),
+         ("sea_series", "the irregular-sea simulator"), ("sea_stats", "the irregular-sea statistics"),
+         ("sea_plant_step", "the irregular-sea plant"), ("newton_map", "the periodic-orbit Newton map"),
+         ("calibration_batch", "the calibration's simulator"))
+
+_SINK: Callable[[str], None] | None = None
+_SUBJECT: str | None = None
+
+
+def set_notices(sink: Callable[[str], None] | None, subject: str | None = None):
+    """Send the notices of long first-time jobs to ``sink`` (a callable taking one line; None: silent, the default
+    for a library) naming ``subject`` (e.g. the ship); returns the previous (sink, subject)."""
+    global _SINK, _SUBJECT
+    prev = (_SINK, _SUBJECT)
+    _SINK, _SUBJECT = sink, subject
+    return prev
+
+
+def notice(text: str) -> None:
+    """One line about a long job to the sink of :func:`set_notices` (nothing without one)."""
+    if _SINK is not None:
+        _SINK(text)
+
+
+def duration(seconds: float) -> str:
+    """A duration as a person says it: "40 s", "3 min" (whole minutes from 90 s)."""
+    return f"{seconds:.0f} s" if seconds < 90 else f"{seconds / 60:.0f} min"
+
+
+class Ticker:
+    """``tick(k)`` after k of ``n`` parts of a long job: a notice ``label: k/n unit, 12 s (about 3 min left)`` when
+    ``every`` seconds have passed since the last one (the time left extrapolated from the parts done), and at the
+    end if any was said before (``always_end``: at the end in any case). A job shorter than ``every`` says nothing.
+    ``n`` may be set later (``tick.n = ...``) where the job learns it only once started."""
+
+    def __init__(self, label: str, n: int = 1, unit: str = "", *, every: float = HEARTBEAT_S, say=None,
+                 always_end: bool = False):
+        self.label, self.n, self.unit, self.every = label, n, unit, every
+        self.say = say if say is not None else notice
+        self.t0 = self.last = time.monotonic()
+        self.said = always_end
+
+    def __call__(self, k: int, n: int | None = None) -> None:
+        if n is not None:
+            self.n = n
+        now = time.monotonic()
+        end = k >= self.n
+        if (end and not self.said) or (not end and now - self.last < self.every):
+            return
+        self.last, self.said = now, True
+        el = now - self.t0
+        left = f" (about {duration(el / k * (self.n - k))} left)" if 0 < k < self.n else ""
+        self.say(f"{self.label}: {k}/{self.n}{' ' + self.unit if self.unit else ''}, {el:.0f} s{left}")
+
+
+class Heartbeat:
+    """``with Heartbeat(text) as hb:`` around a long loop whose single steps may themselves be long (a BEM
+    frequency on a fine mesh): a daemon thread says ``text(seconds since the last beat)`` whenever
+    :data:`HEARTBEAT_S` pass without ``hb.beat()`` (called by the loop after each step, where it reports itself).
+    The thread runs while the step's numerical code releases the GIL (capytaine's solves do: measured)."""
+
+    def __init__(self, text: Callable[[float], str], *, say=None):
+        self.text, self.say = text, say if say is not None else notice
+        self._stop = threading.Event()
+        self._beat = self._said = time.monotonic()
+
+    def beat(self) -> None:
+        self._beat = self._said = time.monotonic()
+
+    def _run(self) -> None:
+        while not self._stop.wait(HEARTBEAT_S / 16):  # within half a second of the heartbeat
+            now = time.monotonic()
+            if now - self._said >= HEARTBEAT_S:
+                self._said = now
+                self.say(self.text(now - self._beat))
+
+    def __enter__(self):
+        self.beat()
+        self._thread = threading.Thread(target=self._run, name="prctl-heartbeat", daemon=True)
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        self._stop.set()
+        self._thread.join()
+        return False
+
+
+def compile_estimate_s(n_bytes: int, flags: tuple[str, ...]) -> float:
+    """gcc's time for ``n_bytes`` of generated C at ``flags`` [s]: :data:`GCC_S_AT_1MB` x MB^:data:`GCC_EXPONENT`."""
+    return GCC_S_AT_1MB[_level(flags)] * (n_bytes / 1e6) ** GCC_EXPONENT
+
+
+def _level(flags) -> str:
+    return "-O1" if "-O1" in flags else "-O2"
+
+
+def _what(name: str) -> str:
+    for prefix, what in _WHAT:
+        if name.startswith(prefix):
+            return what
+    return name
+
+
+def _compile_notice(name: str, n_bytes: int, flags, where: Path, *, background: bool = False) -> float:
+    est = compile_estimate_s(n_bytes, flags)
+    if est >= ANNOUNCE_MIN_S:
+        of = f" of {_SUBJECT}" if _SUBJECT else ""
+        how = ("in the background (meanwhile this run solves it interpreted, slower; later runs start compiled)"
+               if background else "once")
+        notice(f"compiling {_what(name)}{of} {how}: {n_bytes / 1e6:.2f} MB of C, about {duration(est)} (the size "
+               f"x gcc's measured rate); cached afterwards in {where}")
+    return est
 
 
 def cache_folder(env: str, sub: str) -> Path:
@@ -139,12 +276,37 @@ class CompileCache:
         obj = tmp.with_suffix(".so")
         try:
             src.write_text(source)
-            subprocess.run(self._compile_cmd(cc[0], src, obj, flags), check=True, capture_output=True, timeout=1800)
+            self._run_compiler(name, self._compile_cmd(cc[0], src, obj, flags), len(source), flags)
             os.replace(obj, so)
         finally:
             src.unlink(missing_ok=True)
             obj.unlink(missing_ok=True)
         return so
+
+    def _run_compiler(self, name: str, cmd: list[str], n_bytes: int, flags) -> None:
+        """Run the compiler (at most 1800 s), announced when it is estimated long, with a line every
+        :data:`HEARTBEAT_S` while it runs, and the time it took."""
+        est = _compile_notice(name, n_bytes, flags, self.directory)
+        t0 = time.monotonic()
+        proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        while True:
+            try:
+                out, err = proc.communicate(timeout=HEARTBEAT_S)
+                break
+            except subprocess.TimeoutExpired:
+                el = time.monotonic() - t0
+                if el > 1800:
+                    proc.kill()
+                    proc.communicate()
+                    raise subprocess.TimeoutExpired(cmd, 1800) from None
+                notice(f"compiling {_what(name)}: {el:.0f} s" + (
+                    "" if est < 1 else f" of about {duration(est)}" if el <= est else
+                    f" (estimated {duration(est)}: this machine is busier than the one measured)"))
+        if proc.returncode:
+            raise subprocess.CalledProcessError(proc.returncode, cmd, out, err)
+        el = time.monotonic() - t0
+        if est >= ANNOUNCE_MIN_S or el >= HEARTBEAT_S:
+            notice(f"compiled {_what(name)} in {el:.0f} s ({n_bytes / 1e6:.2f} MB of C, {' '.join(flags)})")
 
     def _load(self, name: str, source: str, flags, loader):
         for attempt in range(2):
@@ -206,6 +368,7 @@ class CompileCache:
         except FileNotFoundError:
             pass
         mark.write_text(str(os.getpid()))
+        _compile_notice(so.stem.rsplit("-", 1)[0], len(source), flags, so.parent, background=True)
         tmp = so.parent / f".{so.stem}-{uuid.uuid4().hex}"
         src, obj = tmp.with_suffix(".c"), tmp.with_suffix(".so")
         src.write_text(source)
@@ -225,15 +388,24 @@ class CompileCache:
         """Whether a background build of this process is still running (timings taken now are perturbed)."""
         return any(p.poll() is None for p, _ in self._builds)
 
-    def finish_builds(self, timeout: float | None = 600.0) -> int:
+    def finish_builds(self, timeout: float | None = 600.0, progress=None) -> int:
         """Wait up to ``timeout`` s for this process's background builds, then stop what still runs (its whole
         process group, waiting until none of it is left) and remove its temporary files; returns how many were
-        stopped."""
-        deadline = None if timeout is None else time.monotonic() + timeout
+        stopped. ``progress(seconds waited)`` every :data:`HEARTBEAT_S` while it waits."""
+        t0 = time.monotonic()
+        deadline = None if timeout is None else t0 + timeout
         stopped = 0
         for proc, files in self._builds:
             try:
-                proc.wait(None if deadline is None else max(0.0, deadline - time.monotonic()))
+                while True:
+                    left = None if deadline is None else max(0.0, deadline - time.monotonic())
+                    try:
+                        proc.wait(left if progress is None else HEARTBEAT_S if left is None else min(left, HEARTBEAT_S))
+                        break
+                    except subprocess.TimeoutExpired:
+                        if progress is None or (deadline is not None and time.monotonic() >= deadline):
+                            raise
+                        progress(time.monotonic() - t0)
             except subprocess.TimeoutExpired:
                 _stop_group(proc)
                 stopped += 1
