@@ -130,7 +130,7 @@ class Sea:
 
     @property
     def significant_height(self) -> float:
-        """4 sqrt(m0) [m] of the represented sea (for a regular wave: 2√2 A_w)."""
+        """Four times the square root of the variance [m] of the represented sea (for a regular wave: 2√2 A_w)."""
         return float(4 * np.sqrt(self.variance))
 
     def encounter_frequencies(self, U: float, chi: float = HEAD_SEAS) -> np.ndarray:
