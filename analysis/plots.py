@@ -118,15 +118,31 @@ def _sweep_text(chart):
     return t + (" (coefficients EXTRAPOLATED: clamped)" if chart.extrapolated else "")
 
 
+def _filled(ax, x, y, F, *, levels, cmap):
+    """Filled contours of F over (x, y), or cells where the grid has a single row or column (no contour then)."""
+    F = np.asarray(F, float)
+    if F.shape[0] < 2 or F.shape[1] < 2:
+        from matplotlib.colors import BoundaryNorm
+
+        return ax.pcolormesh(x, y, F, shading="nearest", cmap=cmap, norm=BoundaryNorm(levels, 256))
+    return ax.contourf(x, y, F, levels=levels, cmap=cmap)
+
+
+def _line(ax, x, y, F, **kw):
+    """The contour F = 1 (the Floquet boundary), where the grid has one."""
+    if np.asarray(F).shape[0] >= 2 and np.asarray(F).shape[1] >= 2:
+        ax.contour(x, y, F, levels=[1.0], **kw)
+
+
 def plot_stability_chart(chart, path, *, cases=None) -> Path:
     """Filled contours of max |μ| with the |μ| = 1 boundary and the experiments."""
     F = chart.field("max_abs_multiplier")
     fig = Figure(figsize=(8, 5))
     ax = fig.subplots()
     levels = np.linspace(min(0.85, np.nanmin(F)), max(1.4, np.nanmax(F)), 23)
-    cs = ax.contourf(chart.tuning, chart.A_w, F, levels=levels, cmap="RdBu_r")
+    cs = _filled(ax, chart.tuning, chart.A_w, F, levels=levels, cmap="RdBu_r")
     fig.colorbar(cs, ax=ax, label="max |μ| (Floquet multiplier)")
-    ax.contour(chart.tuning, chart.A_w, F, levels=[1.0], colors="k", linewidths=2)
+    _line(ax, chart.tuning, chart.A_w, F, colors="k", linewidths=2)
     handles = _experiment_marks(ax, cases, chart) if cases else []
     ax.set_xlabel("ω_e / ω_0")
     ax.set_ylabel("A_w [m]")
@@ -159,16 +175,16 @@ def plot_chart_ship_units(chart, path, *, ship: str, amplitude=None) -> Path:
     fig = Figure(figsize=(8, 4.2 * n))
     axes = np.atleast_1d(fig.subplots(n, 1))
     levels = np.linspace(min(0.85, np.nanmin(F)), max(1.4, np.nanmax(F)), 23)
-    cs = axes[0].contourf(x[order], H, F, levels=levels, cmap="RdBu_r")
+    cs = _filled(axes[0], x[order], H, F, levels=levels, cmap="RdBu_r")
     fig.colorbar(cs, ax=axes[0], label="max |μ| (Floquet multiplier)")
-    axes[0].contour(x[order], H, F, levels=[1.0], colors="k", linewidths=2)
+    _line(axes[0], x[order], H, F, colors="k", linewidths=2)
     axes[0].set_title(f"{ship}: parametric roll onset (black: |μ| = 1; inside it the upright ship is unstable)\n"
                       f"{_sweep_text(chart)}", fontsize=9)
     if amplitude is not None:
         A = amplitude.field("steady_roll_deg")[:, order]
-        ca = axes[1].contourf(x[order], H, A, levels=np.linspace(0, max(5.0, np.nanmax(A)), 21), cmap="viridis")
+        ca = _filled(axes[1], x[order], H, A, levels=np.linspace(0, max(5.0, np.nanmax(A)), 21), cmap="viridis")
         fig.colorbar(ca, ax=axes[1], label="steady roll amplitude [deg]")
-        axes[1].contour(x[order], H, F, levels=[1.0], colors="w", linewidths=2, linestyles="--")
+        _line(axes[1], x[order], H, F, colors="w", linewidths=2, linestyles="--")
         axes[1].set_title(f"{ship}: steady roll of the nonlinear runs (white dashed: |μ| = 1)", fontsize=9)
     for ax in axes:
         ax.set_xlabel(xlabel)
@@ -183,11 +199,11 @@ def plot_amplitude_map(amp, path, *, floquet=None, cases=None, title=None) -> Pa
     A = amp.field("steady_roll_deg")
     fig = Figure(figsize=(8, 5))
     ax = fig.subplots()
-    cs = ax.contourf(amp.tuning, amp.A_w, A, levels=np.linspace(0, max(5.0, np.nanmax(A)), 21), cmap="viridis")
+    cs = _filled(ax, amp.tuning, amp.A_w, A, levels=np.linspace(0, max(5.0, np.nanmax(A)), 21), cmap="viridis")
     fig.colorbar(cs, ax=ax, label="steady roll amplitude [deg]")
     if floquet is not None:
-        ax.contour(floquet.tuning, floquet.A_w, floquet.field("max_abs_multiplier"), levels=[1.0], colors="w",
-                   linewidths=2, linestyles="--")
+        _line(ax, floquet.tuning, floquet.A_w, floquet.field("max_abs_multiplier"), colors="w", linewidths=2,
+              linestyles="--")
     handles = _experiment_marks(ax, cases, amp) if cases else []
     if handles:
         ax.legend(handles=handles, fontsize=7, loc="upper left")

@@ -119,7 +119,8 @@ def hull_model_data(hull) -> HullModelData:
         headings=headings, diffraction_headings=diff_h, froude_krylov_headings=fk_h, notes=tuple(notes),
         provenance={"radiation_order": rad.order, "radiation_fit_error": rad.fit_error,
                     "mesh_equilibrium": {"zG_m": eq.zG, "theta_rad": eq.theta},
-                    "sections_equilibrium": {"zG_m": zG, "theta_rad": th}},
+                    "sections_equilibrium": {"zG_m": zG, "theta_rad": th},
+                    "damping": hull.damping_summary()},
     )
 
 

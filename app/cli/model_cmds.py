@@ -425,6 +425,39 @@ def cmd_modes(args) -> int:
     return EXIT_OK
 
 
+def _chart_hull(args, spec) -> int:
+    """``prctl chart --model hull``: the hull model's Floquet chart (every option checked before the model)."""
+    from prctl.analysis.hull_chart import resolve_hull_chart, write_hull_chart
+    from prctl.hull.ship import hull_model_ship
+
+    if not args.no_amplitude:
+        raise PrctlError("the hull model's chart is the Floquet chart only (its amplitude map would take hours): "
+                         "add --no-amplitude, and simulate the points that matter with prctl simulate --model hull")
+    if args.tank != "none":
+        raise PrctlError("--tank passive charts the 3rd-order model with the U-tank; not with --model hull")
+    if args.extrapolate:
+        raise PrctlError("--extrapolate does not apply to the hull model's chart (its BEM grid and damping table "
+                         "bound it)")
+    if args.restart:
+        raise PrctlError("the hull model's chart is not resumable yet: --restart does not apply")
+    hull_model_ship(getattr(args, "ship", None))  # a hull ship, before its model is built
+    model = ship_model(args, family="hull")
+    resolve_hull_chart(model, spec)  # the line inside the model's data, before --out exists
+    out = out_dir(args.out)
+    s = write_hull_chart(model, spec, out, n_steps=args.n_steps,
+                         progress=None if args.quiet else Progress("chart hull floquet"))
+    if s["min_onset_A_w"] is None:
+        onset = "no onset on the grid"
+    else:
+        where = (f" at {s['min_onset_speed_kn']:.1f} kn" if "min_onset_speed_kn" in s
+                 else f" at T_w = {s['min_onset_wave_period_s']:.2f} s")
+        onset = (f"lowest onset A_w = {s['min_onset_A_w']:.3f} m (wave height {s['min_onset_wave_height_m']:.2f} m"
+                 f"{where})")
+    print(f"chart (hull model): {s['n_unstable']}/{s['n_points']} grid points unstable, {onset} -> {out}")
+    print(damping_line(s["damping"]))
+    return EXIT_OK
+
+
 def cmd_chart(args) -> int:
     from prctl.analysis.charts import ChartSpec
     from prctl.analysis.stability import write_chart
@@ -432,6 +465,8 @@ def cmd_chart(args) -> int:
     spec = ChartSpec(sweep=args.sweep, fixed=args.fixed, tuning_min=args.tuning_min, tuning_max=args.tuning_max,
                      n_tuning=args.n_tuning, A_min=args.A_min, A_max=args.A_max, n_amp=args.n_amp,
                      extrapolate=args.extrapolate)
+    if args.model == "hull":
+        return _chart_hull(args, spec)
     spec.resolved(ship_model(args))  # all checks before any work
     whole_steps("--t-final", args.t_final, 1.0)
     if args.tank == "passive":

@@ -159,6 +159,8 @@ class HullModel:
         self.state_labels = PHYSICAL_STATES + tuple(f"xi_{i}" for i in range(self.n_radiation))
         self.n_states = len(self.state_labels)
         self.notes = tuple(data.notes)
+        #: which roll damping the model uses (:func:`prctl.model.third_order.damping_of`), from its data
+        self.damping = dict((data.provenance or {}).get("damping", {}))
         self.functions = FunctionCache()
         self._M = np.diag([data.mass, data.I_x, data.I_y]) + np.asarray(data.A_inf, dtype=float)
         self._Minv = np.linalg.inv(self._M)
