@@ -29,7 +29,8 @@ def hm():
 def test_calm_water_row_is_the_roll_subsystems_eigenvalue(hm, tmp_path):
     spec = ChartSpec(sweep="omega", fixed=3.0, tuning_min=1.9, tuning_max=2.1, n_tuning=2, A_min=0.0, A_max=0.0,
                      n_amp=1)
-    s = write_hull_chart(hm, spec, tmp_path, n_steps=32, settle_s=150.0, compiled=False)
+    # calm water: the orbit is the rest state from the start, so a short settling suffices
+    s = write_hull_chart(hm, spec, tmp_path, n_steps=32, settle_s=20.0, compiled=False)
     import csv
 
     rows = list(csv.DictReader((tmp_path / "chart.csv").open()))
