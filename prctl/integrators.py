@@ -6,7 +6,14 @@ import casadi as ca
 
 from .cache import compile_cache, jit_available
 
-__all__ = ["rk4_step", "jit_function", "jit_available", "symbol_type"]
+__all__ = ["rk4_step", "jit_function", "jit_available", "symbol_type", "FAST_FLAGS"]
+
+#: compiler flags for the simulator's large batches: the same arithmetic as ``-O2`` alone (no fast-math), but the
+#: generated helpers (``casadi_sq``, ``casadi_fabs``, ...) inlined instead of called through the shared object's
+#: procedure linkage table (``-fno-semantic-interposition``), and sin and cos of one argument one ``sincos`` call,
+#: ``sqrt`` one instruction (``-fno-math-errno``: the generated code never reads ``errno``). Measured on the hull
+#: model's batches: 2-3x faster (benchmarks/bench_hull_rhs.py)
+FAST_FLAGS = ("-O2", "-fno-semantic-interposition", "-fno-math-errno")
 
 
 def symbol_type(f: ca.Function):

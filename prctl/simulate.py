@@ -17,7 +17,7 @@ import numpy as np
 
 from .errors import ConditionError
 from .formats import write_csv
-from .integrators import jit_function, rk4_step, symbol_type
+from .integrators import FAST_FLAGS, jit_function, rk4_step, symbol_type
 from .model import N_INPUTS, N_STATES, STATE_LABELS, STATE_UNITS, Condition, ShipModel
 from .threads import batch_threads
 
@@ -139,8 +139,11 @@ class _RK4Batch:
     """RK4 trajectories of n steps for many cases in one CasADi call, no Python loop over steps.
 
     The step is an SX function; ``mapaccum`` runs it over the steps and ``map`` over the cases
-    (:func:`prctl.threads.batch_threads` threads). Where a C compiler works, the whole batch function is JIT-compiled.
+    (:func:`prctl.threads.batch_threads` threads). Where a C compiler works, the whole batch function is JIT-compiled
+    with :data:`~prctl.integrators.FAST_FLAGS` (``flags``).
     """
+
+    flags = FAST_FLAGS
 
     def __init__(self, model: ShipModel, h: float, n_steps: int, compiled: bool = True, f: ca.Function | None = None):
         f = model.f if f is None else f
@@ -167,7 +170,8 @@ class _RK4Batch:
                 self.traj.map(n) if n > 1 else self.traj)
             Xa = ca.MX.sym("Xa", self.nx, n)
             Pa = ca.MX.sym("Pa", self.n_p, n)
-            self._mapped[n, nt] = jit_function(f"rk4_batch_{n}", [Xa, Pa], [mapped(Xa, Pa)], compiled=self.compiled)
+            self._mapped[n, nt] = jit_function(f"rk4_batch_{n}", [Xa, Pa], [mapped(Xa, Pa)], compiled=self.compiled,
+                                               flags=self.flags)
         return np.array(self._mapped[n, nt](X0, P))
 
 

@@ -108,6 +108,61 @@ class HullSections:
         return cls(x=np.array(xs), weights=np.array(ws), y=y, z=z, source=source)
 
 
+def _pos(x):
+    """max(x, 0), exactly, in three inlined operations (no call to the C library's fmax)."""
+    return 0.5 * (x + ca.fabs(x))
+
+
+def _edges(y, z, c, s):
+    """What the cuts of polygons (n, m) at any level share at the heel (c, s) = (cos, sin): per vertex u = y c − z s
+    (along the waterline, to port) and w = y s + z c (the height normal to it); per edge (vertex i to i + 1) du and
+    the reciprocal of its rise dv split by sign, ρ⁺ = max(1/dv, 0) and ρ⁻ = max(−1/dv, 0) (a level edge,
+    |dv| ≤ 1e-12 m, as falling: wholly wet or wholly dry)."""
+    Y, Z = (ca.DM(y), ca.DM(z)) if isinstance(y, np.ndarray) else (y, z)
+    m = Y.shape[1]
+    nxt = list(range(1, m)) + [0]
+    u = c * Y - s * Z
+    w = s * Y + c * Z
+    dv = w[:, nxt] - w
+    r = 1 / ca.if_else(ca.fabs(dv) > 1e-12, dv, -1e-12)
+    return u, w, u[:, nxt] - u, _pos(r), _pos(-r)
+
+
+def _cut(edges, eta, second: bool = False, third: bool = False):
+    """The integrals of :func:`section_quantities` of the polygons of ``edges`` (:func:`_edges`) below v = w − η = 0.
+
+    Every edge A → B is clipped in closed form: its wet part runs from t_A to t_B along it, t_A = 0 for a rising
+    edge and min(max(v_A, 0)/|dv|, 1) for a falling one, t_B = 1 for a falling edge and max(1 − max(v_B, 0)/dv, 0)
+    for a rising one; the heights of the wet part's ends are the vertices' heights clipped at the waterline,
+    min(v, 0) (exactly 0 where the edge crosses it). A dry edge has t_A = t_B and no length: nothing to select.
+    """
+    u, w, du, rho_up, rho_dn = edges
+    m = u.shape[1]
+    nxt = list(range(1, m)) + [0]
+    v = w - ca.repmat(eta, 1, m)
+    over = _pos(v)  # max(v, 0): how far a vertex is above the waterline
+    low = v - over  # min(v, 0)
+    tA = 1 - _pos(1 - over * rho_dn)  # min(max(v_A, 0) ρ⁻, 1)
+    tB = _pos(1 - over[:, nxt] * rho_up)
+    ua, ub = u + tA * du, u + tB * du
+    va, vb = low, low[:, nxt]
+    dU, dV, S, uu = ub - ua, vb - va, ua + ub, ua * ub
+    vsq = va * va
+    vv2 = vsq + vsq[:, nxt]  # v_a² + v_b²
+    area = ca.sum2(S * dV) / 2
+    Su = ca.sum2((S * S - uu) * dV) / 6  # (u_a² + u_a u_b + u_b²) dv / 6
+    Sv = -ca.sum2((vv2 + va * vb) * dU) / 6
+    chord = ca.sum2(dU)
+    chord_u = ca.sum2(S * dU) / 2
+    if not second:
+        return area, Su, Sv, chord, chord_u
+    ua2, ub2 = ua * ua, ub * ub
+    Svv = -ca.sum2((va + vb) * vv2 * dU) / 12
+    Suv = ca.sum2((ua2 * (3 * va + vb) + 2 * uu * (va + vb) + ub2 * (va + 3 * vb)) * dV) / 24
+    Suu = ca.sum2(S * (ua2 + ub2) * dV) / 12 if third else None
+    return area, Su, Sv, chord, chord_u, Svv, Suv, Suu
+
+
 def section_quantities(y, z, phi, eta, second: bool = False):
     """Wetted-section integrals of polygons cut by the heeled waterline y sin φ + z cos φ = η.
 
@@ -130,50 +185,145 @@ def section_quantities(y, z, phi, eta, second: bool = False):
         With ``second``: ∫∫ (v − η)² dA, ∫∫ u (v − η) dA and ∫∫ u² dA [m⁴] (Green's theorem with fields that
         vanish on, or move along, the waterline: −∮ (v − η)³/3 du, ∮ u² (v − η)/2 dv and ∮ u³/3 dv).
     """
-    n, m = y.shape
-    Y, Zh = (ca.DM(y), ca.DM(z)) if isinstance(y, np.ndarray) else (y, z)
-    c, s = ca.cos(phi), ca.sin(phi)
-    u = c * Y - s * Zh  # (n, m)
-    v = s * Y + c * Zh - ca.repmat(eta, 1, m)
-    nxt = list(range(1, m)) + [0]
-    uA, vA = u, v
-    uB, vB = u[:, nxt], v[:, nxt]
-    den = vA - vB
-    safe = ca.if_else(ca.fabs(den) > 1e-12, den, 1e-12)
-    tx = ca.fmin(ca.fmax(vA / safe, 0), 1)  # where the edge crosses v = 0
-    inA, inB = vA <= 0, vB <= 0
-    tA = ca.if_else(inA, 0, tx)
-    tB = ca.if_else(inB, 1, tx)
-    keep = ca.if_else(inA + inB > 0, 1, 0)
-    du, dv = uB - uA, vB - vA
-    ua, va = uA + tA * du, vA + tA * dv
-    ub, vb = uA + tB * du, vA + tB * dv
-    ua, ub, va, vb = ua * keep, ub * keep, va * keep, vb * keep
-    ones = ca.DM.ones(m, 1)
-    del n
-    area = ((ua + ub) / 2 * (vb - va)) @ ones
-    Su = ((ua * ua + ua * ub + ub * ub) / 6 * (vb - va)) @ ones
-    Sv = -((va * va + va * vb + vb * vb) / 6 * (ub - ua)) @ ones
-    chord = (ub - ua) @ ones
-    chord_u = ((ub * ub - ua * ua) / 2) @ ones
-    if not second:
-        return area, Su, Sv, chord, chord_u
-    Svv = -((va * va * va + va * va * vb + va * vb * vb + vb * vb * vb) / 12 * (ub - ua)) @ ones
-    Suv = ((ua * ua * (3 * va + vb) + 2 * ua * ub * (va + vb) + ub * ub * (va + 3 * vb)) / 24 * (vb - va)) @ ones
-    Suu = ((ua * ua * ua + ua * ua * ub + ua * ub * ub + ub * ub * ub) / 12 * (vb - va)) @ ones
-    return area, Su, Sv, chord, chord_u, Svv, Suv, Suu
+    return _cut(_edges(y, z, ca.cos(phi), ca.sin(phi)), eta, second, second)
 
 
-def section_function(m: int, second: bool = False) -> ca.Function:
-    """``sec(y, z, phi, eta) -> (a, Su, Sv, chord, chord_u[, Svv, Suv])`` of one polygon of ``m`` vertices (column
-    vectors): :func:`section_quantities` as one SX Function, to be mapped over the sections (compact generated
-    code: the sections share one body instead of being unrolled)."""
-    y, z = ca.SX.sym("y", 1, m), ca.SX.sym("z", 1, m)
-    phi, eta = ca.SX.sym("phi"), ca.SX.sym("eta")
-    out = section_quantities(y, z, phi, eta, second)
-    names = ["a", "Su", "Sv", "chord", "chord_u"] + (["Svv", "Suv", "Suu"] if second else [])
-    return ca.Function(f"hull_section_{m}{'_2' if second else ''}", [y.T, z.T, phi, eta], list(out),
-                       ["y", "z", "phi", "eta"], names)
+#: rows of the wave input of the per-section function, per component j (what the sections share, computed once)
+_WAVE_ROWS = ("A", "cX", "k", "cZ1", "cZ2", "cZ3", "cD1", "cL", "cS", "cY0", "cY1", "cY2")
+
+
+def _wave_rows(A, kk, kxv, kyv, rg, smith: bool, oblique: bool):
+    """The wave input (rows :data:`_WAVE_ROWS` as far as used, one column per component): A_j, −ρ g k_x,j A_j and
+    the products of ρ g A_j with powers of k_j, k_x,j, k_y,j that the sections' sums take."""
+    rgA = rg * A
+    rows = [A, -rgA * kxv]
+    if smith:
+        rows += [kk, rgA * kk, rgA * kk**2, rgA * kk**3 / 2, -rgA * kk * kxv, rgA]
+    if oblique:
+        rows += [-A * kyv, -rgA * kyv, -rgA * kk * kyv, -rgA * kk**2 * kyv]
+    return ca.vertcat(*rows)
+
+
+def _phases(xb: np.ndarray, kxc, phase):
+    """cos and sin of the components' phases k_x,j cos θ X_i + ψ_j at the sections X_i = ``xb`` (n_comp, n): at the
+    first section directly, then section by section as a rotation by k_x,j cos θ (X_i − X_i−1), one sine and cosine
+    per component and distinct spacing of the sections (the rounding grows by about 1e-16 per section)."""
+    arg = kxc * xb[0] + phase
+    C, S = [ca.cos(arg)], [ca.sin(arg)]
+    turns = {}
+    for dx in np.diff(xb):
+        key = next((d for d in turns if abs(d - dx) <= 1e-12 * max(1.0, abs(dx))), None)
+        if key is None:
+            key = float(dx)
+            turns[key] = (ca.cos(kxc * key), ca.sin(kxc * key))
+        c, s = turns[key]
+        C.append(C[-1] * c - S[-1] * s)
+        S.append(S[-1] * c + C[-2] * s)
+    return ca.horzcat(*C), ca.horzcat(*S)
+
+
+def _section_forces(m: int, n_comp: int, *, KG: float, rg: float, smith: bool, oblique: bool) -> ca.Function:
+    """``sec(y, z, xb, w, cos, sin, zG, cphi, sphi, ct, st, wave) -> (FZ, Mx, My, Mz, FY)``: one section's share (its
+    quadrature weight w included) of the sums of :func:`wetted_forces`, as one SX Function of a polygon of ``m``
+    vertices in a wave of ``n_comp`` components (cos and sin of their phases at the section), to be mapped over the
+    sections with its sums reduced.
+
+    In one body: the wave at the section, both cuts (the wetted part, and below min(0, ζ) for the Smith decay)
+    from one rotation of the polygon, their moments, and the pressure integrals, where the sums over the
+    components are taken before the multiplication by the section's moments (the same terms, regrouped)."""
+    y, z = ca.SX.sym("y", m), ca.SX.sym("z", m)
+    xb, wt, zG, cph, sph, ct, st = (ca.SX.sym(n) for n in ("xb", "w", "zG", "cphi", "sphi", "ct", "st"))
+    Cs, Ss = ca.SX.sym("cos", n_comp), ca.SX.sym("sin", n_comp)
+    C, S = Cs.T, Ss.T  # (1, n_comp)
+    n_rows = 2 + 6 * smith + 4 * oblique
+    W = ca.SX.sym("wave", n_rows, n_comp)
+    row = dict(zip(_WAVE_ROWS[:2] + (_WAVE_ROWS[2:8] if smith else ()) + (_WAVE_ROWS[8:] if oblique else ()),
+                   (W[i, :] for i in range(n_rows)), strict=True))
+    zeta = ca.sum2(row["A"] * C)
+    pX = ca.sum2(row["cX"] * S)  # ∂p/∂X without the decay
+    if oblique:  # the cut: c_δ V − s_δ Y < h, a heel of φ − δ in the section (tan δ = ∂ζ/∂Y / cos θ)
+        slope = ca.sum2(row["cS"] * S)  # ∂ζ/∂Y at the centreline
+        pY = ca.sum2(row["cY0"] * S)  # ∂p/∂Y without the decay
+        r = ca.sqrt(ct**2 + slope**2)
+        cd, sd = ct / r, slope / r
+        cps, sps = cph * cd + sph * sd, sph * cd - cph * sd
+    else:
+        r, cd, sd, cps, sps = ct, 1.0, 0.0, cph, sph
+    edges = _edges(y.T, z.T, cps, sps)
+
+    def region(hh, second=False):
+        """Area a, first moments ∫∫ Y, ∫∫ (Z − Z_G), ∫∫ X dA (earth, about G), chord and the lid's ∫ Y dl,
+        ∫ (Z − Z_G) dl of the section below the line at height hh; with ``second`` also ∫∫ (Z − Z_c)² dA,
+        ∫∫ Y (Z − Z_c) dA and ∫∫ Y² dA."""
+        out = _cut(edges, hh + KG * cps, second, second and oblique)
+        a, Su, Sv, chord, chord_u = out[:5]
+        U1, V1 = Su + KG * sps * a, Sv + hh * a  # ∫∫ U', ∫∫ V' about G in the cut's frame
+        SY, SV = cd * U1 - sd * V1, sd * U1 + cd * V1
+        lU, lV = chord_u + KG * sps * chord, hh * chord
+        lY, lVr = cd * lU - sd * lV, sd * lU + cd * lV
+        first = (a, SY, st * xb * a + ct * SV, ct * xb * a - st * SV, chord, lY, st * xb * chord + ct * lVr)
+        if not second:
+            return first
+        ia = 1 / (a + 1e-9)
+        Ivv = out[5] - Sv**2 * ia
+        Iuv = out[6] - Su * Sv * ia
+        if not oblique:
+            return (*first, ct**2 * Ivv, ct * Iuv, None)
+        Iuu = out[7] - Su**2 * ia
+        IVV = sd**2 * Iuu + 2 * sd * cd * Iuv + cd**2 * Ivv
+        IYV = cd * sd * Iuu + (cd**2 - sd**2) * Iuv - sd * cd * Ivv
+        IYY = cd**2 * Iuu - 2 * cd * sd * Iuv + sd**2 * Ivv
+        return (*first, ct**2 * IVV, ct * IYV, IYY + SY**2 * ia)
+
+    h = (zeta - zG - st * xb) / r  # the waterline's height above G, normal to it in the (tilted) section frame
+    a, SY, SZ, SX, chord, lidY, lidZ = region(h)
+    PZ, PZY, PZX = -rg * a, -rg * SY, -rg * SX
+    PY = PYZ = PYX = 0.0
+    if n_comp and smith:
+        # the Smith decay acts below the calm water level only: the part of the section below the line at
+        # min(0, ζ) (tilted as the surface; its wedge against the level Z = 0 in a crest is of order k S B/2),
+        # where e^{kZ} is integrated to second order about its centroid Z_c (∫∫ e^{kZ} = e^{kZ_c} (a + k² V/2),
+        # ∫∫ Y e^{kZ} = e^{kZ_c} (S_Y + k C), ∫∫ (Z − Z_G) e^{kZ} = e^{kZ_c} (S_Z + k V) with V, C the second
+        # moments; ∫∫ Y² e^{kZ} to leading order)
+        a0, SY0, SZ0, SX0, _, _, _, V0, C0, YY0 = region((ca.fmin(zeta, 0) - zG - st * xb) / r, second=True)
+        Zc = zG + SZ0 / (a0 + 1e-9)
+        E = ca.exp(row["k"] * ca.fmin(Zc, 0))
+        q, t = C * E, S * E  # each component's cos, sin times its decay at the centroid
+
+        def total(name, x):
+            return ca.sum2(row[name] * x)
+
+        Z1, D0, D1 = total("cZ1", q), total("cX", t), total("cD1", t)
+        PZ = PZ + a0 * Z1 + V0 * total("cZ3", q)
+        PZY = PZY + SY0 * Z1 + C0 * total("cZ2", q)
+        PZX = PZX + SX0 * Z1
+        # in a crest's layer above Z = 0 the pressure gradient has no decay
+        PXY = SY0 * D0 + C0 * D1 + pX * (SY - SY0)
+        PXZ = SZ0 * D0 + V0 * D1 + pX * (SZ - SZ0)
+        pL = -rg * zeta + total("cL", C * ca.exp(row["k"] * ca.fmin(zeta, 0)))  # the lid's pressure
+        if oblique:
+            Y0, Y1, Y2 = total("cY0", t), total("cY1", t), total("cY2", t)
+            PZ = PZ + SY0 * Y1 + C0 * Y2
+            PZY = PZY + YY0 * Y1
+            PZX = PZX + ct * xb * SY0 * Y1
+            PY = a0 * Y0 + V0 * Y2 / 2 + pY * (a - a0)
+            PYZ = SZ0 * Y0 + V0 * Y1 + pY * (SZ - SZ0)
+            PYX = SX0 * Y0 + pY * (SX - SX0)
+    else:  # the hydrostatic pressure under the profile: no pressure on the lid
+        PXY, PXZ, pL = pX * SY, pX * SZ, 0.0
+        if oblique:
+            PY, PYZ, PYX = pY * a, pY * SZ, pY * SX
+    X_lid = ct * xb - st * h
+    FZ = -PZ + pL * chord * cd
+    Mx = -PZY + pL * (cd * lidY + sd * lidZ) + PYZ
+    My = -PXZ + PZX - X_lid * pL * chord * cd
+    Mz = PXY - (PYX + X_lid * pL * chord * sd)
+    FY = -PY - pL * chord * sd
+    out = [wt * v for v in (FZ, Mx, My, Mz, FY)]
+    return ca.Function(f"hull_section_forces_{m}_{n_comp}{'_smith' if smith else ''}{'_oblique' if oblique else ''}",
+                       [y, z, xb, wt, Cs, Ss, zG, cph, sph, ct, st, W], out,
+                       ["y", "z", "xb", "w", "cos", "sin", "zG", "cphi", "sphi", "ct", "st", "wave"],
+                       ["FZ", "Mx", "My", "Mz", "FY"])
 
 
 def wetted_forces(sec: HullSections, *, xG: float, KG: float, mass: float, rho: float, g: float, zG, phi, theta,
@@ -207,124 +357,33 @@ def wetted_forces(sec: HullSections, *, xG: float, KG: float, mass: float, rho: 
 
     Returns
     -------
-    casadi.SX, (3, 1) (or (4, 1) with ``lateral``)
+    casadi.SX, (3, 1) (or (4, 1) with ``lateral``): SX for SX or numeric arguments, MX for MX ones (then the
+    sections are one mapped call of :func:`_section_forces`, its sums reduced).
     """
-    rg = rho * g
-    ct, st = ca.cos(theta), ca.sin(theta)
-    xb = ca.DM(sec.x - xG)
-    X = ct * xb
-    n = sec.n_sections
+    amplitude, k, phase = list(amplitude), list(k), list(phase)
     kx = list(k) if kx is None else list(kx)
     ky = [0.0] * len(kx) if ky is None else list(ky)
     oblique = any(not (isinstance(v, (int, float)) and v == 0.0) for v in ky)
-    zeta = ca.DM.zeros(n, 1)
-    slope = ca.DM.zeros(n, 1)  # ∂ζ/∂Y at the centreline
-    comps = []
-    for A, kk, ps, kxj, kyj in zip(amplitude, k, phase, kx, ky, strict=True):
-        arg = kxj * X + ps
-        zj, sn = A * ca.cos(arg), A * ca.sin(arg)
-        dzj, szj = -kxj * sn, -kyj * sn
-        comps.append((kk, zj, dzj, szj))
-        zeta = zeta + zj
-        if oblique:
-            slope = slope + szj
-    if oblique:  # the cut: c_δ V − s_δ Y < h, a heel of φ − δ in the section
-        r = ca.sqrt(ct**2 + slope**2)
-        cd, sd = ct / r, slope / r
-        phis = phi - ca.atan2(slope, ct)
+    n_comp = len(amplitude)
+    smith = bool(smith and n_comp)
+    rg = rho * g
+    ct, st = ca.cos(theta), ca.sin(theta)
+    n = sec.n_sections
+    xb = sec.x - xG
+    if n_comp:
+        A, kk, ps, kxv, kyv = (ca.vertcat(*v) for v in (amplitude, k, phase, kx, ky))
+        C, S = _phases(xb, kxv * ct, ps)
+        wave = _wave_rows(A.T, kk.T, kxv.T, kyv.T, rg, smith, oblique)
     else:
-        r, cd, sd, phis = ct, 1.0, 0.0, phi
-    h = (zeta - zG - st * xb) / r  # the waterline's height above G, normal to it in the (tilted) section frame
-    Yv, Zv = ca.DM(sec.y.T), ca.DM(sec.z.T)
-    cps, sps = ca.cos(phis), ca.sin(phis)
-
-    def region(hh, second=False):
-        """Area a, first moments ∫∫ Y, ∫∫ (Z − Z_G), ∫∫ X dA (earth, about G), chord and the lid's ∫ Y dl,
-        ∫ (Z − Z_G) dl of the section below the line at height hh; with ``second`` also ∫∫ (Z − Z_c)² dA,
-        ∫∫ Y (Z − Z_c) dA and ∫∫ Y² dA."""
-        lev = hh + KG * cps
-        if isinstance(phi, ca.MX) or isinstance(hh, ca.MX) or isinstance(slope, ca.MX):
-            ph = ca.repmat(phis, 1, n) if (not oblique or phis.shape[0] == 1) else phis.T
-            out = section_function(sec.n_vertices, second).map(n)(Yv, Zv, ph, lev.T)
-            out = [o.T for o in out]
-        else:
-            out = section_quantities(sec.y, sec.z, phis, lev, second)
-        a, Su, Sv, chord, chord_u = out[:5]
-        U1, V1 = Su + KG * sps * a, Sv + hh * a  # ∫∫ U', ∫∫ V' about G in the cut's frame
-        SY, SV = cd * U1 - sd * V1, sd * U1 + cd * V1
-        lU, lV = chord_u + KG * sps * chord, hh * chord
-        lY, lVr = cd * lU - sd * lV, sd * lU + cd * lV
-        first = (a, SY, st * xb * a + ct * SV, ct * xb * a - st * SV, chord, lY, st * xb * chord + ct * lVr)
-        if not second:
-            return first
-        ia = 1 / (a + 1e-9)
-        Ivv = out[5] - Sv**2 * ia
-        Iuv = out[6] - Su * Sv * ia
-        if not oblique:
-            return (*first, ct**2 * Ivv, ct * Iuv, None)
-        Iuu = out[7] - Su**2 * ia
-        IVV = sd**2 * Iuu + 2 * sd * cd * Iuv + cd**2 * Ivv
-        IYV = cd * sd * Iuu + (cd**2 - sd**2) * Iuv - sd * cd * Ivv
-        IYY = cd**2 * Iuu - 2 * cd * sd * Iuv + sd**2 * Ivv
-        return (*first, ct**2 * IVV, ct * IYV, IYY + SY**2 * ia)
-
-    a, SY, SZ, SX, chord, lidY, lidZ = region(h)
-    pL = -rg * zeta  # the pressure on the free surface inside the section (the lid), at the centreline
-    pX = ca.DM.zeros(n, 1)  # ∂p/∂X without the decay
-    pY = ca.DM.zeros(n, 1)  # ∂p/∂Y without the decay
-    PY, PYZ, PYX = ca.DM.zeros(n, 1), ca.DM.zeros(n, 1), ca.DM.zeros(n, 1)
-    if comps and smith:
-        # the Smith decay acts below the calm water level only: the part of the section below the line at
-        # min(0, ζ) (tilted as the surface; its wedge against the level Z = 0 in a crest is of order k S B/2),
-        # where e^{kZ} is integrated to second order about its centroid Z_c (∫∫ e^{kZ} = e^{kZ_c} (a + k² V/2),
-        # ∫∫ Y e^{kZ} = e^{kZ_c} (S_Y + k C), ∫∫ (Z − Z_G) e^{kZ} = e^{kZ_c} (S_Z + k V) with V, C the second
-        # moments; ∫∫ Y² e^{kZ} to leading order)
-        a0, SY0, SZ0, SX0, _, _, _, V0, C0, YY0 = region((ca.fmin(zeta, 0) - zG - st * xb) / r, second=True)
-        Zc = zG + SZ0 / (a0 + 1e-9)
-        PZ, PZY, PZX = -rg * a, -rg * SY, -rg * SX
-        PXY, PXZ = ca.DM.zeros(n, 1), ca.DM.zeros(n, 1)
-        for kk, zj, dzj, szj in comps:
-            E = ca.exp(kk * ca.fmin(Zc, 0))
-            IA, IY, IZ, IX = E * (a0 + kk**2 / 2 * V0), E * (SY0 + kk * C0), E * (SZ0 + kk * V0), E * SX0
-            PZ = PZ + rg * kk * zj * IA
-            PZY = PZY + rg * kk * zj * IY
-            PZX = PZX + rg * kk * zj * IX
-            PXY = PXY + rg * dzj * IY
-            PXZ = PXZ + rg * dzj * IZ
-            pL = pL + rg * zj * ca.exp(kk * ca.fmin(zeta, 0))
-            pX = pX + rg * dzj
-            if oblique:
-                PZ = PZ + rg * kk * szj * IY
-                PZY = PZY + rg * kk * szj * E * YY0
-                PZX = PZX + rg * kk * szj * E * ct * xb * SY0
-                PY, PYZ, PYX = PY + rg * szj * IA, PYZ + rg * szj * IZ, PYX + rg * szj * IX
-                pY = pY + rg * szj
-        # in a crest's layer above Z = 0 the pressure gradient has no decay
-        PXY, PXZ = PXY + pX * (SY - SY0), PXZ + pX * (SZ - SZ0)
-        if oblique:
-            PY, PYZ, PYX = PY + pY * (a - a0), PYZ + pY * (SZ - SZ0), PYX + pY * (SX - SX0)
-    else:
-        for _, zj, dzj, szj in comps:
-            pX = pX + rg * dzj
-            pY = pY + rg * szj
-            pL = pL + rg * zj
-        PZ, PZY, PZX = -rg * a, -rg * SY, -rg * SX
-        PXY, PXZ = pX * SY, pX * SZ
-        if oblique:
-            PY, PYZ, PYX = pY * a, pY * SZ, pY * SX
-    w = ca.DM(sec.weights).T
-    X_lid = ct * xb - st * h
-    FZ = w @ (-PZ + pL * chord * cd)
-    Mx = w @ (-PZY + pL * (cd * lidY + sd * lidZ))
-    My = w @ (-PXZ + PZX - X_lid * pL * chord * cd)
-    Mz = w @ PXY
-    if oblique:
-        Mx = Mx + w @ PYZ
-        Mz = Mz - w @ (PYX + X_lid * pL * chord * sd)
+        C = S = ca.DM.zeros(0, n)
+        wave = ca.DM.zeros(2, 0)
+    f = _section_forces(sec.n_vertices, n_comp, KG=KG, rg=rg, smith=smith, oblique=oblique)
+    F = f.map(f"{f.name()}_x{n}", "serial", n, list(range(6, 12)), list(range(5)))
+    FZ, Mx, My, Mz, FY = F(sec.y.T, sec.z.T, xb[None, :], sec.weights[None, :], C, S, zG, ca.cos(phi), ca.sin(phi),
+                           ct, st, wave)
     Qz = -(FZ - mass * g)
     Qphi = Mx * ct + Mz * st
     Qtheta = -My
     if lateral:
-        FY = w @ (-PY - pL * chord * sd) if oblique else ca.DM.zeros(1, 1)
         return ca.vertcat(Qz, Qphi, Qtheta, FY)
     return ca.vertcat(Qz, Qphi, Qtheta)
