@@ -10,7 +10,7 @@ Run:  .venv/bin/python benchmarks/bench_hull_rhs.py [--ship s175] [--seconds 200
   equilibrium.
 * Speed: compiled RK4 batches (2 runs x ``--seconds`` s at h = 0.5 s, 1 thread) of the regular-wave function and
   of the sea function of ``--components`` components in head and oblique (120 deg) seas: best of ``--repeat``
-  calls after the first (the compile, timed separately), interleaved: the reference compiled as before (-O2), the
+  calls after the first (the compile, timed separately), in CPU time of the thread, interleaved: the reference compiled as before (-O2), the
   reference compiled with the present flags (prctl.integrators.FAST_FLAGS), the present; the ratios; the
   right-hand side's operation count (SX instructions of the expanded function).
 """
@@ -83,13 +83,12 @@ def equality(d, n_poses=200, seed=0):
     return worst
 
 
-def best(fn, repeat):
-    ts = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t0)
-    return min(ts)
+def cpu_time(fn):
+    """The CPU time [s] of this thread running ``fn`` (one thread: less disturbed than the wall time by other work
+    sharing the machine's cores)."""
+    t0 = time.thread_time()
+    fn()
+    return time.thread_time() - t0
 
 
 def main():
@@ -123,7 +122,7 @@ def main():
             m, [SeaRun(sea=J.realise(n, seed=1 + r), U=6.0, chi=np.radians(120)) for r in range(2)],
             duration=T, h=0.5),
     }
-    print(f"speed: compiled RK4 batches of 2 runs x {T:g} s at h = 0.5 s, 1 thread, best of {a.repeat}:")
+    print(f"speed: compiled RK4 batches of 2 runs x {T:g} s at h = 0.5 s, 1 thread, best of {a.repeat} in CPU time:")
     variants = (("reference -O2", old, ("-O2",)), ("reference", ReferenceHullModel(new.data), _RK4Batch.flags),
                 ("present", new, _RK4Batch.flags))
     for name, run in cases.items():
@@ -139,7 +138,7 @@ def main():
         times = {label: [] for label, _, _ in variants}
         for _ in range(a.repeat):  # interleaved: all see the same load of the machine
             for label, m, _ in variants:
-                times[label].append(best(lambda m=m, run=run: run(m), 1))
+                times[label].append(cpu_time(lambda m=m, run=run: run(m)))
         t = {k: min(v) for k, v in times.items()}
         same = np.nanmax(np.abs(res["present"] - res["reference -O2"]))
         print(f"  {name}: " + ", ".join(f"{k} {t[k]:.3f} s (first call {first[k]:.1f} s)" for k in t))

@@ -115,36 +115,32 @@ def _pos(x):
 
 def _edges(y, z, c, s):
     """What the cuts of polygons (n, m) at any level share at the heel (c, s) = (cos, sin): per vertex u = y c − z s
-    (along the waterline, to port) and w = y s + z c (the height normal to it); per edge (vertex i to i + 1) du and
-    the reciprocal of its rise dv split by sign, ρ⁺ = max(1/dv, 0) and ρ⁻ = max(−1/dv, 0) (a level edge,
-    |dv| ≤ 1e-12 m, as falling: wholly wet or wholly dry)."""
+    (along the waterline, to port) and w = y s + z c (the height normal to it); per edge (vertex i to i + 1) its
+    inverse slope du/dv (a level edge, |dv| ≤ 1e-12 m, as dv = −1e-12 m: wholly wet or wholly dry)."""
     Y, Z = (ca.DM(y), ca.DM(z)) if isinstance(y, np.ndarray) else (y, z)
     m = Y.shape[1]
     nxt = list(range(1, m)) + [0]
     u = c * Y - s * Z
     w = s * Y + c * Z
     dv = w[:, nxt] - w
-    r = 1 / ca.if_else(ca.fabs(dv) > 1e-12, dv, -1e-12)
-    return u, w, u[:, nxt] - u, _pos(r), _pos(-r)
+    return u, w, (u[:, nxt] - u) / ca.if_else(ca.fabs(dv) > 1e-12, dv, -1e-12)
 
 
 def _cut(edges, eta, second: bool = False, third: bool = False):
     """The integrals of :func:`section_quantities` of the polygons of ``edges`` (:func:`_edges`) below v = w − η = 0.
 
-    Every edge A → B is clipped in closed form: its wet part runs from t_A to t_B along it, t_A = 0 for a rising
-    edge and min(max(v_A, 0)/|dv|, 1) for a falling one, t_B = 1 for a falling edge and max(1 − max(v_B, 0)/dv, 0)
-    for a rising one; the heights of the wet part's ends are the vertices' heights clipped at the waterline,
-    min(v, 0) (exactly 0 where the edge crosses it). A dry edge has t_A = t_B and no length: nothing to select.
+    Every edge A → B is clipped in closed form: the ends of its wet part are its vertices moved along it down to
+    the waterline, v → min(v, 0) and u → u − max(v, 0) du/dv (a wet vertex stays where it is). Every Green's-theorem
+    field here vanishes where v = 0, so a dry edge (both ends moved onto the waterline) contributes nothing, wherever
+    along it they land; only the chord (∫ du over the wet hull) is summed over the edges with a wet end.
     """
-    u, w, du, rho_up, rho_dn = edges
+    u, w, slope = edges
     m = u.shape[1]
     nxt = list(range(1, m)) + [0]
     v = w - ca.repmat(eta, 1, m)
     over = _pos(v)  # max(v, 0): how far a vertex is above the waterline
     low = v - over  # min(v, 0)
-    tA = 1 - _pos(1 - over * rho_dn)  # min(max(v_A, 0) ρ⁻, 1)
-    tB = _pos(1 - over[:, nxt] * rho_up)
-    ua, ub = u + tA * du, u + tB * du
+    ua, ub = u - over * slope, u[:, nxt] - over[:, nxt] * slope
     va, vb = low, low[:, nxt]
     dU, dV, S, uu = ub - ua, vb - va, ua + ub, ua * ub
     vsq = va * va
@@ -152,8 +148,9 @@ def _cut(edges, eta, second: bool = False, third: bool = False):
     area = ca.sum2(S * dV) / 2
     Su = ca.sum2((S * S - uu) * dV) / 6  # (u_a² + u_a u_b + u_b²) dv / 6
     Sv = -ca.sum2((vv2 + va * vb) * dU) / 6
-    chord = ca.sum2(dU)
-    chord_u = ca.sum2(S * dU) / 2
+    wet = ca.if_else(ca.logic_or(over == 0, over[:, nxt] == 0), dU, 0)  # dU of the edges with a wet end
+    chord = ca.sum2(wet)
+    chord_u = ca.sum2(S * wet) / 2
     if not second:
         return area, Su, Sv, chord, chord_u
     ua2, ub2 = ua * ua, ub * ub
@@ -205,9 +202,10 @@ def _wave_rows(A, kk, kxv, kyv, rg, smith: bool, oblique: bool):
 
 
 def _phases(xb: np.ndarray, kxc, phase):
-    """cos and sin of the components' phases k_x,j cos θ X_i + ψ_j at the sections X_i = ``xb`` (n_comp, n): at the
-    first section directly, then section by section as a rotation by k_x,j cos θ (X_i − X_i−1), one sine and cosine
-    per component and distinct spacing of the sections (the rounding grows by about 1e-16 per section)."""
+    """cos and sin of the components' phases k_x,j cos θ X_i + ψ_j at the sections X_i = ``xb``, one (n_comp, 1)
+    pair per section: at the first section directly, then section by section as a rotation by k_x,j cos θ
+    (X_i − X_i−1), one sine and cosine per component and distinct spacing of the sections (the rounding grows by
+    about 1e-16 per section)."""
     arg = kxc * xb[0] + phase
     C, S = [ca.cos(arg)], [ca.sin(arg)]
     turns = {}
@@ -219,7 +217,47 @@ def _phases(xb: np.ndarray, kxc, phase):
         c, s = turns[key]
         C.append(C[-1] * c - S[-1] * s)
         S.append(S[-1] * c + C[-2] * s)
-    return ca.horzcat(*C), ca.horzcat(*S)
+    return C, S
+
+
+def _between(a, p, b, tol: float) -> bool:
+    """Whether the point p lies on the segment a-b within ``tol`` [m]."""
+    d, q = b - a, p - a
+    L2 = float(d @ d)
+    if L2 == 0.0:
+        return float(np.hypot(*q)) <= tol
+    t = float(q @ d) / L2
+    return abs(d[0] * q[1] - d[1] * q[0]) <= tol * np.sqrt(L2) and -1e-12 <= t <= 1 + 1e-12
+
+
+def _polygons(sec: HullSections, tol: float = 1e-9, multiple: int = 4) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Each section's polygon without its vertices that lie on the segment between their neighbours within ``tol``
+    [m] (repeated points, points along straight sides, keels and decks: a third of the S175's): the same polygon,
+    so the same integrals (within ``tol`` times its perimeter in area), from fewer edges. Padded by repeating the
+    last vertex (an edge of no length contributes exactly nothing) to a multiple of ``multiple`` vertices, so
+    that few polygon sizes (compiled function bodies) remain."""
+    out = []
+    for yi, zi in zip(sec.y, sec.z, strict=True):
+        P = np.stack([yi, zi], axis=1)
+        keep = []
+        for p in P:
+            while len(keep) >= 2 and _between(keep[-2], keep[-1], p, tol):
+                keep.pop()
+            keep.append(p)
+        changed = True
+        while changed and len(keep) > 3:  # the seam between the last vertex and the first
+            changed = False
+            if _between(keep[-2], keep[-1], keep[0], tol):
+                keep.pop()
+                changed = True
+            elif _between(keep[-1], keep[0], keep[1], tol):
+                keep.pop(0)
+                changed = True
+        Q = np.array(keep)
+        pad = -len(Q) % multiple
+        Q = np.concatenate([Q, np.repeat(Q[-1:], pad, axis=0)])
+        out.append((Q[:, 0].copy(), Q[:, 1].copy()))
+    return out
 
 
 def _section_forces(m: int, n_comp: int, *, KG: float, rg: float, smith: bool, oblique: bool) -> ca.Function:
@@ -358,7 +396,7 @@ def wetted_forces(sec: HullSections, *, xG: float, KG: float, mass: float, rho: 
     Returns
     -------
     casadi.SX, (3, 1) (or (4, 1) with ``lateral``): SX for SX or numeric arguments, MX for MX ones (then the
-    sections are one mapped call of :func:`_section_forces`, its sums reduced).
+    sections are calls of one :func:`_section_forces`).
     """
     amplitude, k, phase = list(amplitude), list(k), list(phase)
     kx = list(k) if kx is None else list(kx)
@@ -368,19 +406,21 @@ def wetted_forces(sec: HullSections, *, xG: float, KG: float, mass: float, rho: 
     smith = bool(smith and n_comp)
     rg = rho * g
     ct, st = ca.cos(theta), ca.sin(theta)
-    n = sec.n_sections
     xb = sec.x - xG
     if n_comp:
         A, kk, ps, kxv, kyv = (ca.vertcat(*v) for v in (amplitude, k, phase, kx, ky))
         C, S = _phases(xb, kxv * ct, ps)
         wave = _wave_rows(A.T, kk.T, kxv.T, kyv.T, rg, smith, oblique)
     else:
-        C = S = ca.DM.zeros(0, n)
+        C = S = [ca.DM.zeros(0, 1)] * sec.n_sections
         wave = ca.DM.zeros(2, 0)
-    f = _section_forces(sec.n_vertices, n_comp, KG=KG, rg=rg, smith=smith, oblique=oblique)
-    F = f.map(f"{f.name()}_x{n}", "serial", n, list(range(6, 12)), list(range(5)))
-    FZ, Mx, My, Mz, FY = F(sec.y.T, sec.z.T, xb[None, :], sec.weights[None, :], C, S, zG, ca.cos(phi), ca.sin(phi),
-                           ct, st, wave)
+    polygons = _polygons(sec)
+    f = {m: _section_forces(m, n_comp, KG=KG, rg=rg, smith=smith, oblique=oblique)
+         for m in sorted({y.size for y, _ in polygons})}
+    # one call per section (for MX arguments, calls of a few compiled bodies: the shared arguments are not copied)
+    shared = (zG, ca.cos(phi), ca.sin(phi), ct, st, wave)
+    parts = [f[y.size](y, z, xb[i], sec.weights[i], C[i], S[i], *shared) for i, (y, z) in enumerate(polygons)]
+    FZ, Mx, My, Mz, FY = (sum(p[j] for p in parts) for j in range(5))
     Qz = -(FZ - mass * g)
     Qphi = Mx * ct + Mz * st
     Qtheta = -My
