@@ -260,15 +260,19 @@ def _polygons(sec: HullSections, tol: float = 1e-9, multiple: int = 4) -> list[t
     return out
 
 
-def _section_forces(m: int, n_comp: int, *, KG: float, rg: float, smith: bool, oblique: bool) -> ca.Function:
+def _section_forces(m: int, n_comp: int, *, KG: float, rg: float, smith: bool, oblique: bool,
+                    where: str = "") -> ca.Function:
     """``sec(y, z, xb, w, cos, sin, zG, cphi, sphi, ct, st, wave) -> (FZ, Mx, My, Mz, FY)``: one section's share (its
     quadrature weight w included) of the sums of :func:`wetted_forces`, as one SX Function of a polygon of ``m``
-    vertices in a wave of ``n_comp`` components (cos and sin of their phases at the section), to be mapped over the
-    sections with its sums reduced.
+    vertices in a wave of ``n_comp`` components (cos and sin of their phases at the section), called once per
+    section.
 
     In one body: the wave at the section, both cuts (the wetted part, and below min(0, ζ) for the Smith decay)
     from one rotation of the polygon, their moments, and the pressure integrals, where the sums over the
-    components are taken before the multiplication by the section's moments (the same terms, regrouped)."""
+    components are taken before the multiplication by the section's moments (the same terms, regrouped). With
+    the Smith effect, the body for a section in a trough (``where="trough"``: ζ ≤ 0, so that min(0, ζ) = ζ) has
+    one cut for both, the body for a section in a crest (``"crest"``: ζ > 0) takes min(0, ζ) = 0 (no decay on the
+    lid); each equals the general body (``""``) there."""
     y, z = ca.SX.sym("y", m), ca.SX.sym("z", m)
     xb, wt, zG, cph, sph, ct, st = (ca.SX.sym(n) for n in ("xb", "w", "zG", "cphi", "sphi", "ct", "st"))
     Cs, Ss = ca.SX.sym("cos", n_comp), ca.SX.sym("sin", n_comp)
@@ -314,16 +318,21 @@ def _section_forces(m: int, n_comp: int, *, KG: float, rg: float, smith: bool, o
         return (*first, ct**2 * IVV, ct * IYV, IYY + SY**2 * ia)
 
     h = (zeta - zG - st * xb) / r  # the waterline's height above G, normal to it in the (tilted) section frame
-    a, SY, SZ, SX, chord, lidY, lidZ = region(h)
+    smith = bool(n_comp and smith)
+    trough = smith and where == "trough"
+    level = 0.0 if where == "crest" else ca.fmin(zeta, 0)  # min(0, ζ)
+    wetted = region(h, second=trough)
+    a, SY, SZ, SX, chord, lidY, lidZ = wetted[:7]
     PZ, PZY, PZX = -rg * a, -rg * SY, -rg * SX
     PY = PYZ = PYX = 0.0
-    if n_comp and smith:
+    if smith:
         # the Smith decay acts below the calm water level only: the part of the section below the line at
         # min(0, ζ) (tilted as the surface; its wedge against the level Z = 0 in a crest is of order k S B/2),
         # where e^{kZ} is integrated to second order about its centroid Z_c (∫∫ e^{kZ} = e^{kZ_c} (a + k² V/2),
         # ∫∫ Y e^{kZ} = e^{kZ_c} (S_Y + k C), ∫∫ (Z − Z_G) e^{kZ} = e^{kZ_c} (S_Z + k V) with V, C the second
         # moments; ∫∫ Y² e^{kZ} to leading order)
-        a0, SY0, SZ0, SX0, _, _, _, V0, C0, YY0 = region((ca.fmin(zeta, 0) - zG - st * xb) / r, second=True)
+        below = wetted if trough else region((level - zG - st * xb) / r, second=True)
+        a0, SY0, SZ0, SX0, _, _, _, V0, C0, YY0 = below
         Zc = zG + SZ0 / (a0 + 1e-9)
         E = ca.exp(row["k"] * ca.fmin(Zc, 0))
         q, t = C * E, S * E  # each component's cos, sin times its decay at the centroid
@@ -338,7 +347,8 @@ def _section_forces(m: int, n_comp: int, *, KG: float, rg: float, smith: bool, o
         # in a crest's layer above Z = 0 the pressure gradient has no decay
         PXY = SY0 * D0 + C0 * D1 + pX * (SY - SY0)
         PXZ = SZ0 * D0 + V0 * D1 + pX * (SZ - SZ0)
-        pL = -rg * zeta + total("cL", C * ca.exp(row["k"] * ca.fmin(zeta, 0)))  # the lid's pressure
+        lid = C if where == "crest" else C * ca.exp(row["k"] * level)
+        pL = -rg * zeta + total("cL", lid)  # the lid's pressure
         if oblique:
             Y0, Y1, Y2 = total("cY0", t), total("cY1", t), total("cY2", t)
             PZ = PZ + SY0 * Y1 + C0 * Y2
@@ -358,7 +368,8 @@ def _section_forces(m: int, n_comp: int, *, KG: float, rg: float, smith: bool, o
     Mz = PXY - (PYX + X_lid * pL * chord * sd)
     FY = -PY - pL * chord * sd
     out = [wt * v for v in (FZ, Mx, My, Mz, FY)]
-    return ca.Function(f"hull_section_forces_{m}_{n_comp}{'_smith' if smith else ''}{'_oblique' if oblique else ''}",
+    name = f"hull_section_forces_{m}_{n_comp}{'_smith' if smith else ''}{'_' + where if smith and where else ''}"
+    return ca.Function(f"{name}{'_oblique' if oblique else ''}",
                        [y, z, xb, wt, Cs, Ss, zG, cph, sph, ct, st, W], out,
                        ["y", "z", "xb", "w", "cos", "sin", "zG", "cphi", "sphi", "ct", "st", "wave"],
                        ["FZ", "Mx", "My", "Mz", "FY"])
@@ -415,11 +426,23 @@ def wetted_forces(sec: HullSections, *, xG: float, KG: float, mass: float, rho: 
         C = S = [ca.DM.zeros(0, 1)] * sec.n_sections
         wave = ca.DM.zeros(2, 0)
     polygons = _polygons(sec)
-    f = {m: _section_forces(m, n_comp, KG=KG, rg=rg, smith=smith, oblique=oblique)
-         for m in sorted({y.size for y, _ in polygons})}
-    # one call per section (for MX arguments, calls of a few compiled bodies: the shared arguments are not copied)
+    sizes = sorted({y.size for y, _ in polygons})
+
+    def body(m, where=""):
+        return _section_forces(m, n_comp, KG=KG, rg=rg, smith=smith, oblique=oblique, where=where)
+
     shared = (zG, ca.cos(phi), ca.sin(phi), ct, st, wave)
-    parts = [f[y.size](y, z, xb[i], sec.weights[i], C[i], S[i], *shared) for i, (y, z) in enumerate(polygons)]
+    args = [(y, z, xb[i], sec.weights[i], C[i], S[i], *shared) for i, (y, z) in enumerate(polygons)]
+    # one call per section, of a few function bodies (for MX arguments: compiled once, the shared arguments not
+    # copied); with the Smith effect and MX arguments, the body for a section in a crest or in a trough (a switch:
+    # only the branch taken is evaluated)
+    if smith and any(isinstance(v, ca.MX) for v in shared):
+        f = {m: ca.Function.conditional(f"hull_section_switch_{m}_{n_comp}{'_oblique' if oblique else ''}",
+                                        [body(m, "crest")], body(m, "trough")) for m in sizes}
+        parts = [f[a[0].size](ca.dot(A, a[4]) <= 0, *a) for a in args]
+    else:
+        f = {m: body(m) for m in sizes}
+        parts = [f[a[0].size](*a) for a in args]
     FZ, Mx, My, Mz, FY = (sum(p[j] for p in parts) for j in range(5))
     Qz = -(FZ - mass * g)
     Qphi = Mx * ct + Mz * st
