@@ -61,6 +61,67 @@ def test_section_polygon_closed_forms():
     assert float(F(0.3, 10.0)[0]) == pytest.approx(4.0, abs=1e-12)
 
 
+def _clipped_moments(y, z, phi, eta):
+    """Independent truth for section_quantities: the polygon clipped by the half-plane v <= 0 (Sutherland-Hodgman,
+    in the waterline frame u = y cos - z sin, v = y sin + z cos - eta), then the textbook vertex (shoelace)
+    formulas of its area, first and second moments: [a, Su, Sv, Svv, Suv, Suu]."""
+    c, s = np.cos(phi), np.sin(phi)
+    P = np.stack([c * y - s * z, s * y + c * z - eta], axis=1)
+    out = []
+    for i in range(len(P)):
+        A, B = P[i], P[(i + 1) % len(P)]
+        if A[1] <= 0:
+            out.append(A)
+        if (A[1] <= 0) != (B[1] <= 0):
+            t = A[1] / (A[1] - B[1])
+            out.append(A + t * (B - A))
+    if len(out) < 3:
+        return np.zeros(6)
+    Q = np.array(out)
+    u, v = Q[:, 0], Q[:, 1]
+    u1, v1 = np.roll(u, -1), np.roll(v, -1)
+    cr = u * v1 - u1 * v
+    return np.array([cr.sum() / 2, ((u + u1) * cr).sum() / 6, ((v + v1) * cr).sum() / 6,
+                     ((v * v + v * v1 + v1 * v1) * cr).sum() / 12,
+                     ((u * v1 + 2 * u * v + 2 * u1 * v1 + u1 * v) * cr).sum() / 24,
+                     ((u * u + u * u1 + u1 * u1) * cr).sum() / 12])
+
+
+def test_section_cuts_equal_the_clipped_polygon(data):
+    """The closed-form cuts of every third S175 section (convex and not) at random heels (up to 80 deg) and
+    waterlines (dry to submerged; 106 of the 128 cuts partial) against the polygon clipped by Sutherland-Hodgman
+    and integrated by the vertex formulas: area, first and second moments within 1e-12 of the section's scale
+    (measured 6e-16); the chord and its first moment against the derivatives of the clipped area and first moment
+    with respect to the waterline level (central differences, measured 6e-10, tolerance 1e-8); and the polygons
+    the forces use (collinear vertices dropped) have the sections' own area and moments."""
+    from prctl.wetted import _polygons
+
+    sec = data.sections
+    rng = np.random.default_rng(3)
+    phi, eta = ca.SX.sym("phi"), ca.SX.sym("eta")
+    worst = worst_chord = 0.0
+    for i in range(0, sec.n_sections, 3):
+        y, z = sec.y[i], sec.z[i]
+        F = ca.Function("q", [phi, eta], list(section_quantities(y[None, :], z[None, :], phi, eta, second=True)))
+        R = float(np.hypot(y, z).max())
+        for _ in range(8):
+            ph, et = rng.uniform(-1.4, 1.4), rng.uniform(-0.2, 1.2) * R
+            a, Su, Sv, chord, chord_u, Svv, Suv, Suu = (float(v) for v in F(ph, et))
+            ref = _clipped_moments(y, z, ph, et)
+            scale = np.array([R**2, R**3, R**3, R**4, R**4, R**4])
+            worst = max(worst, float(np.max(np.abs(np.array([a, Su, Sv, Svv, Suv, Suu]) - ref) / scale)))
+            d = 1e-5 * R
+            hi, lo = _clipped_moments(y, z, ph, et + d), _clipped_moments(y, z, ph, et - d)
+            worst_chord = max(worst_chord, abs(chord - (hi[0] - lo[0]) / (2 * d)) / R,
+                              abs(chord_u - (hi[1] - lo[1]) / (2 * d)) / R**2)
+        simple = _polygons(sec)[i]
+        np.testing.assert_allclose(_clipped_moments(*simple, 0.3, 2 * R), _clipped_moments(y, z, 0.3, 2 * R),
+                                   rtol=1e-9, atol=1e-9 * R**4)
+        assert simple[0].size < y.size
+    assert worst <= 1e-12
+    assert worst_chord <= 1e-8
+
+
 def test_calm_water_gz_equals_mesh_gz(hull, hm):
     """GZ at 5-60 deg with free sinkage and trim: the sections against `prctl ship gz` (the mesh). Both describe the
     same hull (rings linear between stations); the mesh's triangles split each quad, which the sections' Simpson
