@@ -21,6 +21,7 @@ from prctl.hull.timedomain import hull_model_data
 from prctl.hull_model import HullModel
 from prctl.model import Condition
 from prctl.simulate import simulate_batch
+from prctl.wetted import _polygons
 
 
 def best(fn, repeat):
@@ -59,8 +60,10 @@ def main():
         out[name] = (first, best(lambda m=m: simulate_batch(m, conds, t_final=1000.0, h=a.h), a.repeat))
     print(f"{a.ship}: {a.cases} runs x 1000 s, RK4 h = {a.h} s")
     print(f"  hull model data from the hull (sections, equilibrium, Cummins fit, Ikeda): {t_build:.2f} s")
-    print(f"  right-hand side: hull model {hm.f.n_instructions()} MX instructions (mapped sections: "
-          f"{data.sections.n_sections} x {data.sections.n_vertices} vertices), 3rd-order "
+    n_used = sum(y.size for y, _ in _polygons(data.sections))
+    print(f"  right-hand side: hull model {hm.f.n_instructions()} MX instructions (calls of the section bodies: "
+          f"{data.sections.n_sections} sections x {data.sections.n_vertices} vertices, {n_used} vertices without the "
+          f"collinear ones, padded), {hm.f.expand().n_instructions()} expanded SX instructions; 3rd-order "
           f"{third.f.n_instructions()} SX instructions")
     for name, (first, b) in out.items():
         print(f"  {name:10s} first call (compile + run) {first:7.2f} s, best of {a.repeat} {b:7.3f} s")

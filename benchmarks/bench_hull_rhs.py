@@ -125,6 +125,7 @@ def main():
     print(f"speed: compiled RK4 batches of 2 runs x {T:g} s at h = 0.5 s, 1 thread, best of {a.repeat} in CPU time:")
     variants = (("reference -O2", old, ("-O2",)), ("reference", ReferenceHullModel(new.data), _RK4Batch.flags),
                 ("present", new, _RK4Batch.flags))
+    per = {}
     for name, run in cases.items():
         first, res = {}, {}
         for label, m, flags in variants:
@@ -144,7 +145,13 @@ def main():
         print(f"  {name}: " + ", ".join(f"{k} {t[k]:.3f} s (first call {first[k]:.1f} s)" for k in t))
         print(f"    {t['reference -O2'] / t['present']:.1f}x faster than before ({t['reference'] / t['present']:.1f}x "
               f"from the sections, {t['reference -O2'] / t['reference']:.1f}x from the flags); largest state "
-              f"difference {same:.1e}")
+              f"difference {same:.1e}; simulated s per CPU s: " +
+              ", ".join(f"{k} {2 * T / v:.0f}" for k, v in t.items()))
+        per[name] = {k: v / (2 * T) for k, v in t.items()}
+    head, obl = (per[k] for k in list(cases)[1:])
+    print("  the issue's polar map (7 speeds x 13 headings x 20 realisations x 1 h; 2 headings along the hull, 11 "
+          "oblique) from these costs, on one core: " + ", ".join(
+              f"{k} {7 * 20 * 3600 * (2 * head[k] + 11 * obl[k]) / 60:.0f} min" for k in head))
     fs = {"reference": old.sea_function(n).expand(), "present": new.sea_function(n).expand()}
     print(f"  SX instructions of the sea function ({n} components, head): " +
           ", ".join(f"{k} {f.n_instructions()}" for k, f in fs.items()))

@@ -26,6 +26,13 @@ Method (chosen against two alternatives, by measurement; see the README's large-
   k times the section's vertical spread: about 0.5 % of the dynamic pressure for the S175 in a wave of L_pp).
 * In a trough the continued pressure does not vanish at the surface (ρ g ζ (e^{kζ} − 1) ≈ ρ g k ζ²); the lid term
   keeps the result equal to the integral over the hull surface alone.
+* Evaluation (issue 28/30, measured by ``benchmarks/bench_hull_rhs.py``: the same forces within 1e-12 as before,
+  the simulations 5-7x faster): each section is one SX function body (a few bodies, by polygon size, called once
+  per section; compiled once in the simulator's batches) that rotates its polygon once for both cuts, clips every
+  edge without divisions or selections (``_cut``), and takes the sums over the wave components before they
+  multiply the section's moments; the polygons drop their collinear vertices (the same polygons); the
+  components' phases are rotated from section to section (one sine and cosine per component and spacing); with
+  the Smith effect a switch per section evaluates only the body for a crest or for a trough.
 
 Frames as :mod:`prctl.hull.hydrostatics`: hull frame x forward, y to port, z up from the keel; earth X forward,
 Z up from the calm water level, G at X = Y = 0; roll φ starboard down, pitch θ bow up, R = R_y(−θ) R_x(φ); the
@@ -127,7 +134,7 @@ def _edges(y, z, c, s):
 
 
 def _cut(edges, eta, second: bool = False, third: bool = False):
-    """The integrals of :func:`section_quantities` of the polygons of ``edges`` (:func:`_edges`) below v = w − η = 0.
+    """The integrals of :func:`section_quantities` of the polygons of ``edges`` (``_edges``) below v = w − η = 0.
 
     Every edge A → B is clipped in closed form: the ends of its wet part are its vertices moved along it down to
     the waterline, v → min(v, 0) and u → u − max(v, 0) du/dv (a wet vertex stays where it is). Every Green's-theorem
@@ -190,7 +197,7 @@ _WAVE_ROWS = ("A", "cX", "k", "cZ1", "cZ2", "cZ3", "cD1", "cL", "cS", "cY0", "cY
 
 
 def _wave_rows(A, kk, kxv, kyv, rg, smith: bool, oblique: bool):
-    """The wave input (rows :data:`_WAVE_ROWS` as far as used, one column per component): A_j, −ρ g k_x,j A_j and
+    """The wave input (rows ``_WAVE_ROWS`` as far as used, one column per component): A_j, −ρ g k_x,j A_j and
     the products of ρ g A_j with powers of k_j, k_x,j, k_y,j that the sections' sums take."""
     rgA = rg * A
     rows = [A, -rgA * kxv]
@@ -407,7 +414,7 @@ def wetted_forces(sec: HullSections, *, xG: float, KG: float, mass: float, rho: 
     Returns
     -------
     casadi.SX, (3, 1) (or (4, 1) with ``lateral``): SX for SX or numeric arguments, MX for MX ones (then the
-    sections are calls of one :func:`_section_forces`).
+    sections are calls of one ``_section_forces``).
     """
     amplitude, k, phase = list(amplitude), list(k), list(phase)
     kx = list(k) if kx is None else list(kx)
