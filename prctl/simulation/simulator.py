@@ -19,7 +19,7 @@ from prctl._runtime.formats import write_csv
 from prctl._runtime.threads import batch_threads
 from prctl.errors import ConditionError
 from prctl.model.third_order import N_INPUTS, N_STATES, STATE_LABELS, STATE_UNITS, Condition, ShipModel
-from prctl.simulation.integrators import CVODES, RK4, integrator, jit_function, symbol_type
+from prctl.simulation.integrators import CVODES, FAST_FLAGS, RK4, integrator, jit_function, symbol_type
 
 __all__ = ["SimulationResult", "simulate", "simulate_batch", "METHODS", "step_count", "truncate_at_failure",
            "rk4_batch", "result_labels"]
@@ -141,8 +141,10 @@ class _RK4Batch:
 
     The step is an SX function; ``mapaccum`` runs it over the steps and ``map`` over the cases
     (:func:`prctl._runtime.threads.batch_threads` threads). Where a C compiler works, the whole batch function is
-    JIT-compiled.
+    JIT-compiled with :data:`~prctl.simulation.integrators.FAST_FLAGS` (``flags``).
     """
+
+    flags = FAST_FLAGS
 
     def __init__(self, model: ShipModel, h: float, n_steps: int, compiled: bool = True, f: ca.Function | None = None,
                  method=None):
@@ -170,7 +172,8 @@ class _RK4Batch:
                 self.traj.map(n) if n > 1 else self.traj)
             Xa = ca.MX.sym("Xa", self.nx, n)
             Pa = ca.MX.sym("Pa", self.n_p, n)
-            self._mapped[n, nt] = jit_function(f"rk4_batch_{n}", [Xa, Pa], [mapped(Xa, Pa)], compiled=self.compiled)
+            self._mapped[n, nt] = jit_function(f"rk4_batch_{n}", [Xa, Pa], [mapped(Xa, Pa)], compiled=self.compiled,
+                                               flags=self.flags)
         return np.array(self._mapped[n, nt](X0, P))
 
 
