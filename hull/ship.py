@@ -424,9 +424,7 @@ class HullShip:
         U = np.linspace(float(gr.get("U_min_m_s", 0.0)), float(gr.get("U_max_m_s", 12.0)), 7) if U_grid is None \
             else np.asarray(U_grid, dtype=float)
         if hy.get("roll_damping", "ikeda") == "values" and self.uses_bem:
-            return {"U": U, "B44_viscous": np.full(U.shape, float(hy["B44_viscous"])),
-                    "B44q": np.full(U.shape, float(hy["B44q"])), "source": str(hy["roll_damping_source"]),
-                    "outside_limits": [], "method": "measured", "accepted": None}
+            return self._given_damping(U if U_grid is not None else None)
         h = self.ikeda_input()
         w0 = self.roll_natural_frequency()
         fits = [equivalent_damping(h, w0, float(u)) for u in U]
@@ -446,6 +444,41 @@ class HullShip:
         pr = damping_problems(U, rd["B44_viscous"], rd["B44q"], B44_radiation=B44r, omega=w0, critical=crit)
         self._raise_damping(rd["outside_limits"] + pr["low"], pr["negative"])
         return rd
+
+    def _given_damping(self, U_grid) -> dict:
+        """``roll_damping = "values"``: the ship.toml's B44_viscous and B44q, constant or by speed
+        (``roll_damping_U_m_s``: on its speeds, or interpolated linearly on ``U_grid``, clamped at its ends); with
+        ``B44_includes_radiation`` the given linear value is the total (eq. (6): potential + viscous) and the BEM's
+        radiation B44 at the roll natural frequency is subtracted (an error if that leaves it negative)."""
+        hy, gr = self.ship.hydrodynamics, self.ship.grid
+        by_u = hy.get("roll_damping_U_m_s")
+        if by_u is not None:
+            Ut = np.asarray(by_u, dtype=float)
+            U = Ut if U_grid is None else np.asarray(U_grid, dtype=float)
+            lin = np.interp(U, Ut, np.asarray(hy["B44_viscous"], dtype=float))
+            quad = np.interp(U, Ut, np.asarray(hy["B44q"], dtype=float))
+        else:
+            U = np.linspace(float(gr.get("U_min_m_s", 0.0)), float(gr.get("U_max_m_s", 12.0)), 7) if U_grid is None \
+                else np.asarray(U_grid, dtype=float)
+            lin, quad = np.full(U.shape, float(hy["B44_viscous"])), np.full(U.shape, float(hy["B44q"]))
+        source = str(hy["roll_damping_source"])
+        # by speed: values from a source the ship.toml names (e.g. a paper's formula-based table), not a decay test
+        out = {"U": U, "B44q": quad, "outside_limits": [], "method": "values" if by_u is not None else "measured",
+               "accepted": None}
+        if hy.get("B44_includes_radiation", False):
+            w0 = self.roll_natural_frequency()
+            b = self.bem()
+            B44r = float(np.interp(w0, b["omega"], b["B"][:, 1, 1]))
+            if np.any(lin - B44r < 0):
+                raise DataError(f"ship.toml [hydrodynamics]: B44_viscous of {self.ship.name!r} ({np.min(lin):.4g} N m "
+                                f"s) is below the BEM's radiation roll damping at omega_0 ({B44r:.4g}), although "
+                                "B44_includes_radiation says it contains it")
+            lin = lin - B44r
+            out |= {"B44_radiation_at_omega_0": B44r, "omega": w0}
+            source += (f"; the BEM's radiation B44 at omega_0 = {w0:.4f} rad/s ({B44r:.4g} N m s) subtracted from the "
+                       "given linear value (it is the total), the radiation then by Cummins' equation")
+        out |= {"B44_viscous": lin, "source": source}
+        return out
 
     def _raise_damping(self, doubtful: list[str], negative: list[str]) -> None:
         """:class:`DataError` (one line) for Ikeda's damping outside its limits or below the plausibility floor

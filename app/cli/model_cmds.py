@@ -37,8 +37,13 @@ __all__ = ["cmd_validate", "cmd_calibrate", "cmd_simulate", "cmd_large_roll", "b
 def cmd_validate(args) -> int:
     from prctl.analysis.validation import run_validation, write_validation
 
-    paper_only(args, "validate")
     whole_steps("--t-final", args.t_final, args.h)
+    if args.model == "hull":
+        return _validate_hull(args)
+    for opt, given in (("--exp", args.exp is not None), ("--no-calibrated", args.no_calibrated)):
+        if given:
+            raise PrctlError(f"{opt} applies to --model hull only (the 3rd-order validation runs all 22 tests)")
+    paper_only(args, "validate")
     out = out_dir(args.out)
     model = ship_model(args)
     res = run_validation(model, t_final=args.t_final, h=args.h, adaptive=not args.no_adaptive,
@@ -47,6 +52,37 @@ def cmd_validate(args) -> int:
     c = res.confusion
     print(f"{model.ship}: validated 22 experiments: {c['true_positive']} TP, {c['false_positive']} FP, "
           f"{c['true_negative']} TN, {c['false_negative']} FN -> {out / 'validation.csv'}")
+    return EXIT_OK
+
+
+def _validate_hull(args) -> int:
+    """``prctl validate --model hull --against tank``: the tank tests judge the hull model of a hull ship with the
+    paper's particulars (:func:`prctl.analysis.tank_judge.judge_hull_model`); every check before any compile."""
+    from prctl.analysis.tank_judge import check_paper_ship, check_tests, judge_hull_model, write_tank_judge
+    from prctl.hull.ship import hull_model_ship
+
+    hull = hull_model_ship(getattr(args, "ship", None))  # a tables ship: one-line error
+    check_paper_ship(hull)  # another ship than the paper's: the tank tests are not its own
+    if args.exp is not None:
+        check_tests(args.exp)
+    if not hull.uses_bem:
+        raise PrctlError(f"the hull model needs BEM radiation; ship {hull.ship.name!r} has no [bem] (source = "
+                         "\"bem\" in its [hydrodynamics])")
+    out = out_dir(args.out)
+
+    def progress(text):
+        print(f"validate: {text}", file=sys.stderr, flush=True)
+
+    refs = ("paper",) if args.no_calibrated else ("paper", "calibrated")
+    res = judge_hull_model(hull.ship.folder, exps=args.exp, t_final=args.t_final, h=args.h,
+                           resonance_deg=args.resonance_deg, references=refs, progress=progress)
+    write_tank_judge(res, out)
+    for m in res.models:
+        c = res.scores(m)
+        print(f"{m}: mean |error| {c['mean_abs_error_pct']:.1f} % over {c['resonant_tests']} resonant tests, "
+              f"{c['true_positives']} TP, {c['false_positives']} FP, {c['true_negatives']} TN, "
+              f"{c['false_negatives']} FN")
+    print(f"{res.ship} (hull model) against the tank: -> {out / 'tank_summary.json'}")
     return EXIT_OK
 
 

@@ -60,6 +60,16 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--no-adaptive", action="store_true", help="skip the CVODES comparison")
     v.add_argument("--no-figures", action="store_true", help="write tables only")
     v.add_argument("--resonance-deg", type=positive, default=5.0, help="resonance threshold [deg] (default 5)")
+    v.add_argument("--model", choices=["3rd-order", "hull"], default="3rd-order",
+                   help="3rd-order: the paper's model of --ship (default); hull: the large-roll hull model of a hull "
+                        "ship with the paper ship's particulars (e.g. container-2007-hull), beside the paper's and "
+                        "the calibrated 3rd-order models (tank.csv, tank_summary.json)")
+    v.add_argument("--against", choices=["tank"], default="tank",
+                   help="what the predictions are judged against: the 22 tank tests of Tables 6-8 (the only choice)")
+    v.add_argument("--exp", type=exp_list, help="--model hull: a subset of the tests, comma-separated ids (default "
+                                                "all 22)")
+    v.add_argument("--no-calibrated", action="store_true",
+                   help="--model hull: leave the calibrated ship (container-2007-calibrated) out")
     v.set_defaults(func=cmd_validate)
 
     cb = sub.add_parser("calibrate", help="fit correction factors of the model to the 22 tank tests, with "

@@ -16,7 +16,7 @@ __all__ = ["Key", "check_table", "exactly_one", "KINDS", "ANY", "NUMBER", "POSIT
            "NON_NEGATIVE_INT"]
 
 #: the kinds of value a key can hold
-KINDS = ("number", "integer", "string", "boolean", "table", "list", "any")
+KINDS = ("number", "integer", "string", "boolean", "table", "list", "numbers", "any")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -27,7 +27,8 @@ class Key:
     ----------
     kind : str
         One of :data:`KINDS` (``number``: a finite int or float, not a boolean; ``integer``: an int, not a
-        boolean; ``string``: non-empty text).
+        boolean; ``string``: non-empty text; ``numbers``: a number or a non-empty list of numbers, each checked as
+        ``number`` is).
     required : bool
         The key must be present.
     positive : bool
@@ -51,6 +52,14 @@ class Key:
     def check(self, v, name: str) -> None:
         """Raise :class:`PrctlError` (message starting with ``name``) unless ``v`` fits."""
         k = self.kind
+        if k == "numbers":
+            if isinstance(v, list):
+                if not v:
+                    raise PrctlError(f"{name} must be a number or a non-empty list of numbers, got []")
+                for i, x in enumerate(v):
+                    Key(kind="number", positive=self.positive, minimum=self.minimum).check(x, f"{name}[{i}]")
+                return
+            k = "number"
         if k in ("number", "integer"):
             ok = not isinstance(v, bool) and (isinstance(v, int) if k == "integer" else isinstance(v, int | float))
             if not ok or (k == "number" and not math.isfinite(v)):

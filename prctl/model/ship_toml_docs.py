@@ -123,7 +123,13 @@ KEYS: dict[str, dict[str, str]] = {
         "roll_damping_source": "roll_damping = \"values\": where the measured values come from (shown as the "
                                "damping's source in every result).",
         "B44_viscous": "roll_damping = \"values\": linear viscous roll damping [N m s], added to the BEM "
-                       "radiation damping (prctl roll-decay prints it).",
+                       "radiation damping (prctl roll-decay prints it); a list: one value per roll_damping_U_m_s.",
+        "roll_damping_U_m_s": "roll_damping = \"values\": speeds [m/s] of values given by speed (B44_viscous and "
+                              "B44q then lists of the same length, interpolated linearly; a speed outside them is "
+                              "an error unless extrapolated, then clamped).",
+        "B44_includes_radiation": "roll_damping = \"values\": true if B44_viscous is the total linear roll damping "
+                                  "(potential + viscous, as the paper's eq. (6)); the BEM's radiation B44 at the roll "
+                                  "natural frequency is then subtracted (an error if that leaves it negative).",
         "C_mid": "Midship section coefficient for Ikeda (default: from the offsets; required for a mesh hull).",
         "accept_ikeda_outside_limits": "roll_damping = \"ikeda\": the reason to use Ikeda's method although the "
                                        "hull is outside its limits or its damping is implausibly low (without it "
@@ -135,7 +141,8 @@ KEYS: dict[str, dict[str, str]] = {
         **{k: f"{'Added mass' if k[0] == 'A' else 'Damping'} entry {k[1:]} of eqs. (4)-(5) [{u}]; required "
               "unless source = \"bem\"." for k, u in _HYDRO_UNITS.items() if k != "B44q"},
         "B44q": "Quadratic roll damping of eq. (6) [N m s2]: with roll_damping = \"values\" the measured value "
-                "(prctl roll-decay prints it); otherwise required unless source = \"bem\".",
+                "(prctl roll-decay prints it; a list: one value per roll_damping_U_m_s); otherwise required unless "
+                "source = \"bem\".",
     },
     "bem": {
         "omega_min": "Lowest frequency of the BEM grid [rad/s] (default 0.2).",

@@ -152,11 +152,13 @@ HULL_SCHEMA: dict[str, dict[str, Key]] = {
                 "r_x_m": POSITIVE, "I_x_kg_m2": POSITIVE, "r_y_m": POSITIVE, "I_y_kg_m2": POSITIVE},
     "hydrodynamics": {"source": Key(kind="string", required=True),
                       "roll_damping": Key(kind="string", choices=("ikeda", "values")),
-                      "roll_damping_source": Key(kind="string"), "B44_viscous": NUMBER, "C_mid": POSITIVE,
+                      "roll_damping_source": Key(kind="string"), "B44_viscous": Key(kind="numbers"),
+                      "roll_damping_U_m_s": Key(kind="numbers", minimum=0.0),
+                      "B44_includes_radiation": Key(kind="boolean"), "C_mid": POSITIVE,
                       "accept_ikeda_outside_limits": Key(kind="string"),
                       "bilge_keel_length_m": NUMBER, "bilge_keel_breadth_m": NUMBER,
                       "excitation": Key(kind="string", choices=("froude-krylov",)),
-                      **dict.fromkeys(HYDRO_COEFFICIENTS, NUMBER)},
+                      **dict.fromkeys(HYDRO_COEFFICIENTS, NUMBER), "B44q": Key(kind="numbers")},
     "bem": {"omega_min": POSITIVE, "omega_max": POSITIVE, "n_side": INT4, "n_x": INT4, "n_omega": INT4,
             "table": Key(kind="string"), "headings_table": Key(kind="string"), "headings_deg": Key(kind="list")},
     "environment": {"rho_kg_m3": POSITIVE, "g_m_s2": POSITIVE},
@@ -213,6 +215,8 @@ def _validate_hull(name: str, doc: dict) -> None:
         for k in HYDRO_COEFFICIENTS:
             if k not in hy:
                 raise DataError(f"{_where('hydrodynamics')} {k} is missing")
+        if isinstance(hy["B44q"], list):
+            raise DataError(f"{_where('hydrodynamics')} B44q must be a number unless source = 'bem'")
     _check_damping_values(hy)
     grid = doc.get("grid", {})
     lo, hi = grid.get("omega_min", 0.2), grid.get("omega_max", 1.6)
@@ -225,12 +229,34 @@ def _validate_hull(name: str, doc: dict) -> None:
 
 def _check_damping_values(hy: dict) -> None:
     """Roll damping given as values (measured, or a hull ship's [hydrodynamics] values) must not be negative (the
-    roll would gain energy), and an acceptance of Ikeda's method outside its limits must give its reason."""
+    roll would gain energy), and an acceptance of Ikeda's method outside its limits must give its reason. Values by
+    speed (``roll_damping_U_m_s``, strictly increasing) need ``B44_viscous`` and ``B44q`` as lists of its length;
+    without it they are numbers."""
     keys = ("B44_viscous", "B44q") if hy.get("source") == "bem" else ("B44", "B44q")
-    if hy.get("source") != "bem" or hy.get("roll_damping", "ikeda") == "values":
+    values = hy.get("source") == "bem" and hy.get("roll_damping", "ikeda") == "values"
+    by_u = hy.get("roll_damping_U_m_s")
+    if by_u is not None:
+        increasing = isinstance(by_u, list) and all(b > a for a, b in zip(by_u[:-1], by_u[1:], strict=True))
+        if not values or not increasing or len(by_u) < 2:
+            raise DataError(f"{_where('hydrodynamics')} roll_damping_U_m_s needs source = 'bem', roll_damping = "
+                            "'values' and at least two strictly increasing speeds")
+    for k in keys:
+        if k not in hy:
+            continue
+        v = hy[k]
+        if isinstance(v, list) and (by_u is None or len(v) != len(by_u)):
+            raise DataError(f"{_where('hydrodynamics')} {k} is a list: it needs roll_damping_U_m_s of the same length "
+                            f"(got {len(v)} values, {'no speeds' if by_u is None else f'{len(by_u)} speeds'})")
+        if by_u is not None and not isinstance(v, list):
+            raise DataError(f"{_where('hydrodynamics')} {k} must be a list of {len(by_u)} values, one per "
+                            "roll_damping_U_m_s")
+    if "B44_includes_radiation" in hy and not values:
+        raise DataError(f"{_where('hydrodynamics')} B44_includes_radiation applies to roll_damping = 'values' with "
+                        "source = 'bem' only")
+    if hy.get("source") != "bem" or values:
         for k in keys:
-            if k in hy and hy[k] < 0:
-                raise DataError(f"{_where('hydrodynamics')} {k} = {hy[k]:g} is negative: roll damping must be >= 0 "
+            if k in hy and min(hy[k] if isinstance(hy[k], list) else [hy[k]]) < 0:
+                raise DataError(f"{_where('hydrodynamics')} {k} = {hy[k]} is negative: roll damping must be >= 0 "
                                 "(the roll would gain energy)")
     if "accept_ikeda_outside_limits" in hy and not str(hy["accept_ikeda_outside_limits"]).strip():
         raise DataError(f"{_where('hydrodynamics')} accept_ikeda_outside_limits must state the reason for using "
