@@ -126,11 +126,12 @@ def check_tests(exps, data=None) -> None:
 
 def judge_hull_model(ship="container-2007-hull", *, exps=None, t_final: float = 1000.0, h: float = 1.0,
                      resonance_deg: float = 5.0, window: float = 200.0, references=tuple(REFERENCE_MODELS),
-                     compiled: bool = True, progress=None) -> TankJudgeResult:
+                     compiled: bool = True, model=None, progress=None) -> TankJudgeResult:
     """Run the tank tests (all 22, or the ids ``exps``) with the hull model of ``ship`` and with the reference models
     (``references``: keys of :data:`REFERENCE_MODELS`), RK4 at step ``h`` for ``t_final`` seconds from Table 7's
     initial states (other states zero); ``compiled=False`` runs CasADi's virtual machine instead of compiled C (no
-    compile: for short runs)."""
+    compile: for short runs); ``model``: the ship's hull model if already built
+    (``load_model(ship, family="hull")``)."""
     from prctl.hull.ship import hull_model_ship, load_model
 
     hull = hull_model_ship(ship)
@@ -144,7 +145,7 @@ def judge_hull_model(ship="container-2007-hull", *, exps=None, t_final: float = 
     say = progress or (lambda _text: None)
     timing = {}
     t0 = time.perf_counter()
-    model = load_model(hull.ship.folder, family="hull")
+    model = model if model is not None else load_model(hull.ship.folder, family="hull")
     timing["hull_model_build_s"] = time.perf_counter() - t0
     say(f"hull model of {hull.ship.name}: {model.n_radiation} radiation states, omega_0 "
         f"{model.roll_natural_frequency():.4f} rad/s; running {len(conds)} tests x {t_final:g} s (h = {h:g} s)")
@@ -228,12 +229,13 @@ def summary(res: TankJudgeResult) -> dict:
                                      "fitted_to_tank": fitted, "omega_0_rad_s": res.omega_0[m]}
     rows = _rows(res)
     res_rows = [r for r in rows if r["resonant_tank"]]
-    settled = {m: float(np.mean([abs(r[f"{m}_settled_error_pct"]) for r in res_rows])) if res_rows else float("nan")
-               for m in res.models}
+    for m in res.models:
+        models[m]["mean_abs_error_settled_pct"] = float(np.mean([abs(r[f"{m}_settled_error_pct"]) for r in res_rows])) \
+            if res_rows else float("nan")
     return {"ship": res.ship, "model": "hull", "against": "tank", "fitted_to_tank": False,
             **{k: h[k] for k in ("mean_abs_error_pct", "true_positives", "false_positives", "true_negatives",
                                  "false_negatives", "resonant_tests")},
-            "mean_abs_error_settled_pct": settled,
+            "mean_abs_error_settled_pct": models["hull"]["mean_abs_error_settled_pct"],
             "models": models, "settings": res.settings, "hull_model": res.hull, "timing_s": res.timing_s,
             "definitions": {
                 "mean_abs_error_pct": "mean over the tank's resonant tests (Table 8 >= resonance_deg) of |model max "

@@ -246,7 +246,7 @@ def test_cli_simulate_hull(run_cli, tmp_path):
                  ["--ship", "s175", "--omega", "0.5", "--U", "4", "--A-w", "2", "--chi-deg", "400"],
                  ["--ship", "s175", "--sea", "jonswap", "--Hs", "5", "--Tp", "9", "--U", "4", "--band", "truncate"],
                  ["--ship", "s175", "--omega", "0.5", "--U", "4", "--A-w", "20"],
-                 ["--ship", "container-2007-hull", "--omega", "0.5", "--U", "4", "--A-w", "2"]):
+                 ["--ship", "container-2007-hull", "--exp", "1172"]):
         bad = tmp_path / "bad"
         rc, err = run_cli(["simulate", "--model", "hull", *argv, "--out", str(bad)])
         assert rc == 2 and err.startswith("prctl: error:"), (argv, err)

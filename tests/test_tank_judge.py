@@ -89,7 +89,7 @@ def test_roll_natural_frequency_from_gm_and_inertia(hull_model):
         w = float(np.sqrt(C44 / (lo.I_x + np.interp(w, b["omega"], b["A"][:, 1, 1]))))
     assert hull_model.roll_natural_frequency() == pytest.approx(w, rel=0.01)
     cond = Condition(omega=0.5, U=5.4806, A_w=0.0, z0=0.0, phi0=np.radians(1.0), label="decay")
-    r = simulate_batch(hull_model, [cond], t_final=400.0, h=0.5, method="rk4", compiled=False)[0]
+    r = simulate_batch(hull_model, [cond], t_final=300.0, h=1.0, method="rk4", compiled=False)[0]
     phi = r.states[:, r.labels.index("phi")]
     up = np.flatnonzero((phi[:-1] < 0) & (phi[1:] >= 0))
     tc = r.time[up] - phi[up] * (r.time[up + 1] - r.time[up]) / (phi[up + 1] - phi[up])
@@ -97,13 +97,14 @@ def test_roll_natural_frequency_from_gm_and_inertia(hull_model):
     assert w_decay == pytest.approx(w, rel=0.02)
 
 
-def test_short_run_writes_the_interface(tmp_path):
+def test_short_run_writes_the_interface(tmp_path, hull_model):
     """Two tests (1172 resonant in the tank, 1173 not) for 60 s, uncompiled: tank.csv opens with its header, one row
     per test; tank_summary.json has the interface's keys, fitted_to_tank false, and its counts are those of the
     rows."""
     from prctl.analysis.tank_judge import judge_hull_model, write_tank_judge
 
-    res = judge_hull_model(SHIP, exps=[1172, 1173], t_final=60.0, h=1.0, references=("paper",), compiled=False)
+    res = judge_hull_model(SHIP, exps=[1172, 1173], t_final=60.0, h=1.0, references=("paper",), compiled=False,
+                           model=hull_model)
     write_tank_judge(res, tmp_path)
     with open(tmp_path / "tank.csv") as f:
         rows = list(csv.DictReader(f))

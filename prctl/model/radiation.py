@@ -275,6 +275,8 @@ class EntryFit:
         Frequencies (rad/s) excluded from the fit as outliers.
     poles : numpy.ndarray
         Eigenvalues of A, 1/s.
+    A_inf_method : str
+        How ``A∞`` was obtained: ``"given"`` (passed in, e.g. the Kramers-Kronig estimate) or ``"joint"``.
     """
 
     i: int
@@ -290,6 +292,7 @@ class EntryFit:
     within_tol: bool
     excluded_omega: np.ndarray
     poles: np.ndarray
+    A_inf_method: str = "given"
 
     @property
     def label(self) -> str:
@@ -391,6 +394,8 @@ class _Problem:
             rhs_im = (self.A - self.A_inf) / self.sA
         M = np.vstack([cols_re, cols_im]) * np.concatenate([self.wt, self.wt])[:, None]
         y = np.concatenate([self.B / self.sB, rhs_im]) * np.concatenate([self.wt, self.wt])
+        if not np.all(np.isfinite(M)):  # a diverged denominator (overflow): refused before LAPACK prints its own
+            raise np.linalg.LinAlgError("non-finite basis of the rational fit")
         p = np.linalg.lstsq(M, y, rcond=None)[0]
         if self.passive:
             Gd = self.basis(q, self.xd, n).real / self.sB
@@ -607,21 +612,33 @@ def fit_entry(omega, A_ij, B_ij, A_inf_ij=None, *, orders: Iterable[int] = range
         m &= ~find_outliers(w, Aij, Bij, tol=outlier_tol, max_outliers=max_outliers)
     prob = problem(m)
     best = None
+    failed = []
     for n in orders:
-        p, q, a_inf = _fit_order(prob, n, a0, max_nfev)
-        eA, eB, eM, _ = _evaluate(prob, p, q, n, a_inf)
+        try:  # an order whose refinement diverges (overflowing poles, then a failed SVD) is skipped
+            with np.errstate(over="ignore", invalid="ignore"):
+                p, q, a_inf = _fit_order(prob, n, a0, max_nfev)
+                eA, eB, eM, _ = _evaluate(prob, p, q, n, a_inf)
+        except np.linalg.LinAlgError:
+            failed.append(n)
+            continue
+        if not np.all(np.isfinite([eA, eB, eM, a_inf])) or not (np.all(np.isfinite(p)) and np.all(np.isfinite(q))):
+            failed.append(n)
+            continue
         if best is None or max(eA, eB) < max(best[3], best[4]) * (1 - 1e-9):
             best = (n, p, q, eA, eB, eM, a_inf)
         if max(eA, eB) <= tol:
             best = (n, p, q, eA, eB, eM, a_inf)
             break
+    if best is None:
+        raise DataError(f"fit_entry {_label(i, j)}: the rational fit diverged at every order {orders}")
     n, p, q, eA, eB, eM, a_inf = best
     Ar, Br, Cr = _realise(p, q, n, prob.w0)
     poles = np.linalg.eigvals(Ar)
     for a in (Ar, Br, Cr, poles, w[~m]):
         a.setflags(write=False)
     return EntryFit(i=i, j=j, order=n, A=Ar, B=Br, C=Cr, A_inf=float(a_inf), error_A=eA, error_B=eB,
-                    error_A_memory=eM, within_tol=max(eA, eB) <= tol, excluded_omega=w[~m], poles=poles)
+                    error_A_memory=eM, within_tol=max(eA, eB) <= tol, excluded_omega=w[~m], poles=poles,
+                    A_inf_method="joint" if A_inf_ij is None else "given")
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -803,7 +820,8 @@ def fit_radiation(omega, A, B, *, tol: float = 0.05, orders: Iterable[int] = ran
     entries : sequence of (i, j), keyword-only
         Entries fitted (default 33, 35, 53, 55, 44); the others must be negligible.
     A_inf_method : {"kramers-kronig", "joint"}, keyword-only
-        ``A∞`` from :func:`estimate_A_inf` (default) or identified jointly with each rational fit.
+        ``A∞`` from :func:`estimate_A_inf` (default; an entry whose fit then misses ``tol`` is fitted again with
+        ``A∞`` identified jointly, and the better of the two kept) or identified jointly with each rational fit.
     tail : float or None, keyword-only
         Damping tail exponent of the Kramers-Kronig estimate.
     outlier_tol : float or None, keyword-only
@@ -843,6 +861,13 @@ def fit_radiation(omega, A, B, *, tol: float = 0.05, orders: Iterable[int] = ran
             mask = np.ones(w.size, bool) if outlier_tol is None else ~find_outliers(w, a_ij, b_ij, tol=outlier_tol)
             a_inf = estimate_A_inf(w, a_ij, b_ij, tail=tail, mask=mask)
             e = fit_entry(w, a_ij, b_ij, a_inf, orders=orders, tol=tol, mask=mask, i=i, j=j)
+            if not e.within_tol:  # the estimate's tail assumption misfits a grid cut short: A∞ fitted jointly
+                try:
+                    ej = fit_entry(w, a_ij, b_ij, None, orders=orders, tol=tol, outlier_tol=outlier_tol, i=i, j=j)
+                except DataError:
+                    ej = None
+                if ej is not None and max(ej.error_A, ej.error_B) < max(e.error_A, e.error_B):
+                    e = ej
         fits.append(e)
         A_inf[i, j] = e.A_inf
     N = sum(e.order for e in fits)
