@@ -29,7 +29,7 @@ from prctl.model.third_order import Condition
 from prctl.simulation.simulator import SimulationResult, simulate_batch
 
 __all__ = ["TankModelRow", "TankJudgeResult", "judge_hull_model", "write_tank_judge", "scores", "check_paper_ship",
-           "check_tests", "summary", "TANK_CSV_COLUMNS", "PAPER_PARTICULARS"]
+           "check_tests", "summary", "tank_markdown", "TANK_CSV_COLUMNS", "PAPER_PARTICULARS"]
 
 #: Table 1 of the paper (L_pp, B, T [m]): the tank tests are this ship's
 PAPER_PARTICULARS = {"L_pp_m": 281.0, "B_m": 32.26, "T_m": 11.75}
@@ -249,8 +249,8 @@ def summary(res: TankJudgeResult) -> dict:
 
 
 def write_tank_judge(res: TankJudgeResult, out: str | Path) -> list[Path]:
-    """``tank.csv`` (one row per test, header first, units in the names), its sidecar ``tank.json`` and
-    ``tank_summary.json`` into ``out``."""
+    """``tank.csv`` (one row per test, header first, units in the names), its sidecar ``tank.json``,
+    ``tank_summary.json`` and ``tank.md`` (the same as a table) into ``out``."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     cols = TANK_CSV_COLUMNS(list(res.models))
@@ -278,7 +278,38 @@ def write_tank_judge(res: TankJudgeResult, out: str | Path) -> list[Path]:
     (out / "tank.json").write_text(json.dumps(meta, indent=2, default=_json))
     s = out / "tank_summary.json"
     s.write_text(json.dumps(summary(res), indent=2, default=_json))
-    return [p, out / "tank.json", s]
+    md = out / "tank.md"
+    md.write_text(tank_markdown(res))
+    return [p, out / "tank.json", s, md]
+
+
+def tank_markdown(res: TankJudgeResult) -> str:
+    """The scores per model and the per-test table (Table 8's order) as Markdown."""
+    names = list(res.models)
+    lines = [f"Tank tests (Tables 6-8) predicted by the hull model of {res.ship} and by the 3rd-order models: RK4, "
+             f"h = {res.settings['h_s']:g} s (3rd-order {res.settings['reference_h_s']:g} s), "
+             f"{res.settings['t_final_s']:g} s from Table 7's initial states; resonant if max |phi| over the last "
+             f"{res.settings['window_s']:g} s >= {res.settings['resonance_deg']:g} deg (tank: Table 8 >= "
+             f"{res.settings['resonance_deg']:g} deg).", "",
+             "| model | fitted to the tank | omega_0 [rad/s] | mean abs error of the peak [%] | of the settled "
+             "amplitude [%] | TP | FP | TN | FN |", "|---|---|---|---|---|---|---|---|---|"]
+    sm = summary(res)["models"]
+    for m in names:
+        c = sm[m]
+        lines.append(f"| {m} ({c['ship']}) | {'yes' if c['fitted_to_tank'] else 'no'} | {c['omega_0_rad_s']:.4f} | "
+                     f"{c['mean_abs_error_pct']:.1f} | {c['mean_abs_error_settled_pct']:.1f} | "
+                     f"{c['true_positives']} | {c['false_positives']} | {c['true_negatives']} | "
+                     f"{c['false_negatives']} |")
+    lines += ["", "Per test: max |phi| over the run / over the last window [deg], R = resonant.", "",
+              "| exp | A_w [m] | U [m/s] | omega [rad/s] | tank [deg] | "
+              + " | ".join(f"{m}: tuning, peak / settled" for m in names) + " |",
+              "|---|---|---|---|---|" + "---|" * len(names)]
+    for r in _rows(res):
+        cells = [f"{r[f'{m}_tuning']:.3f}, {r[f'{m}_max_roll_deg']:.2f} / {r[f'{m}_settled_roll_deg']:.2f}"
+                 + (" R" if r[f"{m}_resonant"] else "") for m in names]
+        lines.append(f"| {r['exp']} | {r['A_w_m']:g} | {r['U_m_s']:g} | {r['omega_rad_s']:g} | "
+                     f"{r['max_roll_tank_deg']:.2f}{' R' if r['resonant_tank'] else ''} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
 
 
 def _json(v):
