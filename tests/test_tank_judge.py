@@ -135,3 +135,25 @@ def test_refused_in_one_line(run_cli, tmp_path, argv, says):
     rc, err = run_cli(["validate", *argv, "--out", str(out)])
     assert rc == 2 and err.startswith("prctl: error:") and says in err and err.count("\n") == 1, err
     assert not out.exists()
+
+
+@pytest.mark.parametrize("old, new, says", [
+    ("B44q = [3.7433e8, ", "B44q = [", "B44q is a list: it needs roll_damping_U_m_s of the same length"),
+    ("roll_damping_U_m_s = [4.6555, 4.9305,", "roll_damping_U_m_s = [4.9305, 4.6555,", "strictly increasing"),
+    ("B44_viscous = [3.0467e8,", "B44_viscous = [-3.0467e8,", "is negative"),
+])
+def test_damping_by_speed_checked(tmp_path, old, new, says):
+    """Values by speed: lists of the speeds' length, speeds increasing, none negative (the ship.toml's keys)."""
+    import shutil
+
+    from prctl.errors import DataError
+    from prctl.model.ships import load_ship
+
+    src = load_ship(SHIP).folder
+    d = tmp_path / "ship"
+    shutil.copytree(src, d)
+    text = (d / "ship.toml").read_text()
+    assert old in text
+    (d / "ship.toml").write_text(text.replace(old, new))
+    with pytest.raises(DataError, match=says):
+        load_ship(d)

@@ -256,7 +256,8 @@ def _check_damping_values(hy: dict) -> None:
     if hy.get("source") != "bem" or values:
         for k in keys:
             if k in hy and min(hy[k] if isinstance(hy[k], list) else [hy[k]]) < 0:
-                raise DataError(f"{_where('hydrodynamics')} {k} = {hy[k]} is negative: roll damping must be >= 0 "
+                shown = f"{hy[k]:g}" if not isinstance(hy[k], list) else str(hy[k])
+                raise DataError(f"{_where('hydrodynamics')} {k} = {shown} is negative: roll damping must be >= 0 "
                                 "(the roll would gain energy)")
     if "accept_ikeda_outside_limits" in hy and not str(hy["accept_ikeda_outside_limits"]).strip():
         raise DataError(f"{_where('hydrodynamics')} accept_ikeda_outside_limits must state the reason for using "
