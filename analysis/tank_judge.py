@@ -172,7 +172,8 @@ def judge_hull_model(ship="container-2007-hull", *, exps=None, t_final: float = 
                     "B44q_N_m_s2": [float(v) for v in rd["B44q"]],
                     "B44_radiation_at_omega_0_N_m_s": rd.get("B44_radiation_at_omega_0")},
         "bem": {"omega_rad_s": [float(w) for w in b["omega"]], "mesh": b["mesh"], "settings": b.get("settings"),
-                "capytaine_version": b.get("capytaine_version", ""), "table": b.get("path")},
+                "capytaine_version": b.get("capytaine_version", ""),
+                "table": _relative(b.get("path"), hull.ship.folder)},
         "radiation_fit": model.data.provenance.get("radiation_fit_error"),
         "radiation_order": model.data.provenance.get("radiation_order"),
         "n_radiation_states": model.n_radiation,
@@ -310,6 +311,13 @@ def tank_markdown(res: TankJudgeResult) -> str:
         lines.append(f"| {r['exp']} | {r['A_w_m']:g} | {r['U_m_s']:g} | {r['omega_rad_s']:g} | "
                      f"{r['max_roll_tank_deg']:.2f}{' R' if r['resonant_tank'] else ''} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
+
+
+def _relative(path, folder) -> str | None:
+    """A file's path relative to the ship's folder (no machine path in a committed result)."""
+    import os
+
+    return None if path is None else os.path.relpath(Path(path).resolve(), Path(folder).resolve())
 
 
 def _json(v):
