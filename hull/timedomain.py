@@ -9,6 +9,8 @@ ship.toml's measured values) as linear + quadratic damping at each speed, the di
 
 from __future__ import annotations
 
+import os
+
 import casadi as ca
 import numpy as np
 
@@ -53,6 +55,42 @@ def _equilibrium(sec: HullSections, lo, rho, g, start) -> tuple[float, float]:
     raise DataError("no calm-water equilibrium of the hull sections (Newton did not converge)")
 
 
+def cached_radiation_fit(name: str, omega, A, B):
+    """:func:`prctl.model.radiation.fit_radiation` of the BEM tables, kept in the hull cache folder
+    (:func:`prctl.hull.ship.hull_cache_dir`) under a key of the tables and of the fitting code itself (a change of
+    either refits). The fit takes 0.4 s for the S175 and ~40 s for container-2007-hull's table (its irregular
+    frequencies make entries refit with A(∞) jointly)."""
+    import hashlib
+    import pickle
+    from pathlib import Path
+
+    from prctl.model import radiation
+
+    from .ship import hull_cache_dir
+
+    h = hashlib.sha256()
+    for a in (omega, A, B):
+        h.update(np.ascontiguousarray(a, dtype=float).tobytes())
+    h.update(Path(radiation.__file__).read_bytes())
+    path = hull_cache_dir() / f"{name}-radiation-{h.hexdigest()[:20]}.pkl"
+    if path.is_file():
+        try:
+            fit = pickle.loads(path.read_bytes())
+            if isinstance(fit, radiation.RadiationModel):
+                return fit
+        except Exception:  # a damaged or foreign file: fit again and replace it
+            pass
+    fit = fit_radiation(omega, A, B)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_bytes(pickle.dumps(fit))
+        os.replace(tmp, path)  # atomic: a concurrent reader sees the whole file or none
+    except OSError:
+        pass  # a read-only cache: the fit is still returned
+    return fit
+
+
 def hull_model_data(hull) -> HullModelData:
     """The data of the hull model of ``hull`` (a :class:`~prctl.hull.ship.HullShip`); a ship without offsets or
     without BEM radiation is a :class:`DataError` before any computation."""
@@ -67,7 +105,7 @@ def hull_model_data(hull) -> HullModelData:
     b = hull.bem()
     A = np.transpose(b["A"], (0, 2, 1))  # [omega, influenced, radiating]
     B = np.transpose(b["B"], (0, 2, 1))
-    rad = fit_radiation(b["omega"], A, B)
+    rad = cached_radiation_fit(hull.ship.name, b["omega"], A, B)
     Ar, Br, Cr, A_inf = rad.matrices()
     # A(∞) of a body at zero speed is symmetric; the fit's A35/A53 differ by the tail assumption beyond the grid
     # (measured 9.3e7 against 9.7e7 kg m for the S175): their mean keeps the inertia symmetric and the restoring

@@ -368,3 +368,24 @@ def test_hull_floquet_multiplier_equals_the_simulated_growth(hm):
 
     growth = (amp(n_per - 1) / amp(n_per - 13)) ** (1 / 12)
     assert growth == pytest.approx(abs(unstable.multipliers[0]), rel=0.02)
+
+
+def test_radiation_fit_is_cached_by_its_tables_and_code(hull, tmp_path, monkeypatch):
+    """The Cummins fit comes back from the hull cache unchanged (same matrices bit for bit); other tables are
+    another key; a damaged file is fitted again and replaced."""
+    from prctl.hull.timedomain import cached_radiation_fit
+
+    monkeypatch.setenv("PRCTL_HULL_CACHE_DIR", str(tmp_path))
+    b = hull.bem()
+    A = np.transpose(b["A"], (0, 2, 1))
+    B = np.transpose(b["B"], (0, 2, 1))
+    first = cached_radiation_fit("s175", b["omega"], A, B)
+    (path,) = tmp_path.glob("s175-radiation-*.pkl")
+    again = cached_radiation_fit("s175", b["omega"], A, B)
+    for x, y in zip(first.matrices(), again.matrices(), strict=True):
+        assert np.array_equal(x, y)
+    cached_radiation_fit("s175", b["omega"], A * (1 + 1e-9), B)
+    assert len(list(tmp_path.glob("s175-radiation-*.pkl"))) == 2
+    path.write_bytes(b"not a pickle")
+    fixed = cached_radiation_fit("s175", b["omega"], A, B)
+    assert np.array_equal(fixed.matrices()[3], first.matrices()[3]) and path.read_bytes() != b"not a pickle"
