@@ -115,9 +115,9 @@ def hull_stability_chart(model, spec: ChartSpec, *, n_steps: int = 64, settle_s:
 
 
 def write_hull_chart(model, spec: ChartSpec, out: str | Path, *, n_steps: int = 64, settle_s: float = 300.0,
-                     compiled: bool = True, progress=None) -> dict:
-    """chart.csv, chart.nc, chart.png, chart_ship_units.png, boundary.csv and chart.json of the hull model's
-    Floquet chart into ``out``; returns the summary."""
+                     compiled: bool = True, progress=None, formats: tuple = ("png",)) -> dict:
+    """chart.csv, chart.nc, chart.png, chart_ship_units.png (each figure in every one of ``formats``),
+    boundary.csv and chart.json of the hull model's Floquet chart into ``out``; returns the summary."""
     from .plots import plot_chart_ship_units, plot_stability_chart
     from .stability import _onset_in_ship_units
 
@@ -133,8 +133,9 @@ def write_hull_chart(model, spec: ChartSpec, out: str | Path, *, n_steps: int = 
     b = boundary(fl)
     write_csv(out / "boundary.csv", [{"tuning": r["tuning"], "A_w_m": r["A_w"], "edge": r["edge"]} for r in b],
               ["tuning", "A_w_m", "edge"])
-    plot_stability_chart(fl, out / "chart.png")
-    plot_chart_ship_units(fl, out / "chart_ship_units.png", ship=f"{model.ship} (hull model)")
+    for fmt in formats:
+        plot_stability_chart(fl, out / f"chart.{fmt}")
+        plot_chart_ship_units(fl, out / f"chart_ship_units.{fmt}", ship=f"{model.ship} (hull model)")
     summary = {"ship": model.ship, "model": "hull", "ship_notes": list(model.notes), "damping": damping_of(model),
                "spec": asdict(fl.spec), "omega_0": model.roll_natural_frequency(),
                "settings": {"n_steps": n_steps, "settle_s": settle_s},

@@ -83,14 +83,16 @@ def _onset_in_ship_units(chart, edges) -> dict:
 
 
 def write_chart(spec: ChartSpec, out: str | Path, *, model: ShipModel | None = None, amplitude: bool = True,
-                resume: bool = True, t_final: float = 1500.0, n_steps: int = 96, progress=None) -> dict:
+                resume: bool = True, t_final: float = 1500.0, n_steps: int = 96, progress=None,
+                formats: tuple = ("png",)) -> dict:
     """Compute and write the Floquet chart (and the nonlinear amplitude map) into ``out``.
 
     Files: ``chart.csv`` and ``chart.nc`` (grid; NetCDF with dims and units), ``chart.png``, ``boundary.csv``,
     ``floquet_cases.csv``, ``amplitude.csv``/``amplitude.nc``/``amplitude.png`` (unless ``amplitude=False``)
     and the same from a large initial roll (``amplitude_large_start.*``: both attractors where bistable),
     ``chart_ship_units.png`` (the same chart over ship speed or wave period × wave height, titled with the ship),
-    ``chart.json`` (settings and a summary); intermediate per-row results under ``out/partial`` make the run resumable.
+    ``chart.json`` (settings and a summary); every figure in each of ``formats`` (png, svg, pdf); intermediate per-row
+    results under ``out/partial`` make the run resumable.
     """
     from .plots import plot_amplitude_map, plot_chart_ship_units, plot_stability_chart
 
@@ -109,7 +111,8 @@ def write_chart(spec: ChartSpec, out: str | Path, *, model: ShipModel | None = N
     cases = floquet_cases(model, n_steps=n_steps) if model.experiments else []
     if cases:
         write_floquet_cases(cases, out)
-    plot_stability_chart(fl, out / "chart.png", cases=cases)
+    for fmt in formats:
+        plot_stability_chart(fl, out / f"chart.{fmt}", cases=cases)
     summary = {"ship": model.ship, "ship_notes": list(model.source.notes), "damping": damping_of(model),
                "spec": asdict(fl.spec),
                "omega_0": model.roll_natural_frequency(),
@@ -123,7 +126,8 @@ def write_chart(spec: ChartSpec, out: str | Path, *, model: ShipModel | None = N
                            progress=(lambda k, n: progress("amplitude", k, n)) if progress else None)
         _write_grid(am, out / "amplitude.csv", ["steady_roll_deg", "max_roll_deg", "status", "extrapolated"])
         am.to_netcdf(out / "amplitude.nc")
-        plot_amplitude_map(am, out / "amplitude.png", floquet=fl, cases=cases)
+        for fmt in formats:
+            plot_amplitude_map(am, out / f"amplitude.{fmt}", floquet=fl, cases=cases)
         lin = fl.field("max_abs_multiplier") > 1
         nonlin = am.field("steady_roll_deg") >= 5.0
         summary["linear_unstable_nonlinear_small"] = int(np.sum(lin & ~nonlin))
@@ -135,14 +139,17 @@ def write_chart(spec: ChartSpec, out: str | Path, *, model: ShipModel | None = N
         _write_grid(big, out / "amplitude_large_start.csv", ["steady_roll_deg", "max_roll_deg", "status",
                                                              "extrapolated"])
         big.to_netcdf(out / "amplitude_large_start.nc")
-        plot_amplitude_map(big, out / "amplitude_large_start.png", floquet=fl, cases=cases,
-                           title=f"Nonlinear steady roll from phi0 = {LARGE_PHI0_DEG:g} deg (white dashed: "
-                                 f"Floquet |mu| = 1)")
+        for fmt in formats:
+            plot_amplitude_map(big, out / f"amplitude_large_start.{fmt}", floquet=fl, cases=cases,
+                               title=f"Nonlinear steady roll from phi0 = {LARGE_PHI0_DEG:g} deg (white dashed: "
+                                     f"Floquet |mu| = 1)")
         large = big.field("steady_roll_deg") >= 5.0
         summary["large_start_phi0_deg"] = LARGE_PHI0_DEG
         summary["linear_stable_large_start_large"] = int(np.sum(~lin & large))
         summary["bistable_points"] = int(np.sum(~nonlin & large))
-    plot_chart_ship_units(fl, out / "chart_ship_units.png", ship=model.ship, amplitude=am if amplitude else None)
+    for fmt in formats:
+        plot_chart_ship_units(fl, out / f"chart_ship_units.{fmt}", ship=model.ship,
+                              amplitude=am if amplitude else None)
     summary.update(_onset_in_ship_units(fl, b))
     (out / "chart.json").write_text(json.dumps(summary, indent=2))
     return summary

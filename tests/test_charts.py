@@ -123,6 +123,14 @@ def test_cli_chart_and_stability(tmp_path, capsys):
     assert len(rows) == 22
     assert set(rows[0]) >= {"exp", "tuning", "A_w_m", "max_abs_multiplier", "floquet_exponent_1_s", "unstable",
                             "simulated_resonance", "experimental_resonance"}
+    rc = main(["chart", "--out", str(tmp_path / "v"), "--n-tuning", "3", "--n-amp", "2", "--no-amplitude", "--quiet",
+               "--format", "svg,pdf"])
+    assert rc == 0
+    for f in ("chart.svg", "chart.pdf", "chart_ship_units.svg", "chart_ship_units.pdf"):
+        assert (tmp_path / "v" / f).read_bytes()[:5] in (b"<?xml", b"%PDF-"), f
+    assert not (tmp_path / "v" / "chart.png").exists()
+    rc = main(["chart", "--out", str(tmp_path / "w"), "--format", "gif"])
+    assert rc == 2 and "--format must be png, svg or pdf" in capsys.readouterr().err and not (tmp_path / "w").exists()
     rc = main(["chart", "--out", str(tmp_path / "x"), "--A-min", "-1"])
     err = capsys.readouterr().err
     assert rc == 2 and "non-negative" in err and len(err.strip().splitlines()) == 1

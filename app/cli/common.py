@@ -318,3 +318,13 @@ def finish_builds(wait: bool, quiet: bool = False) -> None:
         c.finish_builds(timeout=600.0 if wait else 0.0, progress=None if quiet or not wait else waited)
     except KeyboardInterrupt:
         c.finish_builds(timeout=0.0)
+
+
+def figure_formats(text: str) -> tuple:
+    """``--format png,svg,pdf`` as a tuple (each once, in the order given); anything else is one error line."""
+    formats = tuple(dict.fromkeys(f.strip() for f in text.split(",") if f.strip()))
+    bad = [f for f in formats if f not in ("png", "svg", "pdf")]
+    if bad or not formats:
+        raise PrctlError(f"--format must be png, svg or pdf (comma-separated), got {text!r}")
+    return formats
+

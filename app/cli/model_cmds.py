@@ -22,6 +22,7 @@ from .common import (
     breaking_check,
     condition_from_args,
     condition_options,
+    figure_formats,
     out_dir,
     paper_only,
     progress_for,
@@ -461,7 +462,7 @@ def cmd_modes(args) -> int:
     return EXIT_OK
 
 
-def _chart_hull(args, spec) -> int:
+def _chart_hull(args, spec, formats) -> int:
     """``prctl chart --model hull``: the hull model's Floquet chart (every option checked before the model)."""
     from prctl.analysis.hull_chart import resolve_hull_chart, write_hull_chart
     from prctl.hull.ship import hull_model_ship
@@ -480,7 +481,7 @@ def _chart_hull(args, spec) -> int:
     model = ship_model(args, family="hull")
     resolve_hull_chart(model, spec)  # the line inside the model's data, before --out exists
     out = out_dir(args.out)
-    s = write_hull_chart(model, spec, out, n_steps=args.n_steps,
+    s = write_hull_chart(model, spec, out, n_steps=args.n_steps, formats=formats,
                          progress=None if args.quiet else Progress("chart hull floquet"))
     if s["min_onset_A_w"] is None:
         onset = "no onset on the grid"
@@ -501,12 +502,16 @@ def cmd_chart(args) -> int:
     spec = ChartSpec(sweep=args.sweep, fixed=args.fixed, tuning_min=args.tuning_min, tuning_max=args.tuning_max,
                      n_tuning=args.n_tuning, A_min=args.A_min, A_max=args.A_max, n_amp=args.n_amp,
                      extrapolate=args.extrapolate)
+    formats = figure_formats(args.format)
     if args.model == "hull":
-        return _chart_hull(args, spec)
+        return _chart_hull(args, spec, formats)
     spec.resolved(ship_model(args))  # all checks before any work
     whole_steps("--t-final", args.t_final, 1.0)
     if args.tank == "passive":
         from prctl.analysis.tank_chart import write_tank_chart
+
+        if formats != ("png",):
+            raise PrctlError("--format applies to the bare ship's chart; the passive tank chart writes png only")
 
         out = out_dir(args.out)
         s = write_tank_chart(ship_model(args), spec, out, n_steps=args.n_steps,
@@ -524,7 +529,7 @@ def cmd_chart(args) -> int:
 
     try:
         s = write_chart(spec, out, model=ship_model(args), amplitude=not args.no_amplitude, resume=not args.restart,
-                        t_final=args.t_final,
+                        t_final=args.t_final, formats=formats,
                         n_steps=args.n_steps, progress=None if args.quiet else prog)
     except KeyboardInterrupt:
         print(f"prctl: interrupted; finished rows are kept in {out / 'partial'}; rerun the same command to resume",

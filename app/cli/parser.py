@@ -305,6 +305,7 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--restart", action="store_true", help="discard finished rows instead of resuming")
     c.add_argument("--extrapolate", action="store_true", help="allow clamped coefficients outside the tables")
     c.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    c.add_argument("--format", default="png", help="figure formats, comma-separated: png, svg, pdf (default png)")
     c.add_argument("--model", choices=["3rd-order", "hull"], default="3rd-order",
                    help="model family: the paper's 3rd-order model (default) or, for a ship with a hull and BEM, "
                         "the hull model (Floquet chart only: give --no-amplitude; the tuning range defaults to what "

@@ -6,7 +6,17 @@ import sys
 
 from prctl.errors import PrctlError
 
-from .common import EXIT_FAILURE, EXIT_OK, EXIT_PARTIAL, out_dir, paper_only, progress_for, scheduler_check, ship_model
+from .common import (
+    EXIT_FAILURE,
+    EXIT_OK,
+    EXIT_PARTIAL,
+    figure_formats,
+    out_dir,
+    paper_only,
+    progress_for,
+    scheduler_check,
+    ship_model,
+)
 
 __all__ = ["cmd_detect", "cmd_detect_eval", "cmd_exceedance", "cmd_polar", "cmd_roll_decay"]
 
@@ -147,10 +157,7 @@ def cmd_polar(args) -> int:
 
     scheduler_check(args)
     hs = hull_model_ship(getattr(args, "ship", None))
-    formats = tuple(f.strip() for f in args.format.split(",") if f.strip())
-    bad = [f for f in formats if f not in ("png", "svg", "pdf")]
-    if bad or not formats:
-        raise PrctlError(f"--format must be png, svg or pdf (comma-separated), got {args.format!r}")
+    formats = figure_formats(args.format)
     at = _at(args.at) if args.at is not None else None
     if at is None and args.max_risk != 0.1:
         raise PrctlError("--max-risk applies with --at only")
