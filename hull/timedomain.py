@@ -57,22 +57,22 @@ def _equilibrium(sec: HullSections, lo, rho, g, start) -> tuple[float, float]:
 
 def cached_radiation_fit(name: str, omega, A, B):
     """:func:`prctl.model.radiation.fit_radiation` of the BEM tables, kept in the hull cache folder
-    (:func:`prctl.hull.ship.hull_cache_dir`) under a key of the tables and of the fitting code itself (a change of
+    (``PRCTL_HULL_CACHE_DIR``, else the user cache's ``prctl/hull``, as :func:`prctl.hull.ship.hull_cache_dir`) under
+    a key of the tables and of the fitting code itself (a change of
     either refits). The fit takes 0.4 s for the S175 and ~40 s for container-2007-hull's table (its irregular
     frequencies make entries refit with A(∞) jointly)."""
     import hashlib
     import pickle
     from pathlib import Path
 
+    from prctl._runtime.cache import cache_folder
     from prctl.model import radiation
-
-    from .ship import hull_cache_dir
 
     h = hashlib.sha256()
     for a in (omega, A, B):
         h.update(np.ascontiguousarray(a, dtype=float).tobytes())
     h.update(Path(radiation.__file__).read_bytes())
-    path = hull_cache_dir() / f"{name}-radiation-{h.hexdigest()[:20]}.pkl"
+    path = cache_folder("PRCTL_HULL_CACHE_DIR", "hull") / f"{name}-radiation-{h.hexdigest()[:20]}.pkl"
     if path.is_file():
         try:
             fit = pickle.loads(path.read_bytes())
