@@ -119,8 +119,8 @@ def write_ship(hs: HullShip, action: str, out: Path, *, omega=None, U=None, heel
         return "\n".join([f"{hs.ship.name}: GZ max {gz[i]:.3f} m at {heel[i]:g} deg -> {out / 'gz.csv'}"] + is_lines)
     if action == "gm-waves":
         r = hs.gm_in_waves(wavelength_m=wavelength_m, height_m=height_m, n=n_crest)
-        meta = _provenance(hs, f"GM_t in a head wave of length {r['wavelength_m']:g} m and height "
-                               f"{r['height_m']:g} m ({r['wave']}), balanced in sinkage and trim at each crest "
+        meta = _provenance(hs, f"GM_t in a head wave of length {r.wavelength_m:g} m and height "
+                               f"{r.height_m:g} m ({r.wave}), balanced in sinkage and trim at each crest "
                                "position")
         meta["columns"] = {"crest_x_m": "crest position in the hull frame (x forward) [m]",
                            "GM_m": "transverse metacentric height GM_t [m]",
@@ -128,25 +128,24 @@ def write_ship(hs: HullShip, action: str, out: Path, *, omega=None, U=None, heel
                            "trim_deg": "trim, bow up positive [deg]"}
         lines = ["crest_x_m,GM_m,sinkage_m,trim_deg"]
         lines += [f"{a:.6g},{b:.6g},{c:.6g},{d:.6g}"
-                  for a, b, c, d in zip(r["crest_x_m"], r["GM_m"], r["sinkage_m"], r["trim_deg"], strict=True)]
+                  for a, b, c, d in zip(r.crest_x_m, r.GM_m, r.sinkage_m, r.trim_deg, strict=True)]
         _write_table(out / "gm_waves.csv", lines, meta)
-        summary = {k: r[k] for k in ("wavelength_m", "height_m", "wave", "balanced", "smith", "GM_calm_m", "GM_mean_m",
-                                     "dGM_m", "dGM_over_GM")}
+        summary = r.summary()
         summary["ship"] = hs.ship.name
         summary["notes"] = list(hs.notes) + ["a physical quantity, not a regulatory verdict"]
         (out / "summary.json").write_text(json.dumps(summary, indent=2, default=_json_default))
         fig = Figure(figsize=(6, 4))
         ax = fig.subplots()
-        ax.plot(r["crest_x_m"], r["GM_m"], "b-o", ms=3)
-        ax.axhline(r["GM_calm_m"], color="k", lw=0.8, ls="--", label="calm water")
+        ax.plot(r.crest_x_m, r.GM_m, "b-o", ms=3)
+        ax.axhline(r.GM_calm_m, color="k", lw=0.8, ls="--", label="calm water")
         ax.set_xlabel("crest position x [m]")
         ax.set_ylabel("GM_t [m]")
-        ax.set_title(f"{hs.ship.name}: GM in waves (λ = {r['wavelength_m']:g} m, H = {r['height_m']:.3g} m)")
+        ax.set_title(f"{hs.ship.name}: GM in waves (λ = {r.wavelength_m:g} m, H = {r.height_m:.3g} m)")
         ax.legend()
         ax.grid(True, alpha=0.3)
         fig.savefig(out / "gm_waves.png", dpi=110, bbox_inches="tight")
-        return (f"{hs.ship.name}: GM in waves {r['GM_mean_m']:.3f} +- {r['dGM_m']:.3f} m (dGM/GM = "
-                f"{r['dGM_over_GM']:.3f}) -> {out / 'gm_waves.csv'}")
+        return (f"{hs.ship.name}: GM in waves {r.GM_mean_m:.3f} +- {r.dGM_m:.3f} m (dGM/GM = "
+                f"{r.dGM_over_GM:.3f}) -> {out / 'gm_waves.csv'}")
     if action == "coefficients":
         return _write_coefficients(hs, out, omega, U, extrapolate)
     if action == "compare-paper":

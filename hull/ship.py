@@ -31,8 +31,8 @@ from .coefficients import EXTRA_WAVE_TERMS, RESTORING_TERMS, HullCoefficients, c
 from .geometry import Mesh, Offsets, read_geometry
 from .hydrostatics import Equilibrium, Hydrostatics, Pose, Wave
 
-__all__ = ["HullShip", "load_model", "write_bem", "paper_hybrid_model", "hull_cache_dir", "COEFFICIENTS_VERSION",
-           "HULL_WAVE_NAMES", "check_draught", "draught_tolerance", "hull_model_ship"]
+__all__ = ["HullShip", "GMInWaves", "load_model", "write_bem", "paper_hybrid_model", "hull_cache_dir",
+           "COEFFICIENTS_VERSION", "HULL_WAVE_NAMES", "check_draught", "draught_tolerance", "hull_model_ship"]
 
 #: the coefficients of Tables 13-15 (hull-wave terms), which a hull provides
 HULL_WAVE_NAMES = tuple(n for n in COEFFICIENT_NAMES if n.startswith(("Z_w", "K_w", "M_w")))
@@ -80,6 +80,44 @@ class _Loading:
     I_x: float
     I_y: float
     draught: float
+
+
+@dataclass(kw_only=True, frozen=True)
+class GMInWaves:
+    """GM_t as a head wave's crest moves along the hull (:meth:`HullShip.gm_in_waves`), with the wave and settings
+    that produced it. Arrays per crest position: ``crest_x_m`` (hull frame, x forward) [m], ``GM_m`` [m],
+    ``sinkage_m`` (downwards from the calm equilibrium) [m], ``trim_deg`` (bow up positive)."""
+
+    ship: str
+    wavelength_m: float
+    height_m: float
+    balanced: bool
+    smith: bool
+    wave: str
+    crest_x_m: np.ndarray
+    GM_m: np.ndarray
+    sinkage_m: np.ndarray
+    trim_deg: np.ndarray
+    GM_calm_m: float
+
+    @property
+    def GM_mean_m(self) -> float:
+        return float(np.mean(self.GM_m))
+
+    @property
+    def dGM_m(self) -> float:
+        """Half the range of GM over the crest positions [m]."""
+        return float(0.5 * (np.max(self.GM_m) - np.min(self.GM_m)))
+
+    @property
+    def dGM_over_GM(self) -> float:
+        return self.dGM_m / self.GM_calm_m
+
+    def summary(self) -> dict:
+        """The scalars, for a summary.json (units in the names)."""
+        return {"wavelength_m": self.wavelength_m, "height_m": self.height_m, "wave": self.wave,
+                "balanced": self.balanced, "smith": self.smith, "GM_calm_m": self.GM_calm_m,
+                "GM_mean_m": self.GM_mean_m, "dGM_m": self.dGM_m, "dGM_over_GM": self.dGM_over_GM}
 
 
 class HullShip:
@@ -635,7 +673,7 @@ class HullShip:
         return lam, Hh
 
     def gm_in_waves(self, *, wavelength_m: float | None = None, height_m: float | None = None, n: int = 21,
-                    balance: bool = True, smith: bool = False) -> dict:
+                    balance: bool = True, smith: bool = False) -> GMInWaves:
         """GM_t as the crest moves along the hull (one wavelength, ``n`` positions), the ship balanced in sinkage
         and trim at each (``balance``); default wave λ = L_pp, H = 0.0167 L_pp (the wave of the IMO
         second-generation intact-stability level-1 check; not a regulatory verdict). The pressure is hydrostatic
@@ -655,15 +693,11 @@ class HullShip:
             gm = H.gm(Pose(zG, 0.0, th), wave)
             rows.append((xc, gm, eq.zG - zG, float(np.degrees(th))))
         a = np.array(rows)
-        return {
-            "wavelength_m": lam, "height_m": Hh, "balanced": balance, "smith": smith,
-            "wave": "IMO 2nd-generation level-1 wave (lambda = L_pp, H = 0.0167 L_pp)"
+        return GMInWaves(
+            ship=self.ship.name, wavelength_m=float(lam), height_m=float(Hh), balanced=bool(balance), smith=bool(smith),
+            wave="IMO 2nd-generation level-1 wave (lambda = L_pp, H = 0.0167 L_pp)"
             if wavelength_m is None and height_m is None else "user wave",
-            "crest_x_m": a[:, 0], "GM_m": a[:, 1], "sinkage_m": a[:, 2], "trim_deg": a[:, 3],
-            "GM_calm_m": gm0, "GM_mean_m": float(a[:, 1].mean()),
-            "dGM_m": float(0.5 * (a[:, 1].max() - a[:, 1].min())),
-            "dGM_over_GM": float(0.5 * (a[:, 1].max() - a[:, 1].min()) / gm0),
-        }
+            crest_x_m=a[:, 0], GM_m=a[:, 1], sinkage_m=a[:, 2], trim_deg=a[:, 3], GM_calm_m=float(gm0))
 
 
 # ---------------------------------------------------------------------------------------------- cache

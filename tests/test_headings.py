@@ -161,7 +161,7 @@ def test_riding_the_wave_is_quasi_static(hull, hm):
     r = hull_floquet(hm, [Condition(omega=om, U=U, A_w=H / 2, chi=0.0)])[0]
     assert r.regime == "quasi-static" and r.period_s > 1e6
     ref = hull.gm_in_waves(wavelength_m=lam, height_m=H, n=36, smith=True)
-    gm = ref["GM_m"]
+    gm = ref.GM_m
     assert r.gm_min_m == pytest.approx(float(gm.min()), abs=0.02 * float(gm.max() - gm.min()))
     assert r.unstable == bool(gm.min() < 0)
 

@@ -205,7 +205,7 @@ def test_gm_in_waves_matches_the_roll_wave_coefficient(s175):
     k = 2 * np.pi / L
     om = np.sqrt(G * k)
     r = s175.gm_in_waves(wavelength_m=L, height_m=0.5, n=16, balance=False)
-    dgm_exact = r["dGM_m"]
+    dgm_exact = r.dGM_m
     hc0 = s175.coefficients([om], smith=False, cache=False)
     W = s175.loading.mass * G
     dgm_coef = 0.25 * np.hypot(hc0.wave["K_wph_c"][0], hc0.wave["K_wph_s"][0]) / W

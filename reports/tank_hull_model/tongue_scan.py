@@ -45,7 +45,7 @@ def main() -> None:
     hs = HullShip(SHIP)
     lam = 2 * np.pi * hs.g / OMEGA**2
     gmw = hs.gm_in_waves(wavelength_m=lam, height_m=2 * A_W, n=21)
-    gm = {k: float(gmw[k]) for k in ("GM_calm_m", "GM_mean_m", "dGM_m")}
+    gm = {k: float(getattr(gmw, k)) for k in ("GM_calm_m", "GM_mean_m", "dGM_m")}
     meta = {"what": "the hull model's instability tongue along the speed at the tank's wave (omega 0.464 rad/s, "
                     "A_w 2.5 m), 1172's initial state (z0 0.05 m, phi0 0.2 deg)", "ship": SHIP,
             "omega_0_calm_rad_s": w0, "damping_table_U_m_s": [lo, hi],
