@@ -17,16 +17,16 @@ from __future__ import annotations
 import json
 from dataclasses import asdict
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 
-from prctl._runtime.formats import write_csv
 from prctl.errors import ConditionError
 from prctl.model.coefficients import TableRange
 from prctl.model.third_order import damping_of
 from prctl.seas.waves import G
 
-from .charts import ChartResult, ChartSpec, boundary, tuning_to_condition
+from .charts import ChartResult, ChartSpec, tuning_to_condition
 
 __all__ = ["hull_stability_chart", "write_hull_chart", "hull_data_range", "resolve_hull_chart"]
 
@@ -49,8 +49,8 @@ class _Line:
     def __init__(self, model):
         r = hull_data_range(model)
         self._w0 = model.roll_natural_frequency()
-        self.coefficients = type("Range", (), {"range": r, "centre": ((r.omega_min + r.omega_max) / 2,
-                                                                      (r.U_min + r.U_max) / 2)})()
+        self.coefficients = SimpleNamespace(range=r, centre=((r.omega_min + r.omega_max) / 2,
+                                                             (r.U_min + r.U_max) / 2))
 
     def roll_natural_frequency(self) -> float:
         return self._w0
@@ -119,20 +119,14 @@ def write_hull_chart(model, spec: ChartSpec, out: str | Path, *, n_steps: int = 
     """chart.csv, chart.nc, chart.png, chart_ship_units.png (each figure in every one of ``formats``),
     boundary.csv and chart.json of the hull model's Floquet chart into ``out``; returns the summary."""
     from .plots import plot_chart_ship_units, plot_stability_chart
-    from .stability import _onset_in_ship_units
+    from .stability import onset_in_ship_units, write_boundary, write_grid
 
     out = Path(out)
     fl = hull_stability_chart(model, spec, n_steps=n_steps, settle_s=settle_s, compiled=compiled, progress=progress)
     out.mkdir(parents=True, exist_ok=True)
-    names = ["max_abs_multiplier", "exponent", "regime", "periodicity_residual"]
-    write_csv(out / "chart.csv", [{"tuning": float(t), "omega_rad_s": float(fl.omega[j]), "U_m_s": float(fl.U[j]),
-                                   "A_w_m": float(A), **{n: fl.fields[n][i, j] for n in names}}
-                                  for i, A in enumerate(fl.A_w) for j, t in enumerate(fl.tuning)],
-              ["tuning", "omega_rad_s", "U_m_s", "A_w_m", *names])
+    write_grid(fl, out / "chart.csv", ["max_abs_multiplier", "exponent", "regime", "periodicity_residual"])
     fl.to_netcdf(out / "chart.nc")
-    b = boundary(fl)
-    write_csv(out / "boundary.csv", [{"tuning": r["tuning"], "A_w_m": r["A_w"], "edge": r["edge"]} for r in b],
-              ["tuning", "A_w_m", "edge"])
+    b = write_boundary(fl, out / "boundary.csv")
     for fmt in formats:
         plot_stability_chart(fl, out / f"chart.{fmt}")
         plot_chart_ship_units(fl, out / f"chart_ship_units.{fmt}", ship=f"{model.ship} (hull model)")
@@ -146,6 +140,6 @@ def write_hull_chart(model, spec: ChartSpec, out: str | Path, *, n_steps: int = 
                "quasi_static_points": int(np.sum(fl.field("regime") == "quasi-static")),
                "min_onset_A_w": min((r["A_w"] for r in b if r["edge"] == "onset"), default=None),
                "amplitude_map": "not computed for the hull model (hours of runs); see prctl simulate --model hull"}
-    summary.update(_onset_in_ship_units(fl, b))
+    summary.update(onset_in_ship_units(fl, b))
     (out / "chart.json").write_text(json.dumps(summary, indent=2))
     return summary

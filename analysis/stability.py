@@ -14,6 +14,7 @@ from prctl.simulation.simulator import simulate_batch
 from prctl.stability.ship_floquet import ship_floquet_batch
 
 from .charts import ChartSpec, amplitude_map, boundary, stability_chart
+from .plots import KNOT_M_S
 from .validation import is_resonant
 
 __all__ = ["floquet_cases", "write_floquet_cases", "write_chart"]
@@ -54,7 +55,8 @@ def write_floquet_cases(rows: list[dict], out: str | Path) -> Path:
                      [_HEADER.get(c, c) for c in CASE_COLUMNS])
 
 
-def _write_grid(chart, path: Path, names):
+def write_grid(chart, path: Path, names):
+    """``chart``'s fields ``names`` as one CSV row per grid point (tuning, ω, U, A_w first; units in the names)."""
     write_csv(path, [{"tuning": float(t), "omega_rad_s": float(chart.omega[j]), "U_m_s": float(chart.U[j]),
                       "A_w_m": float(A), **{_HEADER.get(n, n): chart.fields[n][i, j] for n in names}}
                      for i, A in enumerate(chart.A_w) for j, t in enumerate(chart.tuning)],
@@ -66,7 +68,15 @@ def _write_grid(chart, path: Path, names):
 LARGE_PHI0_DEG = 25.0
 
 
-def _onset_in_ship_units(chart, edges) -> dict:
+def write_boundary(chart, path: Path) -> list[dict]:
+    """The chart's |μ| = 1 boundary (:func:`~prctl.analysis.charts.boundary`) as ``boundary.csv``; returns it."""
+    b = boundary(chart)
+    write_csv(path, [{"tuning": r["tuning"], "A_w_m": r["A_w"], "edge": r["edge"]} for r in b],
+              ["tuning", "A_w_m", "edge"])
+    return b
+
+
+def onset_in_ship_units(chart, edges) -> dict:
     """The lowest onset as a naval architect states it: wave height H = 2 A_w [m] and the speed [kn] or the wave
     period [s] where it occurs (the boundary's grid point)."""
     onset = [r for r in edges if r["edge"] == "onset"]
@@ -76,7 +86,7 @@ def _onset_in_ship_units(chart, edges) -> dict:
     j = int(np.argmin(np.abs(np.asarray(chart.tuning, float) - r["tuning"])))
     out = {"min_onset_wave_height_m": 2 * float(r["A_w"])}
     if chart.spec.sweep == "U":
-        out["min_onset_speed_kn"] = float(chart.U[j]) / (1852.0 / 3600.0)
+        out["min_onset_speed_kn"] = float(chart.U[j]) / KNOT_M_S
     else:
         out["min_onset_wave_period_s"] = 2 * np.pi / float(chart.omega[j])
     return out
@@ -102,12 +112,10 @@ def write_chart(spec: ChartSpec, out: str | Path, *, model: ShipModel | None = N
     part = out / "partial"
     fl = stability_chart(model, spec, out=part, resume=resume, n_steps=n_steps,
                          progress=(lambda k, n: progress("floquet", k, n)) if progress else None)
-    _write_grid(fl, out / "chart.csv", ["max_abs_multiplier", "exponent", "kind", "residual", "liouville_error",
+    write_grid(fl, out / "chart.csv", ["max_abs_multiplier", "exponent", "kind", "residual", "liouville_error",
                                         "status", "extrapolated"])
     fl.to_netcdf(out / "chart.nc")
-    b = boundary(fl)
-    write_csv(out / "boundary.csv", [{"tuning": r["tuning"], "A_w_m": r["A_w"], "edge": r["edge"]} for r in b],
-              ["tuning", "A_w_m", "edge"])
+    b = write_boundary(fl, out / "boundary.csv")
     cases = floquet_cases(model, n_steps=n_steps) if model.experiments else []
     if cases:
         write_floquet_cases(cases, out)
@@ -124,7 +132,7 @@ def write_chart(spec: ChartSpec, out: str | Path, *, model: ShipModel | None = N
     if amplitude:
         am = amplitude_map(model, spec, out=part, resume=resume, t_final=t_final,
                            progress=(lambda k, n: progress("amplitude", k, n)) if progress else None)
-        _write_grid(am, out / "amplitude.csv", ["steady_roll_deg", "max_roll_deg", "status", "extrapolated"])
+        write_grid(am, out / "amplitude.csv", ["steady_roll_deg", "max_roll_deg", "status", "extrapolated"])
         am.to_netcdf(out / "amplitude.nc")
         for fmt in formats:
             plot_amplitude_map(am, out / f"amplitude.{fmt}", floquet=fl, cases=cases)
@@ -136,7 +144,7 @@ def write_chart(spec: ChartSpec, out: str | Path, *, model: ShipModel | None = N
         # unstable orbit where the ship is bistable)
         big = amplitude_map(model, spec, out=part, resume=resume, t_final=t_final, phi0=np.radians(LARGE_PHI0_DEG),
                             progress=(lambda k, n: progress("amplitude-large", k, n)) if progress else None)
-        _write_grid(big, out / "amplitude_large_start.csv", ["steady_roll_deg", "max_roll_deg", "status",
+        write_grid(big, out / "amplitude_large_start.csv", ["steady_roll_deg", "max_roll_deg", "status",
                                                              "extrapolated"])
         big.to_netcdf(out / "amplitude_large_start.nc")
         for fmt in formats:
@@ -150,6 +158,6 @@ def write_chart(spec: ChartSpec, out: str | Path, *, model: ShipModel | None = N
     for fmt in formats:
         plot_chart_ship_units(fl, out / f"chart_ship_units.{fmt}", ship=model.ship,
                               amplitude=am if amplitude else None)
-    summary.update(_onset_in_ship_units(fl, b))
+    summary.update(onset_in_ship_units(fl, b))
     (out / "chart.json").write_text(json.dumps(summary, indent=2))
     return summary

@@ -34,7 +34,7 @@ def test_calm_water_row_is_the_roll_subsystems_eigenvalue(hm, tmp_path):
     import csv
 
     rows = list(csv.DictReader((tmp_path / "chart.csv").open()))
-    e = [float(r["exponent"]) for r in rows]
+    e = [float(r["exponent_1_s"]) for r in rows]
     assert e[0] == pytest.approx(e[1], rel=2e-5)  # no wave: the wave frequency cannot matter
     # the linearised roll subsystem at the same speed (U = 3 m/s): its slowest-decaying eigenvalue
     c = Condition(omega=float(rows[0]["omega_rad_s"]), U=3.0, A_w=0.0)

@@ -462,6 +462,15 @@ def cmd_modes(args) -> int:
     return EXIT_OK
 
 
+def _onset_text(s: dict) -> str:
+    """The lowest onset of a chart summary with its units: the amplitude, the wave height, the speed or period."""
+    if s["min_onset_A_w"] is None:
+        return "no onset on the grid"
+    where = (f" at {s['min_onset_speed_kn']:.1f} kn" if "min_onset_speed_kn" in s
+             else f" at T_w = {s['min_onset_wave_period_s']:.2f} s" if "min_onset_wave_period_s" in s else "")
+    return f"lowest onset A_w = {s['min_onset_A_w']:.3f} m (wave height {s['min_onset_wave_height_m']:.2f} m{where})"
+
+
 def _chart_hull(args, spec, formats) -> int:
     """``prctl chart --model hull``: the hull model's Floquet chart (every option checked before the model)."""
     from prctl.analysis.hull_chart import resolve_hull_chart, write_hull_chart
@@ -483,14 +492,7 @@ def _chart_hull(args, spec, formats) -> int:
     out = out_dir(args.out)
     s = write_hull_chart(model, spec, out, n_steps=args.n_steps, formats=formats,
                          progress=None if args.quiet else Progress("chart hull floquet"))
-    if s["min_onset_A_w"] is None:
-        onset = "no onset on the grid"
-    else:
-        where = (f" at {s['min_onset_speed_kn']:.1f} kn" if "min_onset_speed_kn" in s
-                 else f" at T_w = {s['min_onset_wave_period_s']:.2f} s")
-        onset = (f"lowest onset A_w = {s['min_onset_A_w']:.3f} m (wave height {s['min_onset_wave_height_m']:.2f} m"
-                 f"{where})")
-    print(f"chart (hull model): {s['n_unstable']}/{s['n_points']} grid points unstable, {onset} -> {out}")
+    print(f"chart (hull model): {s['n_unstable']}/{s['n_points']} grid points unstable, {_onset_text(s)} -> {out}")
     print(damping_line(s["damping"]))
     return EXIT_OK
 
@@ -536,14 +538,7 @@ def cmd_chart(args) -> int:
               file=sys.stderr)
         return 130
     flag = " (coefficients EXTRAPOLATED)" if s["extrapolated"] else ""
-    if s["min_onset_A_w"] is None:
-        onset = "no onset on the grid"
-    else:
-        where = (f" at {s['min_onset_speed_kn']:.1f} kn" if "min_onset_speed_kn" in s
-                 else f" at T_w = {s['min_onset_wave_period_s']:.2f} s" if "min_onset_wave_period_s" in s else "")
-        onset = (f"lowest onset A_w = {s['min_onset_A_w']:.3f} m (wave height {s['min_onset_wave_height_m']:.2f} m"
-                 f"{where})")
-    print(f"chart: {s['n_unstable']}/{s['n_points']} grid points unstable, {onset}{flag} -> {out}")
+    print(f"chart: {s['n_unstable']}/{s['n_points']} grid points unstable, {_onset_text(s)}{flag} -> {out}")
     print(damping_line(damping_of(ship_model(args))))
     return EXIT_OK
 

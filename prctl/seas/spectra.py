@@ -383,13 +383,13 @@ class Jonswap(Spectrum):
         return self._norm * self._unnormalised(omega)
 
     def _build_cumulative_grid(self):
-        wp = self.omega_peak
-        w = wp * np.geomspace(0.2, 20.0, 40001)
+        """The PM part in closed form (γ = 1); else the base's trapezoid, scaled so that the tail beyond 20 ω_p is
+        PM's."""
         if self.gamma == 1.0:
-            return w, self.m0 * np.exp(-1.25 * (wp / w) ** 4)
-        s = self.spectrum(w)
-        E = np.concatenate([[0.0], np.cumsum(np.diff(w) * (s[1:] + s[:-1]) / 2)])
-        return w, E * (self.m0 * np.exp(-1.25 * 20.0**-4) / E[-1])  # the tail beyond 20 ω_p as PM's
+            w = self.frequency_grid()
+            return w, self.m0 * np.exp(-1.25 * (self.omega_peak / w) ** 4)
+        w, E = super()._build_cumulative_grid()
+        return w, E * (self.m0 * np.exp(-1.25 * 20.0**-4) / E[-1])
 
 
 @dataclass(frozen=True)
