@@ -57,8 +57,8 @@ class EKFObserver:
 
     feedback = "output"
 
-    def __init__(self, model: ControlledShip, sensors: SensorSuite, *, dt: float = 1.0, compiled: bool = True):
-        self.ekf = WaveEKF(model, sensors, dt=dt, compiled=compiled)
+    def __init__(self, model: ControlledShip, sensors: SensorSuite, *, dt: float = 1.0):
+        self.ekf = WaveEKF(model, sensors, dt=dt)
         self.history: list[tuple[float, float, float, float]] = []  # (t, ω̂, Â_w, ψ̂)
 
     def start(self, meas: Measurement, info: RunInfo):

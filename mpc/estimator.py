@@ -3,9 +3,10 @@
 State of the filter: x̂ = [ship + actuator states of the controller's model (ψ, the encounter phase,
 included), ω (wave frequency) [rad/s], A_w (wave amplitude) [m]]. ω and A_w are random walks (slowly
 varying sea); ψ' = ω_e(ω, U, χ). Prediction: one RK4 step of the controller's own model (the paper's ship,
-not the plant's) per sensor sample, with the exact Jacobian of that discrete map from CasADi (one compiled
-Function gives the step and its Jacobian). Update: the linear measurement y = H x̂ + v of
-:class:`~prctl.plant.sensors.SensorSuite` in Joseph form (keeps P symmetric positive definite).
+not the plant's) per sensor sample, with the exact Jacobian of that discrete map from CasADi (one SX
+Function gives the step and its Jacobian, evaluated by CasADi's virtual machine: see :class:`WaveEKF`).
+Update: the linear measurement y = H x̂ + v of :class:`~prctl.plant.sensors.SensorSuite` in Joseph form
+(keeps P symmetric positive definite).
 
 The filter starts from the first measurement for the measured channels and from a *prior* for the sea
 (e.g. a forecast): ω from a guessed ω_e, A_w guessed, ψ unknown (variance (π/2)²).
@@ -26,7 +27,7 @@ from prctl.model.coefficients import COEFFICIENT_NAMES
 from prctl.plant.actuated_ship import ControlledShip
 from prctl.plant.sensors import Measurement, SensorSuite
 from prctl.seas.waves import G
-from prctl.simulation.integrators import jit_function, rk4_step
+from prctl.simulation.integrators import rk4_step
 
 __all__ = ["WaveEKF", "EKFTuning", "omega_from_encounter"]
 
@@ -70,10 +71,18 @@ class WaveEKF:
         The sensors (their channels and noise covariance R).
     dt : float
         Sensor sample time [s] (the prediction step).
+
+    Notes
+    -----
+    The prediction (an RK4 step and its exact Jacobian) is never compiled to C: its generated C is large (0.23-0.28
+    MB for the paper's ship, 2.56 MB for the S175's coefficient tables, in one function body) and gcc takes 5-7 s
+    for the paper's ship and 95-273 s for the S175 (idle or loaded 2-core machine) to save 0.11-0.16 ms (paper)
+    and 0.45 ms (S175) per call — under 1 s over a 2000 s loop at 1 Hz, against NMPC solves of 10-200 ms a step.
+    Measured by ``benchmarks/bench_ekf.py``.
     """
 
     def __init__(self, model: ControlledShip, sensors: SensorSuite, *, dt: float = 1.0,
-                 tuning: EKFTuning | None = None, compiled: bool = True):
+                 tuning: EKFTuning | None = None):
         self.cm = model
         self.sensors = sensors
         self.dt = float(dt)
@@ -87,7 +96,7 @@ class WaveEKF:
         f = ca.Function("fa", [xa, u, q], [ca.vertcat(model.f(xa[:nx], u, self._p_sym(xa, q)), 0, 0)])
         step = rk4_step(f, self.dt, "ekf_rk4")
         xn = step(xa, u, q)
-        self._pred = jit_function("ekf_predict", [xa, u, q], [xn, ca.jacobian(xn, xa)], compiled=compiled)
+        self._pred = ca.Function("ekf_predict", [xa, u, q], [xn, ca.jacobian(xn, xa)])
         H = sensors.selection(model.state_labels)
         self.H = np.hstack([H, np.zeros((H.shape[0], 2))])
         qd = np.zeros(self.n)

@@ -134,7 +134,7 @@ class Loops:
             obs = StateObserver(self.ctl_model.state_labels if self.hull is not None else None)
         else:
             obs = EKFObserver(self.ctl_model, SensorSuite(plant.state_labels, noise=sc.noise, seed=sc.seed),
-                              dt=sc.dt_sensor, compiled=self.compiled)
+                              dt=sc.dt_sensor)
         if name == "nmpc":
             return NMPCController(self.nmpc(), obs, stability_map=self.map, guidance=self.guidance)
         if name == "lqr":

@@ -156,7 +156,7 @@ def test_ekf_converges_on_the_22_experiments(model):
         p = pl.parameters(cond, extrapolate=True)
         x = pl.initial_state(cond)
         sens = SensorSuite(pl.state_labels, noise="imu", seed=e.exp)
-        ekf = WaveEKF(cm, sens, compiled=False)
+        ekf = WaveEKF(cm, sens)
         ekf.start(sens.measure(0, x), omega_e_prior=1.1 * cond.omega_e, A_w_prior=0.5 * cond.A_w, U=cond.U)
         dpsi = []
         for k in range(1, 401):
@@ -182,7 +182,7 @@ def test_ekf_is_consistent_nees(model):
     for r in range(M):
         rng = np.random.default_rng(100 + r)
         sens = SensorSuite(cm.state_labels, noise="imu", seed=1000 + r)
-        ekf = WaveEKF(cm, sens, tuning=tu, compiled=False)
+        ekf = WaveEKF(cm, sens, tuning=tu)
         x = cm.initial_state(cond)
         ekf.start(sens.measure(0, x), omega_e_prior=cond.omega_e, A_w_prior=cond.A_w, U=cond.U)
         xt = ekf.x + np.linalg.cholesky(ekf.P) @ rng.standard_normal(ekf.n)  # truth from the prior
