@@ -190,3 +190,19 @@ def test_heartbeat_speaks_only_in_a_long_silence(monkeypatch):
     assert len(lines) >= 3
     el = [float(ln.split()[1]) for ln in lines]
     assert el == sorted(el) and el[0] >= 0.05
+
+
+def test_compile_estimate_is_per_function():
+    """gcc's superlinear cost is per function: a source of two equal functions is estimated at 2 x (1/2)^1.4 =
+    0.76 of one body of the same size, and the sizes found are those of the definitions (CasADi's style)."""
+    import prctl._runtime.cache as pc
+
+    body = "  a = b * c;\n" * 40000
+    src = ("#include <math.h>\n" + f"static int casadi_f0(const casadi_real** arg, casadi_real** res) {{\n{body}}}\n"
+           + f"CASADI_SYMBOL_EXPORT int f(const casadi_real** arg, casadi_real** res) {{\n{body}}}\n")
+    sizes = pc.function_sizes(src)
+    assert len(sizes) == 2 and abs(sizes[0] - sizes[1]) <= 20 and sum(sizes) == len(src) - len("#include <math.h>\n")
+    one = pc.compile_estimate_s(len(src), ("-O2",))
+    split = pc.compile_estimate_s(len(src), ("-O2",), function_bytes=sizes)
+    assert split == pytest.approx(one * 2 * 0.5**pc.GCC_EXPONENT, rel=1e-3)
+    assert pc.compile_estimate_s(len(src), ("-O2",), function_bytes=[]) == one  # no function found: one body

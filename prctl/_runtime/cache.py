@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import re
 import shlex
 import shutil
 import subprocess
@@ -38,7 +39,7 @@ from pathlib import Path
 import casadi as ca
 
 __all__ = ["CompileCache", "FunctionCache", "compile_cache", "jit_available", "CacheInfo", "cache_folder", "notice",
-           "set_notices", "compile_estimate_s", "duration", "HEARTBEAT_S", "Ticker", "Heartbeat"]
+           "set_notices", "compile_estimate_s", "function_sizes", "duration", "HEARTBEAT_S", "Ticker", "Heartbeat"]
 
 
 # ---------------------------------------------------------------------- notices of long first-time jobs
@@ -146,9 +147,28 @@ class Heartbeat:
         return False
 
 
-def compile_estimate_s(n_bytes: int, flags: tuple[str, ...]) -> float:
-    """gcc's time for ``n_bytes`` of generated C at ``flags`` [s]: :data:`GCC_S_AT_1MB` x MB^:data:`GCC_EXPONENT`."""
-    return GCC_S_AT_1MB[_level(flags)] * (n_bytes / 1e6) ** GCC_EXPONENT
+def compile_estimate_s(n_bytes: int, flags: tuple[str, ...], *, function_bytes=None) -> float:
+    """gcc's time for ``n_bytes`` of generated C at ``flags`` [s]: :data:`GCC_S_AT_1MB` x MB^:data:`GCC_EXPONENT`
+    for one function body; with ``function_bytes`` (the sizes of its functions, :func:`function_sizes`) the sum of
+    that over the functions, since gcc's superlinear cost is per function: the S175 hull model's simulator, 0.92 MB
+    in 51 functions of at most 0.10 MB, compiled in 8 s where one body of its size would take 46 s (this estimate: 16
+    s); one-body sources (the Newton and period maps, the EKF step) keep the calibrated value."""
+    a, k = GCC_S_AT_1MB[_level(flags)], GCC_EXPONENT
+    if function_bytes is None:
+        return a * (n_bytes / 1e6) ** k
+    sizes = [int(b) for b in function_bytes]
+    rest = max(0, int(n_bytes) - sum(sizes))
+    return sum(a * (b / 1e6) ** k for b in [*sizes, rest])
+
+
+_FUNCTION_START = re.compile(r"^(?:static |CASADI_SYMBOL_EXPORT )?\w[\w ]*\*? ?\w+\([^;{]*\)\s*\{", re.M)
+
+
+def function_sizes(source: str) -> list[int]:
+    """Byte sizes of the top-level function definitions of CasADi-generated C ``source`` (each from its opening
+    line to the next one's; what precedes the first is not counted)."""
+    starts = [m.start() for m in _FUNCTION_START.finditer(source)]
+    return [b - a for a, b in zip(starts, [*starts[1:], len(source)], strict=True)]
 
 
 def _level(flags) -> str:
@@ -162,14 +182,15 @@ def _what(name: str) -> str:
     return name
 
 
-def _compile_notice(name: str, n_bytes: int, flags, where: Path, *, background: bool = False) -> float:
-    est = compile_estimate_s(n_bytes, flags)
+def _compile_notice(name: str, source: str, flags, where: Path, *, background: bool = False) -> float:
+    n_bytes = len(source)
+    est = compile_estimate_s(n_bytes, flags, function_bytes=function_sizes(source))
     if est >= ANNOUNCE_MIN_S:
         of = f" of {_SUBJECT}" if _SUBJECT else ""
         how = ("in the background (meanwhile this run solves it interpreted, slower; later runs start compiled)"
                if background else "once")
         notice(f"compiling {_what(name)}{of} {how}: {n_bytes / 1e6:.2f} MB of C, about {duration(est)} (the size "
-               f"x gcc's measured rate); cached afterwards in {where}")
+               f"of its functions x gcc's measured rate); cached afterwards in {where}")
     return est
 
 
@@ -276,17 +297,18 @@ class CompileCache:
         obj = tmp.with_suffix(".so")
         try:
             src.write_text(source)
-            self._run_compiler(name, self._compile_cmd(cc[0], src, obj, flags), len(source), flags)
+            self._run_compiler(name, self._compile_cmd(cc[0], src, obj, flags), source, flags)
             os.replace(obj, so)
         finally:
             src.unlink(missing_ok=True)
             obj.unlink(missing_ok=True)
         return so
 
-    def _run_compiler(self, name: str, cmd: list[str], n_bytes: int, flags) -> None:
+    def _run_compiler(self, name: str, cmd: list[str], source: str, flags) -> None:
         """Run the compiler (at most 1800 s), announced when it is estimated long, with a line every
         :data:`HEARTBEAT_S` while it runs, and the time it took."""
-        est = _compile_notice(name, n_bytes, flags, self.directory)
+        est = _compile_notice(name, source, flags, self.directory)
+        n_bytes = len(source)
         t0 = time.monotonic()
         proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
         while True:
@@ -368,7 +390,7 @@ class CompileCache:
         except FileNotFoundError:
             pass
         mark.write_text(str(os.getpid()))
-        _compile_notice(so.stem.rsplit("-", 1)[0], len(source), flags, so.parent, background=True)
+        _compile_notice(so.stem.rsplit("-", 1)[0], source, flags, so.parent, background=True)
         tmp = so.parent / f".{so.stem}-{uuid.uuid4().hex}"
         src, obj = tmp.with_suffix(".c"), tmp.with_suffix(".so")
         src.write_text(source)
