@@ -117,6 +117,157 @@ def summarise(t, phi) -> dict:
             else float("nan"), "capsized": bool(not ok.all())}
 
 
+def heave_pitch_inputs(hull, hs, hyb, x0: float, exps) -> list[dict]:
+    """What drives each model's heave and pitch at each distinct (omega, U) of the tests: the linear wave
+    excitation per metre of amplitude at G (the hull model: the BEM's Froude-Krylov + diffraction, of which its
+    sections' pressure is the nonlinear form; the hybrid and the paper: Table 16 moved from x0 to G) and the
+    radiation at the encounter frequency (the hull model: its BEM at zero speed with the Salvesen-Tuck-Faltinsen
+    speed terms its time-domain radiation applies; the 3rd-order models: Tables 10-11)."""
+    b = hs.bem()
+    om_b = b["omega"]
+
+    def at(arr, w):
+        return complex(np.interp(w, om_b, arr.real) + 1j * np.interp(w, om_b, arr.imag))
+
+    out, seen = [], set()
+    for e in exps:
+        if (e.omega, e.U) in seen:
+            continue
+        seen.add((e.omega, e.U))
+        cond = Condition.from_experiment(e)
+        we, U, k = cond.omega_e, e.U, e.omega**2 / hull.data.g
+        F = {n: at(b["F_FK"][:, i] + b["F_D"][:, i], e.omega) for n, i in (("F3", 0), ("F5", 2))}
+        c = hyb.coefficients.as_dict(e.omega, U, extrapolate=True)
+        T16 = {n: complex(c[n + "_re"] + 1j * c[n + "_im"]) * np.exp(-1j * k * x0) for n in ("F3", "F5")}
+        A = {n: float(np.interp(we, om_b, b["A"][:, j, i])) for n, (i, j) in
+             (("A33", (0, 0)), ("A35", (0, 2)), ("A53", (2, 0)), ("A55", (2, 2)))}
+        B = {n: float(np.interp(we, om_b, b["B"][:, j, i])) for n, (i, j) in
+             (("B33", (0, 0)), ("B35", (0, 2)), ("B53", (2, 0)), ("B55", (2, 2)))}
+        stf = {"A33": A["A33"], "B33": B["B33"], "A35": A["A35"] - U * B["B33"] / we**2,
+               "A53": A["A53"] + U * B["B33"] / we**2, "B35": B["B35"] + U * A["A33"], "B53": B["B53"] - U * A["A33"],
+               "A55": A["A55"] + U**2 * A["A33"] / we**2, "B55": B["B55"] + U**2 * B["B33"] / we**2}
+        row = {"omega_rad_s": e.omega, "U_m_s": U, "omega_e_rad_s": we}
+        for n in ("F3", "F5"):
+            row |= {f"{n}_hull_abs": abs(F[n]), f"{n}_hull_phase_deg": float(np.degrees(np.angle(F[n]))),
+                    f"{n}_table16_abs": abs(T16[n]), f"{n}_table16_phase_deg": float(np.degrees(np.angle(T16[n])))}
+        for n in stf:
+            row |= {f"{n}_hull_stf": stf[n], f"{n}_paper": float(c[n])}
+        out.append(row)
+    return out
+
+
+def tables() -> str:
+    """The markdown tables of excitation.md from excitation.csv and .json (and the full runs in tank.csv and
+    hybrid_3rd_order.csv beside them)."""
+    import csv
+
+    rows = list(csv.DictReader((OUT / "excitation.csv").open()))
+    meta = json.loads((OUT / "excitation.json").read_text())
+    full_hull = {int(r["exp"]): float(r["hull_max_roll_deg"]) for r in csv.DictReader((OUT / "tank.csv").open())}
+    full_hyb = {int(r["exp"]): float(r["fitted_max_roll_deg"])
+                for r in csv.DictReader((OUT / "hybrid_3rd_order.csv").open())}
+    by = {}
+    for r in rows:
+        by.setdefault(int(r["exp"]), {})[(r["restoring"], r["orbit"], r["roll_path"])] = r
+    exps = [int(t["exp"]) for t in meta["tests"]]
+    res = [x for x, t in zip(exps, meta["tests"], strict=True) if t["resonant_tank"]]
+
+    def g(x, key, col, fmt=".3f"):
+        r = by[x].get(key)
+        if r is None or r[col] in ("", "nan"):
+            return "–"
+        return format(float(r[col]), fmt)
+
+    def orbit_row(x, name):
+        key = {"hull": ("exact", "hull", "hull"), "hybrid": ("taylor", "hybrid", "paper"),
+               "paper": ("taylor-paper", "paper", "")}[name]
+        if key not in by[x]:
+            key = next(k for k in by[x] if k[1] == name)
+        r = by[x][key]
+        return (f"{float(r['heave_amp_m']):.3f} ∠ {float(r['heave_phase_deg']):.0f}°",
+                f"{float(r['pitch_amp_deg']):.2f}° ∠ {float(r['pitch_phase_deg']):.0f}°")
+
+    out = ["### 1. The upright heave-pitch orbits (first harmonic; phase against the wave elevation at G; z down)", "",
+           "| exp | A_w [m] | U [m/s] | ω [rad/s] | tuning (hull) | heave: hull / hybrid / paper [m] | "
+           "pitch: hull / hybrid / paper |", "|---|---|---|---|---|---|---|"]
+    for x in res:
+        t = next(t for t in meta["tests"] if t["exp"] == x)
+        o = {n: orbit_row(x, n) for n in ("hull", "hybrid", "paper")}
+        out.append(f"| {x} | {t['A_w_m']:g} | {t['U_m_s']:g} | {t['omega_rad_s']:g} | {t['tuning_hull']:.3f} | "
+                   f"{o['hull'][0]} / {o['hybrid'][0]} / {o['paper'][0]} | {o['hull'][1]} / {o['hybrid'][1]} / "
+                   f"{o['paper'][1]} |")
+    cases = [("exact", "hull", "hull"), ("taylor", "hybrid", "paper"), ("exact", "hybrid", "hull"),
+             ("taylor", "hull", "paper"), ("taylor-paper", "paper", ""), ("exact", "none", ""), ("taylor", "none", "")]
+    out += ["", r"### 2. The roll stiffness along the orbits: h = \|k1\|/k0 (k0/K_φ in brackets)", "",
+            "| exp | exact on hull | Taylor on hybrid | exact on hybrid (crossed) | Taylor on hull (crossed) | "
+            "paper's Taylor on paper | exact, wave alone | Taylor, wave alone |", "|---|---|---|---|---|---|---|---|"]
+    K = meta["hull_coefficients"]["K_ph"]
+    mean = {c: [] for c in cases}
+    for x in res:
+        cells = []
+        for c in cases:
+            r = by[x].get(c) or next(v for k, v in by[x].items() if k[:2] == c[:2])
+            mean[c].append(float(r["h_ratio"]))
+            cells.append(f"{float(r['h_ratio']):.3f} ({float(r['k0_N_m_rad']) / K:.3f})")
+        out.append(f"| {x} | " + " | ".join(cells) + " |")
+    out.append("| mean | " + " | ".join(f"{np.mean(mean[c]):.3f}" for c in cases) + " |")
+    dyn = [("exact", "hull", "hull"), ("exact-mean", "hull", "hull"), ("exact", "hybrid", "hull"),
+           ("exact-mean", "hybrid", "hull"), ("exact", "hybrid", "paper"), ("taylor", "hull", "paper"),
+           ("taylor", "hybrid", "paper")]
+    out += ["", r"### 3. The roll equation alone on prescribed orbits: max \|φ\| over 1000 s [deg] (R: resonant; in "
+            "brackets the tuning in the wave, ω_e / sqrt(k0 / I(ω_0)), k0 the mean stiffness along the orbit, I the "
+            "roll path's inertia at ω_0)", "",
+            "| exp | tank | full hull model | full hybrid | " + " | ".join("/".join(c) for c in dyn) + " |",
+            "|---|---|---|---|" + "---|" * len(dyn)]
+    for x, t in zip(exps, meta["tests"], strict=True):
+        cells = []
+        for c in dyn:
+            r = by[x].get(c)
+            if r is None or r["dyn_peak_deg"] in ("", "nan"):
+                cells.append("–")
+            else:
+                inertia = meta["roll_paths"][c[2]]["inertia_at_omega_0_kg_m2"]
+                tun = float(r["omega_e_rad_s"]) / np.sqrt(float(r["k0_N_m_rad"]) / inertia)
+                cells.append(f"{float(r['dyn_peak_deg']):.1f}{' R' if r['dyn_resonant'] == 'true' else ''} "
+                             f"({tun:.3f})")
+        out.append(f"| {x} | {t['tank_max_roll_deg']:.1f}{' R' if t['resonant_tank'] else ''} | {full_hull[x]:.1f} | "
+                   f"{full_hyb[x]:.1f} | " + " | ".join(cells) + " |")
+    out += ["", r"| roll equation alone: restoring / orbit / roll path | tests | mean \|error\| [%] | TP | FP | TN "
+            "| FN |",
+            "|---|---|---|---|---|---|---|"]
+    for k, v in meta["dynamic_scores"].items():
+        out.append(f"| {k} | {len(v['tests'])} | {v['mean_abs_error_pct']:.1f} | {v['true_positives']} | "
+                   f"{v['false_positives']} | {v['true_negatives']} | {v['false_negatives']} |")
+    hp = meta.get("heave_pitch_inputs", [])
+    if hp:
+        out += ["", "### 4. What drives heave and pitch (per metre of wave amplitude, at G; radiation at ω_e)", "",
+                "| ω [rad/s] | U [m/s] | F5 hull (BEM FK + diffraction) | F5 Table 16 | F3 hull | F3 Table 16 | "
+                "B55 hull (STF) / paper | A35 hull / paper | B35 hull / paper | B53 hull / paper |",
+                "|---|---|---|---|---|---|---|---|---|---|"]
+        for r in sorted(hp, key=lambda r: (r["omega_rad_s"], r["U_m_s"])):
+            if r["U_m_s"] != 5.4806:
+                continue
+            cells = [f"{r['omega_rad_s']:g}", f"{r['U_m_s']:g}"]
+            for n in ("F5_hull", "F5_table16", "F3_hull", "F3_table16"):
+                cells.append(f"{r[n + '_abs']:.3g} ∠ {r[n + '_phase_deg']:.0f}°")
+            for n in ("B55", "A35", "B35", "B53"):
+                cells.append(f"{r[n + '_hull_stf']:.3g} / {r[n + '_paper']:.3g}")
+            out.append("| " + " | ".join(cells) + " |")
+    return "\n".join(out) + "\n"
+
+
+def inputs_only() -> None:
+    """Recompute the heave-pitch inputs alone and merge them into excitation.json (the rest unchanged)."""
+    hs = HullShip(SHIP)
+    hull = load_model(SHIP, family="hull")
+    data = load_ship_data()
+    x0 = table16_phase_reference(hs, data)
+    hyb = paper_hybrid_model(hs, data=data, x0=x0)
+    meta = json.loads((OUT / "excitation.json").read_text())
+    meta["heave_pitch_inputs"] = heave_pitch_inputs(hull, hs, hyb, x0, data.experiments)
+    (OUT / "excitation.json").write_text(json.dumps(meta, indent=2, default=str))
+
+
 def main(exps=None) -> None:
     t0 = time.perf_counter()
     timing = {}
@@ -320,12 +471,12 @@ def main(exps=None) -> None:
                                  "series in the phase at G), the roll's back-coupling on heave and pitch left out",
                                  "resonant": f"max |phi| over the last {WINDOW:g} s >= {RESONANCE_DEG:g} deg"}},
         "roll_paths": {
-            "hull": {"inertia_kg_m2": I_hull, "A44_bem_at_omega_0_kg_m2": A44_w0,
+            "hull": {"inertia_kg_m2": I_hull, "A44_bem_at_omega_0_kg_m2": A44_w0, "inertia_at_omega_0_kg_m2": I_hull_w0,
                      "B44_viscous_at_5.48_N_m_s": B44v_ref, "B44_radiation_at_omega_0_N_m_s": B44_rad_w0,
                      "K_phi_N_m_rad": K_ph_exact,
                      "zeta_linear_at_5.48": zeta_hull / (2 * np.sqrt(K_ph_exact * I_hull_w0)),
                      "omega_0_rad_s": w0_hull},
-            "paper": {"inertia_kg_m2_at_0.464_5.48": hyb.rigid["I_x"] + cref["A44"], "B44_N_m_s": cref["B44"],
+            "paper": {"inertia_at_omega_0_kg_m2": hyb.rigid["I_x"] + cref["A44"], "B44_N_m_s": cref["B44"],
                       "B44q_N_m_s2": cref["B44q"], "K_phi_hybrid_N_m_rad": rest_hyb["K_ph"],
                       "zeta_linear_at_5.48": cref["B44"] / (2 * np.sqrt(rest_hyb["K_ph"] * (hyb.rigid["I_x"]
                                                                                              + cref["A44"])))}},
@@ -333,6 +484,7 @@ def main(exps=None) -> None:
                               "K_zzph": rest_hyb["K_zzph"], "K_ththph": rest_hyb["K_ththph"],
                               "smith": bool(hc.smith)},
         "dynamic_scores": dyn_scores, "tests": summary_tests,
+        "heave_pitch_inputs": heave_pitch_inputs(hull, hs, hyb, x0, order),
         "columns": {"restoring": "exact: -dQ_phi/dphi of the hull model's wetted-hull forces; taylor: the 3rd-order "
                                  "stiffness with this hull's Tables 12-15 (the hybrid); taylor-paper: with the paper's",
                     "orbit": "whose upright heave-pitch orbit (none: z = theta = 0, the wave alone)",
@@ -357,4 +509,9 @@ def main(exps=None) -> None:
 
 
 if __name__ == "__main__":
-    main([int(a) for a in sys.argv[1:]] or None)
+    if sys.argv[1:] == ["inputs"]:
+        inputs_only()
+    elif sys.argv[1:] == ["tables"]:
+        print(tables())
+    else:
+        main([int(a) for a in sys.argv[1:]] or None)
