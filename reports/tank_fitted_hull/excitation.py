@@ -25,7 +25,8 @@ the same reference (the paper does not state its own; x0 is the fitted hull's es
 
 Writes excitation.csv (header first: one row per test, restoring, orbit and roll path), excitation.json
 (provenance and the summary). Run from the repository root: ``.venv/bin/python reports/tank_fitted_hull/excitation.py``
-(about 10 min on the shared machine; the first run compiles the hull model's right-hand side, 80 s).
+(15.5 min on the loaded 2-core machine; the first run compiles the hull model's right-hand side, 80 s); ``... tables``
+prints the tables of excitation.md, ``... sensitivity`` the exact stiffness on the hybrid's orbit moved by +-20 deg.
 """
 
 from __future__ import annotations
@@ -254,6 +255,27 @@ def tables() -> str:
                 cells.append(f"{r[n + '_hull_stf']:.3g} / {r[n + '_paper']:.3g}")
             out.append("| " + " | ".join(cells) + " |")
     return "\n".join(out) + "\n"
+
+
+def phase_sensitivity(exps=(1172, 1185, 1191), shifts_deg=(-20, -10, 0, 10, 20)) -> list[dict]:
+    """h of the exact stiffness on the hybrid's orbit moved by ``shifts_deg`` against the wave at G (the uncertainty
+    of Table 16's phase reference x0), for the tests ``exps``; printed, not written."""
+    hs = HullShip(SHIP)
+    hull = load_model(SHIP, family="hull")
+    data = load_ship_data()
+    x0 = table16_phase_reference(hs, data)
+    hyb = paper_hybrid_model(hs, data=data, x0=x0)
+    out = []
+    for x in exps:
+        e = data.experiment(x)
+        k = e.omega**2 / hull.data.g
+        o = upright_orbit(hyb, Condition.from_experiment(e), per_period=PER_PERIOD, periods=PERIODS)
+        for d in shifts_deg:
+            kv = exact_roll_stiffness(hull, o["z"], o["theta"], o["psi"] + k * x0 + np.radians(d), e.A_w, k)
+            H = harmonics(kv, o["psi"])
+            out.append({"exp": x, "shift_deg": d, "h": H["amplitude"] / H["mean"]})
+            print(f"{x}: hybrid orbit moved {d:+d} deg: h of the exact stiffness {H['amplitude'] / H['mean']:.4f}")
+    return out
 
 
 def inputs_only() -> None:
@@ -513,5 +535,7 @@ if __name__ == "__main__":
         inputs_only()
     elif sys.argv[1:] == ["tables"]:
         print(tables())
+    elif sys.argv[1:] == ["sensitivity"]:
+        phase_sensitivity()
     else:
         main([int(a) for a in sys.argv[1:]] or None)
