@@ -23,7 +23,7 @@ import casadi as ca
 import numpy as np
 from scipy import optimize
 
-from prctl._runtime.formats import write_csv
+from prctl._runtime.formats import save_figure, write_csv
 from prctl.errors import ConditionError
 from prctl.model.third_order import Condition, ShipModel
 from prctl.stability.ship_floquet import ship_floquet_batch
@@ -454,9 +454,10 @@ def write_rows(path, rows, columns=None):
     return write_csv(path, rows, columns)
 
 
-def write_bifurcation(model: ShipModel, specs: list[BifurcationSpec], out, *, progress=None) -> dict:
+def write_bifurcation(model: ShipModel, specs: list[BifurcationSpec], out, *, progress=None,
+                      formats: tuple = ("png",)) -> dict:
     """Diagrams of several families (e.g. A_w = 1.5, 2.5, 3.5 m) into ``out``: branches.csv, points.csv,
-    bistable.csv, bifurcation.png, summary.json."""
+    bistable.csv, bifurcation.png (in each of ``formats``: png, svg, pdf), summary.json."""
     import json
     from pathlib import Path
 
@@ -479,7 +480,7 @@ def write_bifurcation(model: ShipModel, specs: list[BifurcationSpec], out, *, pr
                                            "roll_amplitude_deg", "branch"])
     write_rows(out / "bistable.csv", brow, ["A_w_m", "sweep", "lam_lo", "lam_hi", "tuning_lo", "tuning_hi",
                                              "extrapolated"])
-    plot_bifurcation(model, results, out / "bifurcation.png")
+    plot_bifurcation(model, results, out / "bifurcation.png", formats=formats)
     summary = {"families": [{"sweep": r.spec.sweep, "A_w_m": None if r.spec.sweep == "A_w" else r.spec.A_w,
                              "fixed": r.spec.fixed, "fixed_U": r.spec.fixed2, "flips_lam": list(r.flips),
                              "lam_range": [r.spec.lam_min, r.spec.lam_max],
@@ -496,7 +497,7 @@ def write_bifurcation(model: ShipModel, specs: list[BifurcationSpec], out, *, pr
     return summary
 
 
-def plot_bifurcation(model: ShipModel, results: list[BifurcationResult], path) -> None:
+def plot_bifurcation(model: ShipModel, results: list[BifurcationResult], path, *, formats=None) -> None:
     from matplotlib.figure import Figure
 
     n = len(results)
@@ -561,11 +562,12 @@ def plot_bifurcation(model: ShipModel, results: list[BifurcationResult], path) -
         ax.legend(fontsize=7, loc="upper left")
     axes[-1, 0].set_xlabel("A_w [m]" if results[-1].spec.sweep == "A_w" else "tuning omega_e / omega_0")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, formats=formats, dpi=110)
 
 
-def write_basin(b: BasinResult, out: Path) -> None:
-    """basin.csv, basin.png and summary.json of a :func:`basin` result into ``out`` (its own settings)."""
+def write_basin(b: BasinResult, out: Path, *, formats: tuple = ("png",)) -> None:
+    """basin.csv, basin.png (in each of ``formats``: png, svg, pdf) and summary.json of a :func:`basin` result into
+    ``out`` (its own settings)."""
     import json
 
     from matplotlib.figure import Figure
@@ -587,7 +589,7 @@ def write_basin(b: BasinResult, out: Path) -> None:
     ax.set_title(f"{b.ship}{fam}: basin of parametric roll, omega={cond.omega:g} rad/s, U={cond.U:g} m/s, "
                  f"A_w={cond.A_w:g} m (tuning {b.tuning:.3f})", fontsize=8)
     fig.tight_layout()
-    fig.savefig(out / "basin.png", dpi=110)
+    save_figure(fig, out / "basin.png", formats=formats, dpi=110)
     (out / "summary.json").write_text(json.dumps({
         "ship": b.ship, "model": b.model, "ship_notes": list(b.notes), "h_s": b.h_s,
         "condition": {"omega_rad_s": cond.omega, "U_m_s": cond.U, "A_w_m": cond.A_w, "z0_m": cond.z0,

@@ -824,9 +824,10 @@ def calibrate(model: ShipModel | None = None, settings: CalibrationSettings | No
 
 
 def write_calibration(result: CalibrationResult, out: str | Path, *, ship_name: str | None = None,
-                      figures: bool = True) -> list[Path]:
+                      figures: bool = True, formats: tuple = ("png",)) -> list[Path]:
     """Write ``summary.json``, ``loo.csv``, ``loo.md``, ``bootstrap.csv``, a ready ship definition
-    ``ship/ship.toml`` (with ``bootstrap.csv`` beside it) and the redrawn Figure 24 into ``out``."""
+    ``ship/ship.toml`` (with ``bootstrap.csv`` beside it) and the redrawn Figure 24 (in each of ``formats``: png,
+    svg, pdf) into ``out``."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     s = result.settings
@@ -869,7 +870,8 @@ def write_calibration(result: CalibrationResult, out: str | Path, *, ship_name: 
     if figures:
         from prctl.analysis.plots import plot_calibration_figure24
 
-        written.append(plot_calibration_figure24(result, out / "figure24_calibrated.png"))
+        plot_calibration_figure24(result, out / "figure24_calibrated.png", formats=formats)
+        written += [out / f"figure24_calibrated.{fmt}" for fmt in formats]
     return written
 
 

@@ -44,7 +44,7 @@ from pathlib import Path
 
 import numpy as np
 
-from prctl._runtime.formats import write_csv
+from prctl._runtime.formats import save_figure, write_csv
 from prctl.errors import ConditionError
 from prctl.model.third_order import Condition
 
@@ -385,9 +385,10 @@ def _capture(model, F, P, n_total, st, top) -> np.ndarray:
     return np.where(caught, np.degrees(hi), np.inf)
 
 
-def write_sweep_diagrams(results: list[SweepDiagram], out: str | Path) -> dict:
-    """branches.csv (one row per model, family and grid value), bistable.csv, bifurcation.png and summary.json
-    (the method, the settings, each family's bands in λ and tuning) into ``out``; returns the summary."""
+def write_sweep_diagrams(results: list[SweepDiagram], out: str | Path, *, formats: tuple = ("png",)) -> dict:
+    """branches.csv (one row per model, family and grid value), bistable.csv, bifurcation.png (in each of
+    ``formats``: png, svg, pdf) and summary.json (the method, the settings, each family's bands in λ and tuning)
+    into ``out``; returns the summary."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     rows, brow = [], []
@@ -413,11 +414,11 @@ def write_sweep_diagrams(results: list[SweepDiagram], out: str | Path) -> dict:
                                                                                 r.down_residual_roll_deg])),
                              "notes": list(r.notes)} for r in results]}
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
-    plot_sweep_diagrams(results, out / "bifurcation.png")
+    plot_sweep_diagrams(results, out / "bifurcation.png", formats=formats)
     return summary
 
 
-def plot_sweep_diagrams(results: list[SweepDiagram], path: Path) -> None:
+def plot_sweep_diagrams(results: list[SweepDiagram], path: Path, *, formats=None) -> None:
     from matplotlib.figure import Figure
 
     n = max(1, len(results))
@@ -445,4 +446,4 @@ def plot_sweep_diagrams(results: list[SweepDiagram], path: Path) -> None:
         ax.set_xlabel("A_w [m]" if r.spec.sweep == "A_w" else "tuning omega_e / omega_0 (the model's own)")
     fig.suptitle("brute-force up/down sweeps of settled amplitudes (not a continuation)", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    save_figure(fig, path, formats=formats, dpi=100)

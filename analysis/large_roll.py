@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from prctl._runtime.formats import write_csv
+from prctl._runtime.formats import save_figure, write_csv
 from prctl.errors import ConditionError
 from prctl.model.third_order import Condition
 from prctl.simulation.simulator import simulate_batch
@@ -131,9 +131,9 @@ def large_roll_comparison(third, hull, *, tunings, amplitudes, wavelength_m: flo
                            notes={"hull": list(hull.notes), "3rd-order": list(third.source.notes)})
 
 
-def write_large_roll(res: LargeRollResult, out: Path) -> list[Path]:
+def write_large_roll(res: LargeRollResult, out: Path, *, formats: tuple = ("png",)) -> list[Path]:
     """``large_roll.csv`` (one row per family, tuning, amplitude), ``gz.csv``, ``large_roll.json`` (settings,
-    ω_0, notes) and ``large_roll.png``."""
+    ω_0, notes) and ``large_roll.png`` (in each of ``formats``: png, svg, pdf)."""
     out = Path(out)
     rows = []
     for fam in ("3rd-order", "hull"):
@@ -175,8 +175,8 @@ def write_large_roll(res: LargeRollResult, out: Path) -> list[Path]:
     ax[1].grid(alpha=0.3)
     fig.suptitle(f"{res.ship}: head waves λ = {res.wavelength_m:.0f} m, the 3rd-order model and the hull model")
     fig.tight_layout()
-    fig.savefig(out / "large_roll.png", dpi=80)
-    paths.append(out / "large_roll.png")
+    save_figure(fig, out / "large_roll.png", formats=formats, dpi=80)
+    paths += [out / f"large_roll.{fmt}" for fmt in formats]
     return paths
 
 

@@ -38,7 +38,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from prctl._runtime.formats import write_csv
+from prctl._runtime.formats import save_figure, write_csv
 from prctl.errors import PrctlError
 from prctl.model.third_order import ShipModel
 from prctl.plant.sensors import imu_sigma
@@ -130,8 +130,10 @@ def check_series(path: str | Path, config: MonitorConfig | None = None) -> tuple
     return rec, cfg
 
 
-def run_detect(path: str | Path, out: Path, *, config: MonitorConfig | None = None, figure: bool = True) -> dict:
-    """Run the monitor over the record in ``path``; write alarms.csv, summary.json, detect.png into ``out``."""
+def run_detect(path: str | Path, out: Path, *, config: MonitorConfig | None = None, figure: bool = True,
+               formats: tuple = ("png",)) -> dict:
+    """Run the monitor over the record in ``path``; write alarms.csv, summary.json, detect.png (in each of
+    ``formats``: png, svg, pdf) into ``out``."""
     rec, cfg = check_series(path, config)
     res = detect_record(rec["time_s"], rec["roll"], rec["pitch"], rec["heave"], cfg)
     write_csv(out / "alarms.csv", [{"time_s": float(a.time_s), "detector": a.detector, "statistic": float(a.statistic),
@@ -150,11 +152,11 @@ def run_detect(path: str | Path, out: Path, *, config: MonitorConfig | None = No
     }
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     if figure:
-        plot_detection(rec, res, out / "detect.png")
+        plot_detection(rec, res, out / "detect.png", formats=formats)
     return summary
 
 
-def plot_detection(rec: dict, res, path: Path, title: str = "") -> None:
+def plot_detection(rec: dict, res, path: Path, title: str = "", *, formats=None) -> None:
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(9, 7))
@@ -182,7 +184,7 @@ def plot_detection(rec: dict, res, path: Path, title: str = "") -> None:
     if title:
         a1.set_title(title, fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    save_figure(fig, path, formats=formats, dpi=100)
 
 
 # ------------------------------------------------------------------------------------ evaluation records
@@ -312,9 +314,10 @@ def _alarm_onsets(res, h: float) -> np.ndarray:
 
 
 def evaluate_monitor(out: Path, *, config: MonitorConfig | None = None, train_seed: int = 1, test_seed: int = 2,
-                     progress=None) -> dict:
+                     progress=None, formats: tuple = ("png",)) -> dict:
     """Calibrate on the null (seed ``train_seed``), evaluate on the records of ``test_seed``; write
-    detect_eval.csv (per record), detect_eval_summary.csv, roc.csv, calibration.json and figures."""
+    detect_eval.csv (per record), detect_eval_summary.csv, roc.csv, calibration.json and figures (roc, lead_times,
+    example_KIND, each in every one of ``formats``: png, svg, pdf)."""
     model = ShipModel()
     base = replace(config or MonitorConfig(), fs_hz=2.0)
     vals = null_indicator_samples(base, 400, seed=train_seed)
@@ -349,7 +352,7 @@ def evaluate_monitor(out: Path, *, config: MonitorConfig | None = None, train_se
              "null": "independent narrow-band Gaussian roll (omega_e/2 +- 15 %) and pitch (omega_e +- 15 %)",
              "records_test": len(test)}
     (out / "calibration.json").write_text(json.dumps(calib, indent=2))
-    _plot_eval(results, roc, cfg, out)
+    _plot_eval(results, roc, cfg, out, formats)
     if progress:
         progress(3, 3)
     return {"calibration": calib, "summary": summary, "rows": rows}
@@ -409,7 +412,7 @@ def _roc(results, cfg) -> list[dict]:
     return rows
 
 
-def _plot_eval(results, roc, cfg, out: Path):
+def _plot_eval(results, roc, cfg, out: Path, formats: tuple = ("png",)):
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(5, 4))
@@ -428,7 +431,7 @@ def _plot_eval(results, roc, cfg, out: Path):
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(out / "roc.png", dpi=110)
+    save_figure(fig, out / "roc.png", formats=formats, dpi=110)
     fig = Figure(figsize=(8, 4.5))
     ax = fig.subplots()
     res = [(r, d) for r, d in results if r.resonant]
@@ -446,7 +449,7 @@ def _plot_eval(results, roc, cfg, out: Path):
     ax.legend(fontsize=7, loc="lower right")
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(out / "lead_times.png", dpi=110)
+    save_figure(fig, out / "lead_times.png", formats=formats, dpi=110)
     # one example record of each kind
     for kind in ("experiment", "wave-group", "forced", "decay"):
         ex = [(r, d) for r, d in results if r.kind == kind]
@@ -454,4 +457,4 @@ def _plot_eval(results, roc, cfg, out: Path):
             continue
         r, d = max(ex, key=lambda rd: rd[0].true_max_roll_deg) if kind != "decay" else ex[0]
         rec = {"time_s": r.time_s, "roll": r.roll, "pitch": r.pitch}
-        plot_detection(rec, d, out / f"example_{kind}.png", title=r.name)
+        plot_detection(rec, d, out / f"example_{kind}.png", title=r.name, formats=formats)

@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from prctl._runtime.formats import write_csv
+from prctl._runtime.formats import save_figure, write_csv
 from prctl.errors import ConditionError
 from prctl.seas.spectra import Jonswap
 from prctl.simulation.sea_runs import SeaRun
@@ -329,12 +329,12 @@ def write_polar(result: PolarResult, out: str | Path, *, formats=("png",), extra
             attrs={k: (json.dumps(v) if isinstance(v, (list, dict)) else v) for k, v in summary.items()})
         ds.to_netcdf(out / "polar.nc", engine="h5netcdf")
         paths.append(out / "polar.nc")
-        for fmt in formats:
-            paths.append(plot_polar(result, out / f"polar.{fmt}"))
+        plot_polar(result, out / "polar.png", formats=formats)
+        paths += [out / f"polar.{fmt}" for fmt in formats]
     return paths
 
 
-def plot_polar(result: PolarResult, path: Path) -> Path:
+def plot_polar(result: PolarResult, path: Path, *, formats=None) -> Path:
     """The polar chart as masters read it: waves from the top, the ship's course relative to them as the angle
     (head seas up, following seas down; waves from starboard with the bow pointing left), speed as radius,
     colour = P(roll > threshold); headings given in 0-180° also fill their mirror images; the Circ.1228 loci
@@ -397,5 +397,4 @@ def plot_polar(result: PolarResult, path: Path) -> Path:
                  f"{s.realisations} realisations × {s.hours:g} h per cell; waves from the top;\n"
                  "ship's course as the angle, speed [m/s] as the radius", fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    return path
+    return save_figure(fig, path, formats=formats, dpi=90)

@@ -47,7 +47,7 @@ from pathlib import Path
 
 import numpy as np
 
-from prctl._runtime.formats import write_csv
+from prctl._runtime.formats import save_figure, write_csv
 from prctl.errors import DataError, PrctlError
 
 __all__ = ["DecayRecord", "RollDecayResult", "read_decay_record", "find_decay_peaks", "analyse_roll_decay",
@@ -398,9 +398,10 @@ def run_roll_decay(record: DecayRecord, out: Path, *, figure: bool = True, ship_
 
 
 def write_roll_decay(record: DecayRecord, res: RollDecayResult, out: Path, *, figure: bool = True,
-                     ship_properties: dict | None = None) -> None:
+                     ship_properties: dict | None = None, formats: tuple = ("png",)) -> None:
     """peaks.csv (header row first), roll_decay.json (everything, the ship.toml lines, the valid amplitude range)
-    and roll_decay.png (the record with its peaks; ζ per half-cycle against the mean amplitude, with the fit)."""
+    and roll_decay.png (the record with its peaks; ζ per half-cycle against the mean amplitude, with the fit; in
+    each of ``formats``: png, svg, pdf)."""
     out = Path(out)
     rows = []
     for i in range(res.peak_time_s.size):
@@ -418,10 +419,10 @@ def write_roll_decay(record: DecayRecord, res: RollDecayResult, out: Path, *, fi
                                  "of the half-cycle from it to the next"}
     (out / "roll_decay.json").write_text(json.dumps(d, indent=2))
     if figure:
-        plot_roll_decay(record, res, out / "roll_decay.png")
+        plot_roll_decay(record, res, out / "roll_decay.png", formats=formats)
 
 
-def plot_roll_decay(record: DecayRecord, res: RollDecayResult, path: Path) -> None:
+def plot_roll_decay(record: DecayRecord, res: RollDecayResult, path: Path, *, formats=None) -> None:
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(8, 7))
@@ -445,4 +446,4 @@ def plot_roll_decay(record: DecayRecord, res: RollDecayResult, path: Path) -> No
         title += f", B44 = {res.B44_linear_N_m_s:.3g} N m s, B44q = {res.B44_quadratic_N_m_s2:.3g} N m s^2"
     a1.set_title(title, fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    save_figure(fig, path, formats=formats, dpi=100)

@@ -18,7 +18,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from prctl._runtime.formats import write_csv
+from prctl._runtime.formats import save_figure, write_csv
 from prctl.model.third_order import ShipModel
 from prctl.plant.actuated_ship import ControlledShip
 from prctl.stability.floquet import PeriodMap, floquet_multipliers
@@ -76,8 +76,10 @@ def tank_chart(model: ShipModel, spec: ChartSpec, *, n_steps: int = 96, progress
     return {"spec": spec, "tuning": tun, "A_w": amps, "tank": tank, "bare": bare, "extrapolated": extrap}
 
 
-def write_tank_chart(model: ShipModel, spec: ChartSpec, out: Path, *, n_steps: int = 96, progress=None) -> dict:
-    """chart_tank.csv, chart_tank.nc, chart_tank.png and chart_tank.json into ``out``."""
+def write_tank_chart(model: ShipModel, spec: ChartSpec, out: Path, *, n_steps: int = 96, progress=None,
+                     formats: tuple = ("png",)) -> dict:
+    """chart_tank.csv, chart_tank.nc, chart_tank.png (in each of ``formats``: png, svg, pdf) and chart_tank.json
+    into ``out``."""
     import xarray as xr
     from matplotlib.figure import Figure
 
@@ -118,7 +120,7 @@ def write_tank_chart(model: ShipModel, spec: ChartSpec, out: Path, *, n_steps: i
     ax.set_title("passive U-tank (black |mu| = 1) vs the bare ship (yellow dashed); hatched: coefficients "
                  "extrapolated", fontsize=8)
     fig.tight_layout()
-    fig.savefig(out / "chart_tank.png", dpi=100)
+    save_figure(fig, out / "chart_tank.png", formats=formats, dpi=100)
     s = {"spec": asdict(sp), "modes_rad_s": modes, "n_unstable_tank": int(np.sum(F > 1)),
          "n_unstable_bare": int(np.sum(r["bare"] > 1)), "n_points": int(F.size),
          "extrapolated_points": int(r["extrapolated"].sum())}

@@ -164,9 +164,10 @@ def validation_transients(result: ValidationResult):
                            ship=s["ship"], window=s["window"], resonance_deg=s["resonance_deg"])
 
 
-def write_validation(result: ValidationResult, out: str | Path, *, figures: bool = True) -> list[Path]:
+def write_validation(result: ValidationResult, out: str | Path, *, figures: bool = True,
+                     formats: tuple = ("png",)) -> list[Path]:
     """Write validation.csv/.md, rk4_vs_adaptive.csv/.md, transients.csv/.json/.md, summary.json and the figures
-    into ``out``."""
+    (under ``figures/``, each in every one of ``formats``: png, svg, pdf) into ``out``."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     written = []
@@ -201,9 +202,10 @@ def write_validation(result: ValidationResult, out: str | Path, *, figures: bool
         ad = {int(r.condition.label): r for r in result.adaptive} if result.adaptive else {}
         for r in result.rk4:
             e = int(r.condition.label)
-            written.append(plot_time_series(r, figdir / f"exp_{e}.png", other=ad.get(e),
-                                            title=f"Exp. {e}"))
-        written.append(plot_figure24(result, figdir / "figure24_max_roll_vs_tuning.png"))
+            plot_time_series(r, figdir / f"exp_{e}.png", other=ad.get(e), title=f"Exp. {e}", formats=formats)
+            written += [figdir / f"exp_{e}.{fmt}" for fmt in formats]
+        plot_figure24(result, figdir / "figure24_max_roll_vs_tuning.png", formats=formats)
+        written += [figdir / f"figure24_max_roll_vs_tuning.{fmt}" for fmt in formats]
     return written
 
 

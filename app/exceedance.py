@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from prctl._runtime.formats import write_csv
+from prctl._runtime.formats import save_figure, write_csv
 from prctl.analysis.exceedance import ExceedanceSpec, exceedance
 from prctl.errors import PrctlError
 from prctl.hull.ship import load_model
@@ -122,8 +122,9 @@ def exceedance_task(p: dict, ws: Workspace, extrapolate: bool = False, threads: 
 
 def run_exceedance(points: list[dict], out: Path, *, extrapolate: bool = False, workers: int | None = 1,
                    scheduler: str | None = None, resume: bool = True, progress=None,
-                   model: str = "3rd-order") -> list[dict]:
-    """Run the points into ``out/exceedance.csv`` (resumable) and write the NetCDF and figures.
+                   model: str = "3rd-order", formats: tuple = ("png",)) -> list[dict]:
+    """Run the points into ``out/exceedance.csv`` (resumable) and write the NetCDF and figures (each in every one
+    of ``formats``: png, svg, pdf).
 
     One local process (the default) runs each point's realisations on 2 threads; several processes or a dask
     cluster run one thread per point."""
@@ -138,9 +139,9 @@ def run_exceedance(points: list[dict], out: Path, *, extrapolate: bool = False, 
     if ok:
         ds = to_dataset(ok)
         ds.to_netcdf(out / "exceedance.nc", engine="h5netcdf")
-        plot_exceedance(ok, out / "exceedance.png")
+        plot_exceedance(ok, out / "exceedance.png", formats=formats)
         if ds.sizes["Hs_m"] > 1 and ds.sizes["U_m_s"] > 1:
-            plot_exceedance_map(ds, out / "exceedance_map.png")
+            plot_exceedance_map(ds, out / "exceedance_map.png", formats=formats)
     return rows
 
 
@@ -183,7 +184,7 @@ def to_dataset(rows: list[dict], levels=DEFAULT_LEVELS_DEG):
     return ds
 
 
-def plot_exceedance(rows: list[dict], path: Path, levels=DEFAULT_LEVELS_DEG) -> None:
+def plot_exceedance(rows: list[dict], path: Path, levels=DEFAULT_LEVELS_DEG, *, formats=None) -> None:
     """P(exceed) vs Hs with intervals, one panel per (Tp, U)."""
     from matplotlib.figure import Figure
 
@@ -211,10 +212,10 @@ def plot_exceedance(rows: list[dict], path: Path, levels=DEFAULT_LEVELS_DEG) -> 
         ax.set_visible(False)
     axes.flat[0].legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, formats=formats, dpi=110)
 
 
-def plot_exceedance_map(ds, path: Path, levels=(10.0, 20.0)) -> None:
+def plot_exceedance_map(ds, path: Path, levels=(10.0, 20.0), *, formats=None) -> None:
     """Maps of P(max |roll| > level) over (U, Hs), one panel per level (first Tp of the study)."""
     from matplotlib.figure import Figure
 
@@ -234,11 +235,13 @@ def plot_exceedance_map(ds, path: Path, levels=(10.0, 20.0)) -> None:
     bf = float(np.nanmean(ds.band_energy_fraction.values))
     fig.suptitle(f"band energy fraction {100 * bf:.1f} %, band policy {ds.attrs.get('band_policy', '')}", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, formats=formats, dpi=110)
 
 
-def write_convergence(spec: ExceedanceSpec, out: Path, *, model, extrapolate: bool = False) -> dict:
-    """P(exceed) and its interval from the first n of the realisations: convergence.csv and .png."""
+def write_convergence(spec: ExceedanceSpec, out: Path, *, model, extrapolate: bool = False,
+                      formats: tuple = ("png",)) -> dict:
+    """P(exceed) and its interval from the first n of the realisations: convergence.csv, .json and .png (in each
+    of ``formats``: png, svg, pdf)."""
     from matplotlib.figure import Figure
 
     r = exceedance(model, spec, extrapolate=extrapolate)
@@ -266,6 +269,6 @@ def write_convergence(spec: ExceedanceSpec, out: Path, *, model, extrapolate: bo
     a2.legend(fontsize=7)
     fig.suptitle(f"convergence: Hs={spec.Hs:g} m, Tp={spec.Tp:.2f} s, U={spec.U:g} m/s, {spec.hours:g} h", fontsize=9)
     fig.tight_layout()
-    fig.savefig(out / "convergence.png", dpi=110)
+    save_figure(fig, out / "convergence.png", formats=formats, dpi=110)
     (out / "convergence.json").write_text(json.dumps({"spec": asdict(spec), "sizes": c["n"].tolist()}, indent=1))
     return c

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from prctl._runtime.formats import save_figure
 from prctl._runtime.schema import ANY, BOOLEAN, COUNT, NON_NEGATIVE_INT, NUMBER, POSITIVE, Key, check_table
 from prctl.errors import PrctlError
 from prctl.model.tables import read_toml
@@ -625,7 +626,7 @@ def _hull_section(cfg, out: Path) -> Section:
         a.set_xlabel("frequency ω (U = 0: ω_e = ω) [rad/s]")
         a.grid(True, alpha=0.3)
     fig.suptitle(f"{name}: hull-wave, excitation, added mass and damping against frequency")
-    fig.savefig(d / "coefficients.png", dpi=100, bbox_inches="tight")
+    save_figure(fig, d / "coefficients.png", dpi=100, bbox_inches="tight")  # png: embedded in the page
     s.figures.append((d / "coefficients.png", "coefficients against frequency at zero speed"))
     spec = ChartSpec(sweep="omega", fixed=float(cfg.get("chart_U", 3.0)), tuning_min=float(cfg.get("tuning_min", 1.6)),
                      tuning_max=float(cfg.get("tuning_max", 2.4)), n_tuning=int(cfg.get("n_tuning", 17)), A_min=0.0,

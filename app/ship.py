@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from prctl._runtime.formats import save_figure
 from prctl.errors import PrctlError
 from prctl.hull.coefficients import EXTRA_WAVE_TERMS, RESTORING_TERMS
 from prctl.hull.ship import HullShip
@@ -22,6 +23,8 @@ _UNITS = {0: "N", 1: "N m", 2: "N m"}
 #: the BEM of a hull compared with the paper's Tables 10, 11, 16 (covers the experiments' omega and omega_e)
 BEM_COMPARE = {"n_side": 12, "n_x": 61, "omega_min": 0.4, "omega_max": 0.7, "n_omega": 7}
 _VAR_UNITS = {0: "m", 1: "rad", 2: "rad"}
+#: the actions of ``prctl ship`` that draw a figure (``--format``)
+FIGURE_ACTIONS = ("gz", "gm-waves")
 
 
 def _unit(out_i: int, e: tuple[int, int, int]) -> str:
@@ -55,8 +58,12 @@ def _json_default(o):
 
 
 def check_ship_options(hs: HullShip, action: str, *, omega=None, U=None, heel_max_deg: float = 60.0,
-                       heel_step_deg: float = 1.0, wavelength_m=None, height_m=None, extrapolate: bool = False) -> None:
+                       heel_step_deg: float = 1.0, wavelength_m=None, height_m=None, extrapolate: bool = False,
+                       formats: tuple = ("png",)) -> None:
     """Every option of a ``prctl ship`` action checked, before any output or computation (:class:`PrctlError`)."""
+    if action not in FIGURE_ACTIONS and tuple(formats) != ("png",):
+        raise PrctlError(f"--format applies to the figures of {' and '.join(FIGURE_ACTIONS)}; 'prctl ship {action}' "
+                         "writes none")
     if action in ("gz", "loadings") and (heel_step_deg > heel_max_deg or heel_max_deg > 89.0):
         raise PrctlError("--heel-step-deg must not exceed --heel-max-deg, and --heel-max-deg must be < 90")
     if action == "gm-waves":
@@ -76,11 +83,11 @@ def check_ship_options(hs: HullShip, action: str, *, omega=None, U=None, heel_ma
 
 def write_ship(hs: HullShip, action: str, out: Path, *, omega=None, U=None, heel_max_deg: float = 60.0,
                heel_step_deg: float = 1.0, wavelength_m=None, height_m=None, n_crest: int = 21,
-               extrapolate: bool = False) -> str:
+               extrapolate: bool = False, formats: tuple = ("png",)) -> str:
     """Write one ``prctl ship`` action into ``out``; returns the one-line summary (options checked first,
-    :func:`check_ship_options`)."""
+    :func:`check_ship_options`); the figures of ``gz`` and ``gm-waves`` in each of ``formats`` (png, svg, pdf)."""
     check_ship_options(hs, action, omega=omega, U=U, heel_max_deg=heel_max_deg, heel_step_deg=heel_step_deg,
-                       wavelength_m=wavelength_m, height_m=height_m, extrapolate=extrapolate)
+                       wavelength_m=wavelength_m, height_m=height_m, extrapolate=extrapolate, formats=formats)
     from matplotlib.figure import Figure
 
     if action == "info":
@@ -114,7 +121,7 @@ def write_ship(hs: HullShip, action: str, out: Path, *, omega=None, U=None, heel
         ax.set_ylabel("GZ [m]")
         ax.set_title(f"{hs.ship.name}: GZ")
         ax.grid(True, alpha=0.3)
-        fig.savefig(out / "gz.png", dpi=110, bbox_inches="tight")
+        save_figure(fig, out / "gz.png", formats=formats, dpi=110, bbox_inches="tight")
         i = int(np.argmax(gz))
         return "\n".join([f"{hs.ship.name}: GZ max {gz[i]:.3f} m at {heel[i]:g} deg -> {out / 'gz.csv'}"] + is_lines)
     if action == "gm-waves":
@@ -143,7 +150,7 @@ def write_ship(hs: HullShip, action: str, out: Path, *, omega=None, U=None, heel
         ax.set_title(f"{hs.ship.name}: GM in waves (λ = {r.wavelength_m:g} m, H = {r.height_m:.3g} m)")
         ax.legend()
         ax.grid(True, alpha=0.3)
-        fig.savefig(out / "gm_waves.png", dpi=110, bbox_inches="tight")
+        save_figure(fig, out / "gm_waves.png", formats=formats, dpi=110, bbox_inches="tight")
         return (f"{hs.ship.name}: GM in waves {r.GM_mean_m:.3f} +- {r.dGM_m:.3f} m (dGM/GM = "
                 f"{r.dGM_over_GM:.3f}) -> {out / 'gm_waves.csv'}")
     if action == "loadings":

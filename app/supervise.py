@@ -193,11 +193,12 @@ def _alarm(spec: SuperviseSpec, dt_sensor: float, ws: Workspace):
 
 
 def supervise_realisation(spec: SuperviseSpec, r: int, *, keep_series: bool = False, out: str | Path | None = None,
-                          workspace: Workspace | None = None, progress=None) -> dict:
+                          workspace: Workspace | None = None, progress=None, formats: tuple = ("png",)) -> dict:
     """Realisation ``r``: the uncontrolled and the supervised run (common random numbers); a row of
     :data:`COLUMNS` (plus ``series`` with both roll records [deg] if ``keep_series``). With ``out``, the
     supervised run's time series, summary and figure are written there (``prctl mpc --sea jonswap
-    --supervised``). ``workspace`` shares the built controllers between realisations (default: a fresh one)."""
+    --supervised``; the figure in each of ``formats``). ``workspace`` shares the built controllers between
+    realisations (default: a fresh one)."""
     ws = workspace or Workspace(load_model)
     loops = shared_loops(ws, spec.actuator, spec.compiled, spec.ship, spec.guidance, plant_model=spec.model)
     sea = spec.sea(r, loops.model.coefficients.range)
@@ -224,7 +225,8 @@ def supervise_realisation(spec: SuperviseSpec, r: int, *, keep_series: bool = Fa
                                                        "range": _range_note(spec, loops.model, loops.hull),
                                                        "sea_model": _sea_model(spec),
                                                        "damping": damping_of(loops.model),
-                                                       "actuator_hardware": loops.ctl_model.hardware_summary()})
+                                                       "actuator_hardware": loops.ctl_model.hardware_summary()},
+                          formats=formats)
     s0, s1 = r0.summary(), r1.summary()
     quiet = s0["max_roll_deg"] < FALSE_BELOW_DEG
     est = s1.get("estimator") or {}

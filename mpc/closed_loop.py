@@ -358,8 +358,9 @@ def _family(controller) -> str:
 
 
 def write_closed_loop(res: ClosedLoopResult, out: str | Path, *, baseline: ClosedLoopResult | None = None,
-                      extra: dict | None = None) -> dict:
-    """Write closed_loop.csv, summary.json and closed_loop.png (against ``baseline``, e.g. uncontrolled)."""
+                      extra: dict | None = None, formats: tuple = ("png",)) -> dict:
+    """Write closed_loop.csv, summary.json and closed_loop.png (against ``baseline``, e.g. uncontrolled; in each of
+    ``formats``: png, svg, pdf)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     units = dict(zip(res.state_labels, ("m", "rad", "rad", "m_s", "rad_s", "rad_s", "rad", "", "", ""),
@@ -396,5 +397,5 @@ def write_closed_loop(res: ClosedLoopResult, out: str | Path, *, baseline: Close
     (out / "summary.json").write_text(json.dumps(s, indent=2))
     from .plots import plot_closed_loop
 
-    plot_closed_loop(res, out / "closed_loop.png", baseline=baseline)
+    plot_closed_loop(res, out / "closed_loop.png", baseline=baseline, formats=formats)
     return s

@@ -190,11 +190,11 @@ def scenario(model: ShipModel, exp, *, mode: str = "prevention", t_final: float 
 
 def run_scenario(sc: Scenario, actuator: str, *, controller: str = "nmpc", model: ShipModel | None = None,
                  compiled: bool = True, guidance: str | None = None, out: str | Path | None = None,
-                 progress=None, hull: HullModel | None = None) -> dict:
+                 progress=None, hull: HullModel | None = None, formats: tuple = ("png",)) -> dict:
     """One closed loop of the scenario ``sc`` (:func:`scenario` builds one) and its uncontrolled twin on the same
-    plant; the summary (written into ``out`` with the time series and figure, if given). ``guidance``: of the
-    speed/heading NMPC (None: the kind's default). ``hull``: the plant is this hull model of the ship (the
-    controller keeps ``model``, the 3rd-order model; :class:`Loops`)."""
+    plant; the summary (written into ``out`` with the time series and figure, in each of ``formats``, if given).
+    ``guidance``: of the speed/heading NMPC (None: the kind's default). ``hull``: the plant is this hull model of
+    the ship (the controller keeps ``model``, the 3rd-order model; :class:`Loops`)."""
     model = model or ShipModel()
     loops = Loops(model, actuator, compiled=compiled, guidance=guidance, hull=hull)
     base = loops.run("none", sc)
@@ -206,7 +206,7 @@ def run_scenario(sc: Scenario, actuator: str, *, controller: str = "nmpc", model
         extra |= {"plant_notes": list(loops.plant(sc).notes), "plant_damping": dict(hull.damping),
                   "floquet_verdict_model": "3rd-order (the controller's model)"}
     if out is not None:
-        return write_closed_loop(res, out, baseline=base, extra=extra)
+        return write_closed_loop(res, out, baseline=base, extra=extra, formats=formats)
     s = res.summary()
     sb = base.summary()
     s["uncontrolled_max_roll_deg"] = sb["max_roll_deg"]

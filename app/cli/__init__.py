@@ -12,7 +12,7 @@ import sys
 
 from prctl.errors import PrctlError
 
-from .common import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK, EXIT_PARTIAL, finish_builds, ship_check
+from .common import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK, EXIT_PARTIAL, figure_formats, finish_builds, ship_check
 from .parser import build_parser
 
 __all__ = ["main", "build_parser", "EXIT_OK", "EXIT_FAILURE", "EXIT_BAD_INPUT", "EXIT_PARTIAL"]
@@ -35,6 +35,8 @@ def run_command(args) -> int:
     previous = set_notices(None)
     try:
         ship_check(args)  # an impossible ship (or loading condition) is an error before any command's work
+        if hasattr(args, "format"):  # so is a figure format no figure writer knows (the command reads it again)
+            figure_formats(args.format)
         # long first-time jobs (compiles, BEM solves) say so on stderr, unless --quiet
         set_notices(None if getattr(args, "quiet", False) else notices(), subject=_ship_name(args))
         return args.func(args)

@@ -17,10 +17,10 @@ from prctl.model.conditions import check_breaking, check_heading, resolve_condit
 from ..progress import Progress
 
 __all__ = ["DEFAULT_PHI0_DEG", "EXIT_BAD_INPUT", "EXIT_FAILURE", "EXIT_OK", "EXIT_PARTIAL", "Parser", "SCHEDULER",
-           "SEA_ONLY", "breaking_check", "condition_from_args", "condition_options", "exp_list", "finish_builds",
-           "finite", "float_list", "heading_check", "int_at_least", "list_of", "mpc_checks", "non_negative",
-           "number_type", "out_dir", "paper_only", "positive", "positive_int", "progress_for", "scheduler_check",
-           "sea_run_from_args", "ship_check", "ship_model", "whole_steps"]
+           "SEA_ONLY", "breaking_check", "condition_from_args", "condition_options", "exp_list", "figure_formats",
+           "finish_builds", "finite", "float_list", "heading_check", "int_at_least", "list_of", "mpc_checks",
+           "no_figures_check", "non_negative", "number_type", "out_dir", "paper_only", "positive", "positive_int",
+           "progress_for", "scheduler_check", "sea_run_from_args", "ship_check", "ship_model", "whole_steps"]
 
 EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT, EXIT_PARTIAL = 0, 1, 2, 3
 
@@ -322,9 +322,17 @@ def finish_builds(wait: bool, quiet: bool = False) -> None:
 
 def figure_formats(text: str) -> tuple:
     """``--format png,svg,pdf`` as a tuple (each once, in the order given); anything else is one error line."""
+    from prctl._runtime.formats import FIGURE_FORMATS
+
     formats = tuple(dict.fromkeys(f.strip() for f in text.split(",") if f.strip()))
-    bad = [f for f in formats if f not in ("png", "svg", "pdf")]
+    bad = [f for f in formats if f not in FIGURE_FORMATS]
     if bad or not formats:
         raise PrctlError(f"--format must be png, svg or pdf (comma-separated), got {text!r}")
     return formats
+
+
+def no_figures_check(args, formats: tuple) -> None:
+    """``--no-figures`` with a ``--format`` other than the default: an ignored option, so an error."""
+    if args.no_figures and formats != ("png",):
+        raise PrctlError("--format chooses the figures' formats; with --no-figures no figure is written")
 

@@ -14,6 +14,7 @@ from .common import (
     EXIT_PARTIAL,
     breaking_check,
     condition_options,
+    figure_formats,
     mpc_checks,
     out_dir,
     paper_only,
@@ -86,7 +87,8 @@ def cmd_mpc_sea(args) -> int:
     if hull:
         _hull_speed_check(args, spec.U)
     out = out_dir(args.out)
-    row = supervise_realisation(spec, 0, out=out, progress=progress_for(args, "mpc"))
+    row = supervise_realisation(spec, 0, out=out, progress=progress_for(args, "mpc"),
+                                formats=figure_formats(args.format))
     print(f"supervised {spec.controller} {spec.actuator} in JONSWAP Hs {spec.Hs:g} m, Tp {spec.Tp:g} s "
           f"[output feedback unless --feedback state: {spec.feedback}; plant {spec.model} model, controller 3rd-order "
           f"model]: max roll {row['max_roll_supervised_deg']:.2f} "
@@ -136,7 +138,8 @@ def cmd_mpc(args) -> int:
     sc = scenario(model, cond, mode=args.mode, t_final=args.t_final, t_engage=t_engage, feedback=args.feedback,
                   noise=args.noise, mismatch=args.mismatch, seed=args.seed)
     s = run_scenario(sc, args.actuator, controller=args.controller, model=model, compiled=not args.no_compile,
-                     guidance=args.guidance, out=out, progress=progress_for(args, "mpc"), hull=hull)
+                     guidance=args.guidance, out=out, progress=progress_for(args, "mpc"), hull=hull,
+                     formats=figure_formats(args.format))
     st = s.get("solve_time_ms", {})
     flag = " (coefficients EXTRAPOLATED: speed outside the tables)" if s["extrapolated"] else ""
     label = "STATE FEEDBACK (reads the plant's exact state and wave)" if s["feedback"] == "state" else (

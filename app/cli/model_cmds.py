@@ -23,6 +23,7 @@ from .common import (
     condition_from_args,
     condition_options,
     figure_formats,
+    no_figures_check,
     out_dir,
     paper_only,
     progress_for,
@@ -38,9 +39,14 @@ __all__ = ["cmd_validate", "cmd_calibrate", "cmd_simulate", "cmd_large_roll", "b
 def cmd_validate(args) -> int:
     from prctl.analysis.validation import run_validation, write_validation
 
+    formats = figure_formats(args.format)
     whole_steps("--t-final", args.t_final, args.h)
     if args.model == "hull":
+        if formats != ("png",):
+            raise PrctlError("--format applies to the 3rd-order validation's figures; --model hull writes tables "
+                             "only")
         return _validate_hull(args)
+    no_figures_check(args, formats)
     for opt, given in (("--exp", args.exp is not None), ("--no-calibrated", args.no_calibrated)):
         if given:
             raise PrctlError(f"{opt} applies to --model hull only (the 3rd-order validation runs all 22 tests)")
@@ -49,7 +55,7 @@ def cmd_validate(args) -> int:
     model = ship_model(args)
     res = run_validation(model, t_final=args.t_final, h=args.h, adaptive=not args.no_adaptive,
                          resonance_deg=args.resonance_deg)
-    write_validation(res, out, figures=not args.no_figures)
+    write_validation(res, out, figures=not args.no_figures, formats=formats)
     c = res.confusion
     print(f"{model.ship}: validated 22 experiments: {c['true_positive']} TP, {c['false_positive']} FP, "
           f"{c['true_negative']} TN, {c['false_negative']} FN -> {out / 'validation.csv'}")
@@ -96,6 +102,8 @@ def cmd_calibrate(args) -> int:
     )
 
     paper_only(args, "calibrate")
+    formats = figure_formats(args.format)
+    no_figures_check(args, formats)
     bounds = dict(DEFAULT_BOUNDS)
     candidates = tuple(tuple(c) for c in (args.candidate or DEFAULT_CANDIDATES))
     fitted = dict.fromkeys([*args.factors, *(q for c in candidates if args.nested_folds for q in c)])
@@ -121,7 +129,7 @@ def cmd_calibrate(args) -> int:
     out = out_dir(args.out)
     progress = None if args.quiet else (lambda text: print(f"calibrate: {text}", file=sys.stderr, flush=True))
     res = calibrate(model, settings, progress=progress)
-    write_calibration(res, out, ship_name=args.name, figures=not args.no_figures)
+    write_calibration(res, out, ship_name=args.name, figures=not args.no_figures, formats=formats)
     sc = dict(res.scores, **({"nested_cv": res.nested} if res.nested is not None else {}))
     line = "; ".join(f"{k}: {v['mean_abs_error_pct']:.1f} % mean |error|, {v['false_positives']} FP, "
                      f"{v['false_negatives']} FN" for k, v in sc.items())
@@ -136,9 +144,10 @@ def cmd_simulate(args) -> int:
     from prctl.analysis.plots import plot_time_series
     from prctl.seas import spectra as seas
 
+    formats = figure_formats(args.format)
     whole_steps("--t-final", args.t_final, args.h)
     if args.model == "hull":
-        return _simulate_hull(args)
+        return _simulate_hull(args, formats)
     model = ship_model(args)
     if args.sea == "regular":
         given = [f"--{n.replace('_', '-')}" for n in SEA_ONLY if getattr(args, n) is not None]
@@ -166,7 +175,7 @@ def cmd_simulate(args) -> int:
         cond = res.condition
         sea_d = run.sea.to_dict()
     res.to_csv(out / "simulation.csv")
-    plot_time_series(res, out / "simulation.png", title=f"{cond.label}")
+    plot_time_series(res, out / "simulation.png", title=f"{cond.label}", formats=formats)
     notes = []
     if cond.phi0 == 0.0:
         notes.append("phi0 = 0: the upright state is an equilibrium of the model; roll stays 0 whether or not it "
@@ -207,7 +216,7 @@ def cmd_simulate(args) -> int:
     return EXIT_OK
 
 
-def _simulate_hull(args) -> int:
+def _simulate_hull(args, formats: tuple) -> int:
     """``prctl simulate --model hull``: every check before the model is built, then one run."""
     from prctl.analysis.plots import plot_time_series
     from prctl.hull.ship import hull_model_ship
@@ -260,7 +269,7 @@ def _simulate_hull(args) -> int:
         if args.sea != "regular":  # a regular wave across the hull keeps its own condition (A_w, not Hs/2)
             cond = res.condition
     res.to_csv(out / "simulation.csv")
-    plot_time_series(res, out / "simulation.png", title=f"{ship.name}, hull model, {cond.label}")
+    plot_time_series(res, out / "simulation.png", title=f"{ship.name}, hull model, {cond.label}", formats=formats)
     notes = []
     if bem_fraction < 1.0:
         notes.append(f"{100 * (1 - bem_fraction):.2f} % of the wave energy lies outside the BEM grid "
@@ -301,6 +310,7 @@ def cmd_large_roll(args) -> int:
     from prctl.hull.ship import hull_model_ship
 
     ship = hull_model_ship(getattr(args, "ship", None)).ship
+    formats = figure_formats(args.format)
     whole_steps("--t-final", args.t_final, args.h)
     if not args.settle_s < args.t_final:
         raise PrctlError("--settle-s must be shorter than --t-final")
@@ -327,7 +337,7 @@ def cmd_large_roll(args) -> int:
     res = large_roll_comparison(third, hull, tunings=args.tunings,
                                 amplitudes=args.A_w, wavelength_m=L, t_final=args.t_final, settle_s=args.settle_s,
                                 h=args.h, phi0_deg=args.phi0_deg)
-    write_large_roll(res, out)
+    write_large_roll(res, out, formats=formats)
     print(f"{ship.name}: steady roll [deg], lambda = {L:g} m, rows tuning (hull model), columns A_w "
           f"{', '.join(f'{a:g} m' for a in res.A_w_m)}")
     for i, t in enumerate(res.tuning):
@@ -400,7 +410,7 @@ def bifurcation_specs(args, model):
 _HULL_SWEEP_OPTIONS = ("n_lam", "periods", "n_steps", "bisections")
 
 
-def _bifurcation_hull(args) -> int:
+def _bifurcation_hull(args, formats: tuple) -> int:
     """``prctl bifurcation --model hull``: brute-force up/down sweeps of the hull model (and with ``--compare`` the
     3rd-order model at the same conditions); every check before any compile."""
     from prctl.analysis.bifurcation import BifurcationSpec
@@ -456,7 +466,7 @@ def _bifurcation_hull(args) -> int:
             if m is None:
                 continue
             results.append(sweep_diagram(m, sp, st, progress=progress_for(args, f"sweep {m.family} A_w {sp.A_w:g}")))
-    s = write_sweep_diagrams(results, out)
+    s = write_sweep_diagrams(results, out, formats=formats)
     if not args.no_continuation:
         _continue_hull(args, results, out, s, st, {"hull": model, "3rd-order": third})
     print(f"bifurcation ({s['method'].split(':')[0]})")
@@ -522,8 +532,9 @@ def _continue_hull(args, results, out, summary, st, models) -> None:
 def cmd_bifurcation(args) -> int:
     from prctl.analysis.bifurcation import write_bifurcation
 
+    formats = figure_formats(args.format)
     if args.model == "hull":
-        return _bifurcation_hull(args)
+        return _bifurcation_hull(args, formats)
     given = [f"--{k.replace('_', '-')}" for k in _HULL_SWEEP_OPTIONS if getattr(args, k) is not None]
     given += ["--compare"] if args.compare else []
     given += ["--no-continuation"] if args.no_continuation else []
@@ -532,7 +543,7 @@ def cmd_bifurcation(args) -> int:
     model = ship_model(args)
     specs = bifurcation_specs(args, model)
     out = out_dir(args.out)
-    s = write_bifurcation(model, specs, out, progress=progress_for(args, "bifurcation"))
+    s = write_bifurcation(model, specs, out, progress=progress_for(args, "bifurcation"), formats=formats)
     for f in s["families"]:
         if f["sweep"] == "A_w":
             print(f"sweep A_w at omega = {f['fixed']:g} rad/s, U = {f['fixed_U']:g} m/s: flips at A_w = "
@@ -547,7 +558,7 @@ def cmd_bifurcation(args) -> int:
     return EXIT_OK
 
 
-def _basin_hull(args) -> int:
+def _basin_hull(args, formats: tuple) -> int:
     """``prctl basin --model hull``: a given head-sea condition of a hull ship; every check before the compile."""
     from prctl.analysis.bifurcation import basin, write_basin
     from prctl.analysis.hull_chart import check_inside
@@ -575,7 +586,7 @@ def _basin_hull(args) -> int:
     b = basin(model, cond, phi0_deg=np.linspace(0, args.phi0_max_deg, args.n), t_final=args.t_final,
               phidot0_deg_s=np.linspace(-args.phidot0_max_deg_s, args.phidot0_max_deg_s, args.n),
               extrapolate=args.extrapolate, h=h, capsize_deg=60.0 if args.capsize_deg is None else args.capsize_deg)
-    write_basin(b, out)
+    write_basin(b, out, formats=formats)
     s = b.smallest_resonant_phi0_deg
     print(f"basin (hull model, tuning {b.tuning:.3f}): {100 * b.resonant_fraction:.1f} % of the starts end in "
           f"parametric roll; smallest resonant phi0 (phidot0 = 0): {'none' if s is None else f'{s:g} deg'} -> "
@@ -586,8 +597,9 @@ def _basin_hull(args) -> int:
 def cmd_basin(args) -> int:
     from prctl.analysis.bifurcation import basin, write_basin
 
+    formats = figure_formats(args.format)
     if args.model == "hull":
-        return _basin_hull(args)
+        return _basin_hull(args, formats)
     if args.capsize_deg is not None:
         raise PrctlError("--capsize-deg applies to --model hull (the 3rd-order basin runs without a capsize stop)")
     model = ship_model(args)
@@ -604,7 +616,7 @@ def cmd_basin(args) -> int:
     b = basin(model, cond, phi0_deg=np.linspace(0, args.phi0_max_deg, args.n), t_final=args.t_final,
               phidot0_deg_s=np.linspace(-args.phidot0_max_deg_s, args.phidot0_max_deg_s, args.n),
               extrapolate=args.extrapolate, h=h)
-    write_basin(b, out)
+    write_basin(b, out, formats=formats)
     s = b.smallest_resonant_phi0_deg
     print(f"basin: {100 * b.resonant_fraction:.1f} % of the starts end in parametric roll; smallest resonant "
           f"phi0 (phidot0 = 0): {'none' if s is None else f'{s:g} deg'} -> {out / 'basin.csv'}")
@@ -680,11 +692,8 @@ def cmd_chart(args) -> int:
     if args.tank == "passive":
         from prctl.analysis.tank_chart import write_tank_chart
 
-        if formats != ("png",):
-            raise PrctlError("--format applies to the bare ship's chart; the passive tank chart writes png only")
-
         out = out_dir(args.out)
-        s = write_tank_chart(ship_model(args), spec, out, n_steps=args.n_steps,
+        s = write_tank_chart(ship_model(args), spec, out, n_steps=args.n_steps, formats=formats,
                              progress=None if args.quiet else Progress("chart tank"))
         m = s["modes_rad_s"]
         print(f"chart with a passive U-tank: {s['n_unstable_tank']}/{s['n_points']} points unstable (bare ship "

@@ -47,6 +47,12 @@ def _guidance_option(p) -> None:
                         "orbits' basins; the default with a speed actuator)")
 
 
+def _format_option(p) -> None:
+    """``--format`` of every command that draws a figure (the same choices and default everywhere; checked by
+    :func:`prctl.app.cli.common.figure_formats` before any work)."""
+    p.add_argument("--format", default="png", help="figure formats, comma-separated: png, svg, pdf (default png)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = Parser(prog="prctl", description="Parametric roll of the Holden et al. (2007) container ship.",
                 epilog="exit codes: 0 ok, 1 runtime failure, 2 bad input, 3 partial (some points/sections failed)")
@@ -70,6 +76,7 @@ def build_parser() -> argparse.ArgumentParser:
                                                 "all 22)")
     v.add_argument("--no-calibrated", action="store_true",
                    help="--model hull: leave the calibrated ship (container-2007-calibrated) out")
+    _format_option(v)
     v.set_defaults(func=cmd_validate)
 
     cb = sub.add_parser("calibrate", help="fit correction factors of the model to the 22 tank tests, with "
@@ -105,6 +112,7 @@ def build_parser() -> argparse.ArgumentParser:
     cb.add_argument("--name", help="name of the written ship definition (default <ship>-calibrated)")
     cb.add_argument("--no-figures", action="store_true", help="write tables only")
     cb.add_argument("--quiet", action="store_true", help="no progress lines")
+    _format_option(cb)
     cb.set_defaults(func=cmd_calibrate)
 
     s = sub.add_parser("simulate", help="simulate one condition (an experiment or U, omega, A_w)")
@@ -141,6 +149,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="model family: the paper's 3rd-order model (default) or, for a ship with a hull, the "
                         "large-roll hull model (forces from the instantaneous wetted hull, Cummins radiation, "
                         "Ikeda damping; head seas)")
+    _format_option(s)
     s.set_defaults(func=cmd_simulate)
 
     lr = sub.add_parser("large-roll", help="a hull ship's steady roll across the tongue: the 3rd-order model beside "
@@ -166,6 +175,7 @@ def build_parser() -> argparse.ArgumentParser:
     lr.add_argument("--seed", type=int_at_least(0), default=1, help="seed of the first realisation (default 1)")
     lr.add_argument("--onset-A-w", dest="onset_A_w", type=float_list,
                     help="also the Floquet onset of both models on the tunings x these amplitudes [m] (onset.csv)")
+    _format_option(lr)
     lr.set_defaults(func=cmd_large_roll)
 
     po = sub.add_parser("polar", help="a hull ship's polar chart of parametric-roll risk: P(roll > threshold) over "
@@ -190,7 +200,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "--max-risk (guidance.json)")
     po.add_argument("--max-risk", type=float, default=0.1,
                     help="with --at: the largest estimated P(roll > threshold) called safe (default 0.1)")
-    po.add_argument("--format", default="png", help="figure formats, comma-separated: png, svg, pdf (default png)")
+    _format_option(po)
     po.add_argument("--workers", type=positive_int, help="local worker processes (default: serial in this process)")
     po.add_argument("--scheduler", help="dask.distributed scheduler address (tcp://HOST:PORT), or 'serial'")
     po.add_argument("--restart", action="store_true", help="discard the cells of an earlier run in --out")
@@ -207,6 +217,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="total roll inertia I_x + A44 [kg m^2] about G (default: C / omega_n^2 from the record)")
     rdc.add_argument("--min-amplitude-deg", type=positive, default=1.0,
                      help="the analysed decay runs from the largest peak to the last above this [deg] (default 1)")
+    _format_option(rdc)
     rdc.set_defaults(func=cmd_roll_decay)
 
     bf = sub.add_parser("bifurcation", help="continuation of the parametric-roll orbits: bifurcation diagram, "
@@ -242,6 +253,7 @@ def build_parser() -> argparse.ArgumentParser:
     bf.add_argument("--compare", action="store_true",
                     help="--model hull: also the ship's 3rd-order model through the same sweeps at the same "
                          "conditions")
+    _format_option(bf)
     bf.set_defaults(func=cmd_bifurcation)
 
     bs = sub.add_parser("basin", help="basin of attraction of parametric roll in (phi0, phidot0)")
@@ -263,6 +275,7 @@ def build_parser() -> argparse.ArgumentParser:
     bs.add_argument("--model", choices=["3rd-order", "hull"], default="3rd-order",
                     help="model family: the paper's 3rd-order model (default) or, for a ship with a hull, the hull "
                          "model (a given --omega/--U/--A-w; radiation states at rest at every start)")
+    _format_option(bs)
     bs.set_defaults(func=cmd_basin)
 
     de = sub.add_parser("detect", help="early-warning monitor over a measured record (CSV: time_s, roll_deg, "
@@ -274,11 +287,13 @@ def build_parser() -> argparse.ArgumentParser:
                     help="false-alarm probability per GLRT test (default 0.01)")
     de.add_argument("--reference", choices=["pitch", "heave"], default="pitch",
                     help="motion that roll squared is correlated with (default pitch)")
+    _format_option(de)
     de.set_defaults(func=cmd_detect)
 
     dv = sub.add_parser("detect-eval", help="evaluate the monitor on noisy simulated records (table, ROC, figures)")
     dv.add_argument("--out", required=True, help="output directory")
     dv.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    _format_option(dv)
     dv.set_defaults(func=cmd_detect_eval)
 
     ex = sub.add_parser("exceedance", help="roll exceedance probabilities in JONSWAP head seas (Monte Carlo)")
@@ -306,6 +321,7 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--model", choices=["3rd-order", "hull"], default="3rd-order",
                     help="model family: the paper's 3rd-order model (default) or, for a ship with a hull, the hull "
                          "model (the same seeds; every component modelled: no --band)")
+    _format_option(ex)
     ex.set_defaults(func=cmd_exceedance)
 
     m = sub.add_parser("modes", help="print calm-water heave, roll, pitch natural frequencies and damping")
@@ -335,7 +351,7 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--restart", action="store_true", help="discard finished rows instead of resuming")
     c.add_argument("--extrapolate", action="store_true", help="allow clamped coefficients outside the tables")
     c.add_argument("--quiet", action="store_true", help="no progress on stderr")
-    c.add_argument("--format", default="png", help="figure formats, comma-separated: png, svg, pdf (default png)")
+    _format_option(c)
     c.add_argument("--model", choices=["3rd-order", "hull"], default="3rd-order",
                    help="model family: the paper's 3rd-order model (default) or, for a ship with a hull and BEM, "
                         "the hull model (Floquet chart only: give --no-amplitude; the tuning range defaults to what "
@@ -378,6 +394,7 @@ def build_parser() -> argparse.ArgumentParser:
                          "always predicts with the ship's 3rd-order model")
     mp.add_argument("--no-compile", action="store_true", help="do not compile the NLP (slower solves)")
     mp.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    _format_option(mp)
     mp.set_defaults(func=cmd_mpc)
 
     mc = sub.add_parser("mpc-compare", help="NMPC against baselines over the resonant experiments")
@@ -514,6 +531,7 @@ def build_parser() -> argparse.ArgumentParser:
     sh.add_argument("--crest-positions", type=int_at_least(11), default=21,
                     help="gm-waves: crest positions over one wavelength (default 21)")
     sh.add_argument("--extrapolate", action="store_true", help="coefficients: allow speeds outside the declared range")
+    _format_option(sh)
     sh.set_defaults(func=cmd_ship)
 
     for sp_ in sub.choices.values():

@@ -7,7 +7,16 @@ from pathlib import Path
 
 from prctl.errors import PrctlError
 
-from .common import EXIT_FAILURE, EXIT_OK, EXIT_PARTIAL, out_dir, progress_for, scheduler_check, ship_model
+from .common import (
+    EXIT_FAILURE,
+    EXIT_OK,
+    EXIT_PARTIAL,
+    figure_formats,
+    out_dir,
+    progress_for,
+    scheduler_check,
+    ship_model,
+)
 
 __all__ = ["cmd_report", "cmd_sweep", "cmd_ship", "cmd_export_fmu", "cmd_cache"]
 
@@ -66,14 +75,15 @@ def cmd_ship(args) -> int:
     if s.is_paper:
         raise PrctlError(f"ship {s.name!r} is the paper's tables; 'prctl ship' computes a hull (try --ship s175)")
     hs = HullShip(s)
+    formats = figure_formats(args.format)
     check_ship_options(hs, args.action, omega=args.omega, U=args.U, heel_max_deg=args.heel_max_deg,
                        heel_step_deg=args.heel_step_deg, wavelength_m=args.wavelength_m, height_m=args.height_m,
-                       extrapolate=args.extrapolate)
+                       extrapolate=args.extrapolate, formats=formats)
     _ = hs.equilibrium  # the hull, the loading condition and GM_t > 0 are checked before any output
     out = out_dir(args.out)
     msg = write_ship(hs, args.action, out, omega=args.omega, U=args.U, heel_max_deg=args.heel_max_deg,
                      heel_step_deg=args.heel_step_deg, wavelength_m=args.wavelength_m, height_m=args.height_m,
-                     n_crest=args.crest_positions, extrapolate=args.extrapolate)
+                     n_crest=args.crest_positions, extrapolate=args.extrapolate, formats=formats)
     print(msg)
     return EXIT_OK
 

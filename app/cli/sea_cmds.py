@@ -30,10 +30,11 @@ def cmd_detect(args) -> int:
     if args.ship is not None:
         raise PrctlError("--ship does not apply to prctl detect: the monitor reads a measured record, not a model")
 
+    formats = figure_formats(args.format)
     cfg = replace(MonitorConfig(), p_false_alarm=args.p_false_alarm, reference=args.reference)
     check_series(args.series, cfg)  # every check of the input before any output
     out = out_dir(args.out)
-    s = run_detect(args.series, out, config=cfg)
+    s = run_detect(args.series, out, config=cfg, formats=formats)
     fa = s["first_alarm_s"]
     first = "no alarm" if fa is None else f"first alarm (combined) at t = {fa:g} s"
     print(f"detect: {s['samples']} samples at {s['sample_rate_hz']:g} Hz, {first}, {s['alarms']} alarms in all "
@@ -45,8 +46,9 @@ def cmd_detect_eval(args) -> int:
     from prctl.analysis.monitor_eval import evaluate_monitor
 
     paper_only(args, "detect-eval (its records are simulated at the experiments' conditions)")
+    formats = figure_formats(args.format)
     out = out_dir(args.out)
-    r = evaluate_monitor(out, progress=progress_for(args, "detect-eval"))
+    r = evaluate_monitor(out, progress=progress_for(args, "detect-eval"), formats=formats)
     row = r["summary"]["table"][-1]
     lead = row["median_lead_5deg_s"]
     print(f"detect-eval: {row['detected_before_5deg']}/{row['resonant']} resonant records alarmed before 5 deg "
@@ -56,7 +58,7 @@ def cmd_detect_eval(args) -> int:
 
 
 def cmd_exceedance(args) -> int:
-    from ..exceedance import exceedance_points, run_exceedance, write_convergence
+    from ..exceedance import exceedance_points
 
     scheduler_check(args)
     if args.model == "hull":
@@ -77,25 +79,12 @@ def cmd_exceedance(args) -> int:
         fixed["h"] = args.h
     pts = exceedance_points({"Hs": args.Hs, "Tp": args.Tp, "U": args.U}, fixed, extrapolate=args.extrapolate)
     out = out_dir(args.out)
-    try:
-        rows = run_exceedance(pts, out, extrapolate=args.extrapolate, workers=args.workers or 1,
-                              scheduler=args.scheduler, resume=not args.restart, progress=progress_for(args,
-                                                                                                       "exceedance"))
-    except KeyboardInterrupt:
-        print(f"prctl: interrupted; finished points are in {out / 'exceedance.csv'}; rerun to resume", file=sys.stderr)
-        return 130
-    ok = [r for r in rows if r.get("status") == "ok"]
-    if args.convergence and ok:
-        from ..exceedance import spec_from_point
 
-        best = min(ok, key=lambda r: abs(float(r["p_exceed_10deg"]) - 0.5))
-        p = {k: v for k, v in pts[int(best["point"])].items() if k != "point"}
-        write_convergence(spec_from_point(p), out, model=ship_model(args), extrapolate=args.extrapolate)
-    err = len(rows) - len(ok)
-    bf = sorted({round(float(r["band_energy_fraction"]), 3) for r in ok})
-    print(f"exceedance: {len(rows)} points x {args.realisations} realisations x {args.hours:g} h, {err} failed; "
-          f"band energy fraction {', '.join(f'{v:.3f}' for v in bf)} ({args.band}) -> {out / 'exceedance.csv'}")
-    return EXIT_OK if err == 0 else (EXIT_FAILURE if err == len(rows) else EXIT_PARTIAL)
+    def energy(ok):
+        bf = sorted({round(float(r["band_energy_fraction"]), 3) for r in ok})
+        return f"band energy fraction {', '.join(f'{v:.3f}' for v in bf)} ({args.band})"
+
+    return _exceedance_run(args, pts, out, family="3rd-order", label="exceedance", energy=energy)
 
 
 def _exceedance_hull(args) -> int:
@@ -103,7 +92,7 @@ def _exceedance_hull(args) -> int:
     checked (and the points validated on the model) before any compile or output."""
     from prctl.hull.ship import hull_model_ship
 
-    from ..exceedance import exceedance_points, run_exceedance, write_convergence
+    from ..exceedance import exceedance_points
 
     if args.band is not None:
         raise PrctlError("--band does not apply to --model hull: every component is modelled (no band)")
@@ -116,26 +105,39 @@ def _exceedance_hull(args) -> int:
     out = out_dir(args.out)
     print(f"exceedance: {hs.ship.name}, {len(pts)} points x {args.realisations} realisations x {args.hours:g} h on the "
           f"hull model (RK4 h = {h:g} s)", file=sys.stderr)
+
+    def energy(ok):
+        bf = sorted({round(float(r["bem_grid_energy_fraction"]), 4) for r in ok})
+        return (f"energy inside the BEM grid {', '.join(f'{v:.4f}' for v in bf)} (no band: every component "
+                "modelled)")
+
+    return _exceedance_run(args, pts, out, family="hull", label="exceedance (hull model)", energy=energy)
+
+
+def _exceedance_run(args, pts: list[dict], out, *, family: str, label: str, energy) -> int:
+    """The part both ``prctl exceedance`` paths share, once their points are checked and ``out`` exists: the run
+    (resumable; Ctrl-C keeps the finished points, exit 130), the figures in ``--format``, the convergence study of the
+    point with P(> 10 deg) nearest 0.5 (``--convergence``), the summary line (``energy(ok_rows)`` says how much of
+    the sea the model covered) and the exit code (0 all points, 3 some failed, 1 all failed)."""
+    from ..exceedance import run_exceedance, spec_from_point, write_convergence
+
+    formats = figure_formats(args.format)
     try:
         rows = run_exceedance(pts, out, extrapolate=args.extrapolate, workers=args.workers or 1,
                               scheduler=args.scheduler, resume=not args.restart,
-                              progress=progress_for(args, "exceedance"), model="hull")
+                              progress=progress_for(args, "exceedance"), model=family, formats=formats)
     except KeyboardInterrupt:
         print(f"prctl: interrupted; finished points are in {out / 'exceedance.csv'}; rerun to resume", file=sys.stderr)
         return 130
     ok = [r for r in rows if r.get("status") == "ok"]
     if args.convergence and ok:
-        from ..exceedance import spec_from_point
-
         best = min(ok, key=lambda r: abs(float(r["p_exceed_10deg"]) - 0.5))
         p = {k: v for k, v in pts[int(best["point"])].items() if k != "point"}
-        write_convergence(spec_from_point(p), out, model=ship_model(args, family="hull"),
-                          extrapolate=args.extrapolate)
+        write_convergence(spec_from_point(p), out, model=ship_model(args, family=family),
+                          extrapolate=args.extrapolate, formats=formats)
     err = len(rows) - len(ok)
-    bf = sorted({round(float(r["bem_grid_energy_fraction"]), 4) for r in ok})
-    print(f"exceedance (hull model): {len(rows)} points x {args.realisations} realisations x {args.hours:g} h, {err} "
-          f"failed; energy inside the BEM grid {', '.join(f'{v:.4f}' for v in bf)} (no band: every component "
-          f"modelled) -> {out / 'exceedance.csv'}")
+    print(f"{label}: {len(rows)} points x {args.realisations} realisations x {args.hours:g} h, {err} failed; "
+          f"{energy(ok)} -> {out / 'exceedance.csv'}")
     return EXIT_OK if err == 0 else (EXIT_FAILURE if err == len(rows) else EXIT_PARTIAL)
 
 
@@ -155,6 +157,7 @@ def cmd_roll_decay(args) -> int:
         raise PrctlError("--mass-kg and --gm-m go together (the restoring C = m g GM)")
     if args.inertia_kg_m2 is not None and args.mass_kg is None:
         raise PrctlError("--inertia-kg-m2 needs the restoring too: give --mass-kg and --gm-m")
+    formats = figure_formats(args.format)
     rec = read_decay_record(args.record)  # every check of the input before any output
     props = ship_roll_properties(args.ship) if args.ship is not None else None
     kw = {"min_amplitude_deg": args.min_amplitude_deg}
@@ -165,7 +168,7 @@ def cmd_roll_decay(args) -> int:
         kw.update(C44_N_m_rad=args.mass_kg * G_M_S2 * args.gm_m, inertia_kg_m2=args.inertia_kg_m2)
     res = analyse_roll_decay(rec, **kw)
     out = out_dir(args.out)
-    write_roll_decay(rec, res, out, ship_properties=props)
+    write_roll_decay(rec, res, out, ship_properties=props, formats=formats)
     lo, hi = res.amplitude_range_deg
     r2 = "-" if res.r_squared is None else f"{res.r_squared:.4f}"
     print(f"roll-decay: {res.peak_time_s.size} peaks, T = {res.period_s:.3f} s (omega_d = {res.omega_d_rad_s:.4f} "
