@@ -30,7 +30,8 @@ re-exported here:
   ``ship_floquet_batch``
 * ``stability``: ``floquet_cases``, ``write_floquet_cases``, ``write_chart``
 * ``tank_chart``: ``tank_chart``, ``write_tank_chart``, ``tank_modes``
-* ``validation``: ``ValidationRow``, ``ValidationResult``, ``run_validation``, ``write_validation``, ``is_resonant``
+* ``validation``: ``ValidationRow``, ``ValidationResult``, ``run_validation``, ``write_validation``, ``is_resonant``,
+  ``tank_scores``
 """
 
 from __future__ import annotations
@@ -126,6 +127,7 @@ _WHERE = {
     "run_validation": "validation",
     "write_validation": "validation",
     "is_resonant": "validation",
+    "tank_scores": "validation",
 }
 
 __all__ = sorted(_WHERE)

@@ -51,6 +51,8 @@ from prctl.model.factors import DEFAULT_CALIBRATION_FACTORS, FACTOR_GROUPS, WAVE
 from prctl.model.third_order import N_STATES, PARAMETER_LABELS, Condition, ShipModel
 from prctl.simulation.integrators import jit_function, rk4_step
 
+from .validation import tank_scores
+
 __all__ = ["CalibrationSettings", "CalibrationResult", "FactorBatch", "Fit", "calibrate", "fit_factors",
            "write_calibration", "DEFAULT_BOUNDS", "DEFAULT_FACTORS", "SERIES", "interval_text", "number_or_dash",
            "FactorBound", "PHYSICAL_BOUNDS", "DEFAULT_CANDIDATES", "bound_sources", "fit_best", "nested_cv",
@@ -681,14 +683,11 @@ LOO_COLUMNS = ("exp", "A_w_m", "U_m_s", "omega_rad_s", "tuning", "max_roll_exp_d
 
 
 def _scores(pred_max, pred_res, measured, resonant) -> dict:
-    err = 100 * (pred_max - measured) / measured
-    return {
-        "mean_abs_error_pct": float(np.mean(np.abs(err[resonant]))),
-        "true_positives": int(np.sum(pred_res & resonant)),
-        "false_positives": int(np.sum(pred_res & ~resonant)),
-        "true_negatives": int(np.sum(~pred_res & ~resonant)),
-        "false_negatives": int(np.sum(~pred_res & resonant)),
-    }
+    """:func:`prctl.analysis.validation.tank_scores` without its count of resonant tests (the keys of the
+    calibration's outputs: the mean |error| and the four confusion counts)."""
+    s = tank_scores(pred_max, pred_res, measured, resonant)
+    del s["resonant_tests"]
+    return s
 
 
 def calibrate(model: ShipModel | None = None, settings: CalibrationSettings | None = None, *,

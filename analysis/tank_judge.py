@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from prctl._runtime.formats import write_csv
-from prctl.analysis.validation import is_resonant
+from prctl.analysis.validation import is_resonant, tank_scores
 from prctl.errors import DataError
 from prctl.model.tables import load_ship_data
 from prctl.model.third_order import Condition
@@ -66,15 +66,8 @@ def _summarise(res: SimulationResult, *, threshold_deg: float, window: float) ->
                         status=res.status)
 
 
-def scores(max_roll_deg, resonant, measured_deg, resonant_tank) -> dict:
-    """mean |error| [%] of the maxima over the tank's resonant tests and the confusion counts (model, tank)."""
-    p, r = np.asarray(max_roll_deg, float), np.asarray(resonant, bool)
-    m, t = np.asarray(measured_deg, float), np.asarray(resonant_tank, bool)
-    err = 100 * (p - m) / m
-    return {"mean_abs_error_pct": float(np.mean(np.abs(err[t]))) if t.any() else float("nan"),
-            "resonant_tests": int(t.sum()),
-            "true_positives": int(np.sum(r & t)), "false_positives": int(np.sum(r & ~t)),
-            "true_negatives": int(np.sum(~r & ~t)), "false_negatives": int(np.sum(~r & t))}
+#: the scores of predictions against the tank (one scorer for validation, calibration and this judge)
+scores = tank_scores
 
 
 @dataclass(kw_only=True, frozen=True)

@@ -14,7 +14,7 @@ from prctl.simulation.simulator import SimulationResult, simulate_batch
 
 from .tank_transients import tank_transients, write_tank_transients
 
-__all__ = ["ValidationRow", "ValidationResult", "run_validation", "write_validation", "is_resonant"]
+__all__ = ["ValidationRow", "ValidationResult", "run_validation", "write_validation", "is_resonant", "tank_scores"]
 
 VALIDATION_COLUMNS = (
     "exp", "U", "omega", "A_w", "omega_e", "omega_e_table", "tuning", "tuning_table",
@@ -37,6 +37,36 @@ def is_resonant(res: SimulationResult, *, threshold_deg: float, window: float) -
         return True
     t_end = res.time[-1]
     return bool(np.degrees(res.max_abs("phi", t_from=t_end - window)) >= threshold_deg)
+
+
+def tank_scores(max_roll_deg, resonant, measured_deg, resonant_tank) -> dict:
+    """Predictions judged against the tank tests: the mean |error| [%] of the predicted maxima over the tank's
+    resonant tests (NaN if there is none), their number, and the confusion counts of (predicted, tank) resonance.
+
+    The one scorer of the tank comparisons: :attr:`ValidationResult.confusion`, the calibration's scores
+    (:mod:`prctl.analysis.calibration`) and the hull model's judge (:mod:`prctl.analysis.tank_judge`) each take the
+    keys they report from it.
+
+    Parameters
+    ----------
+    max_roll_deg, measured_deg : array of float
+        Predicted and measured largest |roll| of each test [deg].
+    resonant, resonant_tank : array of bool
+        Whether the prediction, and the tank, called each test resonant.
+
+    Returns
+    -------
+    dict
+        ``mean_abs_error_pct``, ``resonant_tests``, ``true_positives``, ``false_positives``, ``true_negatives``,
+        ``false_negatives`` (in this order).
+    """
+    p, r = np.asarray(max_roll_deg, float), np.asarray(resonant, bool)
+    m, t = np.asarray(measured_deg, float), np.asarray(resonant_tank, bool)
+    err = 100 * (p - m) / m
+    return {"mean_abs_error_pct": float(np.mean(np.abs(err[t]))) if t.any() else float("nan"),
+            "resonant_tests": int(t.sum()),
+            "true_positives": int(np.sum(r & t)), "false_positives": int(np.sum(r & ~t)),
+            "true_negatives": int(np.sum(~r & ~t)), "false_negatives": int(np.sum(~r & t))}
 
 
 @dataclass(kw_only=True, frozen=True)
@@ -79,14 +109,10 @@ class ValidationResult:
 
     @property
     def confusion(self) -> dict[str, int]:
-        """Counts of (simulated, experimental) resonance outcomes."""
-        c = {"true_positive": 0, "false_positive": 0, "true_negative": 0, "false_negative": 0}
-        for r in self.rows:
-            key = ("true_" if r.resonance == r.resonance_exp else "false_") + (
-                "positive" if r.resonance else "negative"
-            )
-            c[key] += 1
-        return c
+        """Counts of (simulated, experimental) resonance outcomes (:func:`tank_scores`, its keys in the singular)."""
+        s = tank_scores([r.max_roll_deg for r in self.rows], [r.resonance for r in self.rows],
+                        [r.max_roll_exp_deg for r in self.rows], [r.resonance_exp for r in self.rows])
+        return {k: s[f"{k}s"] for k in ("true_positive", "false_positive", "true_negative", "false_negative")}
 
 
 def run_validation(
