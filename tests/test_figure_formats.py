@@ -135,3 +135,15 @@ def test_an_ignored_format_is_an_error(run_cli, tmp_path, extra, needle):
     rc, err = run_cli(["validate", "--out", str(out), "--format", "svg", *extra])
     assert rc == 2 and err.count("\n") == 1 and needle in err, err
     assert not out.exists()
+
+
+def test_the_passive_tank_chart_takes_the_formats_too(run_cli, tmp_path):
+    """Refused before (png only); now the same writer as every other figure. A 3 x 2 grid: the figure, not the
+    chart, is under test."""
+    out = tmp_path / "tk"
+    rc, err = run_cli(["chart", "--tank", "passive", "--n-tuning", "3", "--n-amp", "2", "--n-steps", "16", "--quiet",
+                       "--format", "svg,pdf", "--out", str(out)])
+    assert rc == 0, err
+    assert sorted(p.name for p in out.glob("chart_tank.*") if p.suffix in (".png", ".svg", ".pdf")) == [
+        "chart_tank.pdf", "chart_tank.svg"]
+    assert _signature_of(out / "chart_tank.svg") == "svg" and _signature_of(out / "chart_tank.pdf") == "pdf"
