@@ -129,9 +129,8 @@ def write_hull_chart(model, spec: ChartSpec, out: str | Path, *, n_steps: int = 
     write_grid(fl, out / "chart.csv", ["max_abs_multiplier", "exponent", "regime", "periodicity_residual"])
     fl.to_netcdf(out / "chart.nc")
     b = write_boundary(fl, out / "boundary.csv")
-    for fmt in formats:
-        plot_stability_chart(fl, out / f"chart.{fmt}")
-        plot_chart_ship_units(fl, out / f"chart_ship_units.{fmt}", ship=f"{model.ship} (hull model)")
+    plot_stability_chart(fl, out / "chart.png", formats=formats)
+    plot_chart_ship_units(fl, out / "chart_ship_units.png", ship=f"{model.ship} (hull model)", formats=formats)
     summary = {"ship": model.ship, "model": "hull", "ship_notes": list(model.notes), "damping": damping_of(model),
                "spec": asdict(fl.spec), "omega_0": model.roll_natural_frequency(),
                "settings": {"n_steps": n_steps, "settle_s": settle_s},

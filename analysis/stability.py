@@ -120,8 +120,7 @@ def write_chart(spec: ChartSpec, out: str | Path, *, model: ShipModel | None = N
     cases = floquet_cases(model, n_steps=n_steps) if model.experiments else []
     if cases:
         write_floquet_cases(cases, out)
-    for fmt in formats:
-        plot_stability_chart(fl, out / f"chart.{fmt}", cases=cases)
+    plot_stability_chart(fl, out / "chart.png", cases=cases, formats=formats)
     summary = {"ship": model.ship, "ship_notes": list(model.source.notes), "damping": damping_of(model),
                "spec": asdict(fl.spec),
                "omega_0": model.roll_natural_frequency(),
@@ -135,8 +134,7 @@ def write_chart(spec: ChartSpec, out: str | Path, *, model: ShipModel | None = N
                            progress=(lambda k, n: progress("amplitude", k, n)) if progress else None)
         write_grid(am, out / "amplitude.csv", ["steady_roll_deg", "max_roll_deg", "status", "extrapolated"])
         am.to_netcdf(out / "amplitude.nc")
-        for fmt in formats:
-            plot_amplitude_map(am, out / f"amplitude.{fmt}", floquet=fl, cases=cases)
+        plot_amplitude_map(am, out / "amplitude.png", floquet=fl, cases=cases, formats=formats)
         lin = fl.field("max_abs_multiplier") > 1
         nonlin = am.field("steady_roll_deg") >= 5.0
         summary["linear_unstable_nonlinear_small"] = int(np.sum(lin & ~nonlin))
@@ -148,17 +146,15 @@ def write_chart(spec: ChartSpec, out: str | Path, *, model: ShipModel | None = N
         write_grid(big, out / "amplitude_large_start.csv", ["steady_roll_deg", "max_roll_deg", "status",
                                                              "extrapolated"])
         big.to_netcdf(out / "amplitude_large_start.nc")
-        for fmt in formats:
-            plot_amplitude_map(big, out / f"amplitude_large_start.{fmt}", floquet=fl, cases=cases,
-                               title=f"Nonlinear steady roll from phi0 = {LARGE_PHI0_DEG:g} deg (white dashed: "
-                                     f"Floquet |mu| = 1)")
+        plot_amplitude_map(big, out / "amplitude_large_start.png", floquet=fl, cases=cases, formats=formats,
+                           title=f"Nonlinear steady roll from phi0 = {LARGE_PHI0_DEG:g} deg (white dashed: "
+                                 f"Floquet |mu| = 1)")
         large = big.field("steady_roll_deg") >= 5.0
         summary["large_start_phi0_deg"] = LARGE_PHI0_DEG
         summary["linear_stable_large_start_large"] = int(np.sum(~lin & large))
         summary["bistable_points"] = int(np.sum(~nonlin & large))
-    for fmt in formats:
-        plot_chart_ship_units(fl, out / f"chart_ship_units.{fmt}", ship=model.ship,
-                              amplitude=am if amplitude else None)
+    plot_chart_ship_units(fl, out / "chart_ship_units.png", ship=model.ship, amplitude=am if amplitude else None,
+                          formats=formats)
     summary.update(onset_in_ship_units(fl, b))
     (out / "chart.json").write_text(json.dumps(summary, indent=2))
     shutil.rmtree(part, ignore_errors=True)  # every row is in the chart's own files now: nothing left to resume
