@@ -138,6 +138,17 @@ class PolarResult:
     def status(self) -> str:
         return "ok" if all(r["status"] == "ok" for r in self.rows) else "partial"
 
+    def to_map(self, source: str = ""):
+        """The map as the core's frozen :class:`~prctl.plant.polar_map.PolarMap` (what ``polar.nc`` holds)."""
+        from prctl.plant.polar_map import PolarMap
+
+        s = self.spec
+        return PolarMap(ship=s.ship, model=self.model, Hs_m=float(s.Hs), Tp_s=float(s.Tp), gamma=float(s.gamma),
+                        threshold_deg=float(s.threshold_deg), hours=float(s.hours), realisations=int(s.realisations),
+                        confidence=float(s.confidence), speeds_m_s=np.array(s.speeds_m_s, float),
+                        headings_deg=np.array(s.headings_deg, float), p_exceed=self.grid("p_exceed"),
+                        p_low=self.grid("p_low"), p_high=self.grid("p_high"), source=source)
+
     def grid(self, key: str) -> np.ndarray:
         """Column ``key`` as (n_speeds, n_headings) in the spec's order (NaN where a cell failed)."""
         idx = {(r["speed_m_s"], r["heading_deg"]): r for r in self.rows}
@@ -256,36 +267,12 @@ def polar_map(model, spec: PolarSpec, out: str | Path, *, workers: int | None = 
                        notes=tuple(model.notes), g_m_s2=float(model.data.g))
 
 
-def nearest_safe(result: PolarResult, speed_m_s: float, heading_deg: float, *, max_risk: float = 0.1) -> dict:
-    """The cell nearest to (speed, heading) whose estimated P(roll > threshold) is at most ``max_risk``: the least
-    change of course and speed, measured as √((ΔU/U_span)² + (Δχ/180°)²) with U_span the map's speed range (or 1
-    m/s) and Δχ the smallest turn (mirror headings included). Returns a dict with the cell, the change and its
-    interval, or ``safe: None`` when no cell qualifies."""
-    if not 0 <= max_risk < 1:
-        raise ConditionError(f"max_risk must lie in [0, 1), got {max_risk}")
-    U = np.array(result.spec.speeds_m_s, dtype=float)
-    span = float(U.max() - U.min()) or 1.0
-    best = None
-    for r in result.rows:
-        if r["status"] != "ok" or r["p_exceed"] > max_risk:
-            continue
-        dchi = abs((r["heading_deg"] - heading_deg + 180.0) % 360.0 - 180.0)
-        d = float(np.hypot((r["speed_m_s"] - speed_m_s) / span, dchi / 180.0))
-        if best is None or d < best[0]:
-            best = (d, r)
-    def offset(r):
-        return abs(r["speed_m_s"] - speed_m_s), abs((r["heading_deg"] - heading_deg + 180) % 360 - 180)
-
-    here = min((r for r in result.rows if r["status"] == "ok"), key=offset, default=None)
-    return {"at": {"speed_m_s": float(speed_m_s), "heading_deg": float(heading_deg)},
-            "at_cell": None if here is None else {k: here[k] for k in ("speed_m_s", "heading_deg", "p_exceed",
-                                                                       "p_low", "p_high")},
-            "max_risk": float(max_risk),
-            "safe": None if best is None else {k: best[1][k] for k in ("speed_m_s", "heading_deg", "p_exceed",
-                                                                         "p_low", "p_high")},
-            "change": None if best is None else {"speed_m_s": best[1]["speed_m_s"] - float(speed_m_s),
-                                                 "turn_deg": (best[1]["heading_deg"] - heading_deg + 180.0) % 360.0
-                                                 - 180.0, "distance": best[0]}}
+def nearest_safe(result: PolarResult, speed_m_s: float, heading_deg: float, *, max_risk: float,
+                 **metric) -> dict:
+    """The nearest safe (speed, heading) of a computed map: :meth:`prctl.plant.polar_map.PolarMap.nearest_safe`
+    on :meth:`PolarResult.to_map` (safe: ``p_high`` <= ``max_risk``; ``metric``: ``speed_scale_m_s``,
+    ``heading_scale_deg``, ``turn``, ``speed_range_m_s``), as a JSON-able dict."""
+    return result.to_map().nearest_safe(speed_m_s, heading_deg, max_risk=max_risk, **metric).as_dict()
 
 
 def write_polar(result: PolarResult, out: str | Path, *, formats=("png",), extra: dict | None = None) -> list[Path]:
@@ -322,6 +309,8 @@ def write_polar(result: PolarResult, out: str | Path, *, formats=("png",), extra
             {"p_exceed": (("speed", "heading"), result.grid("p_exceed")),
              "p_low": (("speed", "heading"), result.grid("p_low")),
              "p_high": (("speed", "heading"), result.grid("p_high")),
+             "exceeded": (("speed", "heading"), result.grid("exceeded"),
+                          {"long_name": "realisations whose largest roll exceeded threshold_deg (NaN: cell failed)"}),
              "encounter_period_peak": (("speed", "heading"), result.grid("encounter_period_peak_s"),
                                        {"units": "s"})},
             coords={"speed": ("speed", np.array(s.speeds_m_s, float), {"units": "m/s"}),

@@ -172,25 +172,34 @@ def build_parser() -> argparse.ArgumentParser:
                         "speed x heading in a JONSWAP sea (the hull model, Monte Carlo)")
     po.add_argument("--out", required=True, help="output directory (polar.csv, polar.json, summary.json, polar.nc, "
                     "polar.png, cells.csv)")
-    po.add_argument("--Hs", type=positive, required=True, help="significant wave height [m]")
-    po.add_argument("--Tp", type=positive, required=True, help="peak period [s]")
-    po.add_argument("--gamma", type=positive, default=3.3, help="JONSWAP peak enhancement (default 3.3)")
-    po.add_argument("--speeds", type=float_list, required=True, help="ship speeds [m/s] (comma-separated)")
-    po.add_argument("--headings", type=float_list, required=True,
+    po.add_argument("--Hs", type=positive, help="significant wave height [m] (required unless --map)")
+    po.add_argument("--Tp", type=positive, help="peak period [s] (required unless --map)")
+    po.add_argument("--gamma", type=positive, help="JONSWAP peak enhancement (default 3.3)")
+    po.add_argument("--speeds", type=float_list, help="ship speeds [m/s] (comma-separated; required unless --map)")
+    po.add_argument("--headings", type=float_list,
                     help="wave headings [deg] in 0-360, comma-separated: the direction the waves travel relative to "
                          "the bow (180 head seas, 0 following seas, 90 waves from starboard; 360 - chi is chi's "
-                         "mirror)")
-    po.add_argument("--hours", type=positive, default=1.0, help="exposure per realisation [h] (default 1)")
-    po.add_argument("--realisations", type=positive_int, default=20, help="realisations per cell (default 20)")
-    po.add_argument("--threshold-deg", type=positive, default=20.0, help="roll level [deg] (default 20)")
-    po.add_argument("--seed", type=int_at_least(0), default=1, help="seed of the first realisation (default 1)")
-    po.add_argument("--components", type=positive_int, default=40, help="components per realisation (default 40)")
-    po.add_argument("--h", type=positive, default=0.5, help="RK4 step [s] (default 0.5)")
-    po.add_argument("--at", help="SPEED,HEADING: also the nearest (speed, heading) whose estimated risk is at most "
-                    "--max-risk (guidance.json)")
-    po.add_argument("--max-risk", type=float, default=0.1,
-                    help="with --at: the largest estimated P(roll > threshold) called safe (default 0.1)")
-    po.add_argument("--format", default="png", help="figure formats, comma-separated: png, svg, pdf (default png)")
+                         "mirror; required unless --map)")
+    po.add_argument("--map", help="a computed map (polar.nc or its folder): no simulation, only the guidance of --at "
+                    "on it (guidance.json); --ship, --Hs, --Tp, --gamma, if given, must be the map's")
+    po.add_argument("--hours", type=positive, help="exposure per realisation [h] (default 1)")
+    po.add_argument("--realisations", type=positive_int, help="realisations per cell (default 20)")
+    po.add_argument("--threshold-deg", type=positive,
+                    help="roll level [deg] (default 20; with --map: must be the map's)")
+    po.add_argument("--seed", type=int_at_least(0), help="seed of the first realisation (default 1)")
+    po.add_argument("--components", type=positive_int, help="components per realisation (default 40)")
+    po.add_argument("--h", type=positive, help="RK4 step [s] (default 0.5)")
+    po.add_argument("--at", help="SPEED,HEADING: also the nearest (speed, heading) shown safe by the map "
+                    "(guidance.json): the least change sqrt((dU/speed-scale)^2 + (dchi/heading-scale)^2) among the "
+                    "cells whose interval's upper end p_high is at most --max-risk")
+    po.add_argument("--max-risk", type=float,
+                    help="with --at: the largest p_high (upper end of the 95 %% interval) called safe (default 0.2: "
+                         "0 of 20 realisations gives 0.168)")
+    po.add_argument("--speed-scale-m-s", type=positive,
+                    help="with --at: the metric's speed scale [m/s] (default 1: 1 m/s counts as --heading-scale-deg)")
+    po.add_argument("--heading-scale-deg", type=positive,
+                    help="with --at: the metric's heading scale [deg] (default 10)")
+    po.add_argument("--format", help="figure formats, comma-separated: png, svg, pdf (default png)")
     po.add_argument("--workers", type=positive_int, help="local worker processes (default: serial in this process)")
     po.add_argument("--scheduler", help="dask.distributed scheduler address (tcp://HOST:PORT), or 'serial'")
     po.add_argument("--restart", action="store_true", help="discard the cells of an earlier run in --out")

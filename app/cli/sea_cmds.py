@@ -193,21 +193,110 @@ def _at(text: str) -> tuple[float, float]:
     return U, c
 
 
-def cmd_polar(args) -> int:
-    """``prctl polar``: the polar map of P(roll > threshold) of a hull ship (:mod:`prctl.analysis.polar`)."""
+_POLAR_DEFAULTS = {"gamma": 3.3, "hours": 1.0, "realisations": 20, "threshold_deg": 20.0, "seed": 1, "components": 40,
+                   "h": 0.5, "format": "png"}
+
+
+def _guidance_options(args) -> dict | None:
+    """``--at`` and its metric (None without --at; the metric's options without --at are an error)."""
+    from prctl.plant.polar_map import DEFAULT_HEADING_SCALE_DEG, DEFAULT_MAX_RISK, DEFAULT_SPEED_SCALE_M_S
+
+    given = [o for o, v in (("--max-risk", args.max_risk), ("--speed-scale-m-s", args.speed_scale_m_s),
+                            ("--heading-scale-deg", args.heading_scale_deg)) if v is not None]
+    if args.at is None:
+        if given:
+            raise PrctlError(f"{', '.join(given)} applies with --at only")
+        return None
+    U, c = _at(args.at)
+    risk = DEFAULT_MAX_RISK if args.max_risk is None else args.max_risk
+    if not 0 <= risk < 1:
+        raise PrctlError(f"--max-risk must lie in [0, 1), got {risk}")
+    return {"at": (U, c), "max_risk": risk,
+            "speed_scale_m_s": DEFAULT_SPEED_SCALE_M_S if args.speed_scale_m_s is None else args.speed_scale_m_s,
+            "heading_scale_deg": DEFAULT_HEADING_SCALE_DEG if args.heading_scale_deg is None else
+            args.heading_scale_deg}
+
+
+def _print_guidance(pmap, g: dict, out) -> None:
+    """guidance.json and the guidance line(s) of ``prctl polar --at``."""
     import json
 
-    from prctl.analysis.polar import PolarSpec, nearest_safe, polar_map, write_polar
+    adv = pmap.nearest_safe(*g["at"], max_risk=g["max_risk"], speed_scale_m_s=g["speed_scale_m_s"],
+                            heading_scale_deg=g["heading_scale_deg"])
+    d = adv.as_dict()
+    (out / "guidance.json").write_text(json.dumps(d, indent=2))
+    U, c = g["at"]
+    pct = f"{100 * pmap.confidence:g} %"
+    here = adv.at_cell
+    if here is not None:
+        own = "" if here["distance"] == 0 else \
+            f" (its nearest cell {here['speed_m_s']:g} m/s, {here['heading_deg']:g} deg)"
+        print(f"polar: at {U:g} m/s, heading {c:g} deg{own}: risk {here['p_exceed']:.2f}, {pct} interval "
+              f"[{here['p_low']:.2f}, {here['p_high']:.2f}]")
+    if adv.outside:
+        parts = [f"speed {v:+g} m/s" if k == "speed_m_s" else f"heading {v:+g} deg (folded to 0-180)"
+                 for k, v in adv.outside.items()]
+        print(f"polar: warning: the present point lies outside the map's grid by {', '.join(parts)}")
+    if adv.safe is None:
+        print(f"polar: no safe cell (p_high <= {g['max_risk']:g}): {adv.reason}")
+        return
+    s_, ch = adv.safe, adv.change
+    alt = "" if not adv.alternatives else "; equally near: " + ", ".join(
+        f"{a['speed_m_s']:g} m/s {a['heading_deg']:g} deg" for a in adv.alternatives)
+    print(f"polar: nearest safe (p_high <= {g['max_risk']:g}; 1 m/s ~ "
+          f"{g['heading_scale_deg'] / g['speed_scale_m_s']:g} deg): {s_['speed_m_s']:g} m/s, heading "
+          f"{s_['heading_deg']:g} deg (change {ch['speed_m_s']:+g} m/s, heading {ch['turn_deg']:+g} deg; risk "
+          f"{s_['p_exceed']:.2f}, {pct} interval [{s_['p_low']:.2f}, {s_['p_high']:.2f}]){alt} -> "
+          f"{out / 'guidance.json'}")
+
+
+def _polar_from_map(args, g: dict | None) -> int:
+    """``prctl polar --map PATH --at U,CHI``: the guidance of a computed map, no simulation."""
+    from prctl.plant.polar_map import read_polar_map
+
+    if g is None:
+        raise PrctlError("--map needs --at SPEED,HEADING (the map itself is already computed)")
+    run_opts = [f"--{k.replace('_', '-')}" for k in ("speeds", "headings", "hours", "realisations", "seed",
+                                                     "components", "h", "format", "workers", "scheduler")
+                if getattr(args, k) is not None] + (["--restart"] if args.restart else [])
+    if run_opts:
+        raise PrctlError(f"{', '.join(run_opts)} do(es) not apply to --map: the map is already computed")
+    pmap = read_polar_map(args.map)
+    if getattr(args, "ship", None) is not None:
+        from prctl.model.ships import load_ship
+
+        pmap.check_ship(load_ship(args.ship).name)
+    for opt, v, m in (("--Hs", args.Hs, pmap.Hs_m), ("--Tp", args.Tp, pmap.Tp_s), ("--gamma", args.gamma, pmap.gamma),
+                      ("--threshold-deg", args.threshold_deg, pmap.threshold_deg)):
+        if v is not None and abs(v - m) > 1e-9 * max(1.0, abs(m)):
+            raise PrctlError(f"{opt} {v:g} is not the map's ({m:g}, {pmap.source})")
+    out = out_dir(args.out)
+    print(f"polar: map {pmap.source}: {pmap.ship} ({pmap.model} model), JONSWAP Hs {pmap.Hs_m:g} m, Tp "
+          f"{pmap.Tp_s:g} s, gamma {pmap.gamma:g}; P(roll > {pmap.threshold_deg:g} deg) in {pmap.hours:g} h, "
+          f"{pmap.realisations} realisations per cell")
+    _print_guidance(pmap, g, out)
+    return EXIT_OK
+
+
+def cmd_polar(args) -> int:
+    """``prctl polar``: the polar map of P(roll > threshold) of a hull ship (:mod:`prctl.analysis.polar`); with
+    ``--map`` the guidance of a computed map only."""
+    g = _guidance_options(args)
+    if args.map is not None:
+        return _polar_from_map(args, g)
+    missing = [o for o, v in (("--Hs", args.Hs), ("--Tp", args.Tp), ("--speeds", args.speeds),
+                              ("--headings", args.headings)) if v is None]
+    if missing:
+        raise PrctlError(f"prctl polar needs {', '.join(missing)} (or --map PATH with --at for a computed map)")
+    for k, v in _POLAR_DEFAULTS.items():
+        if getattr(args, k) is None:
+            setattr(args, k, v)
+    from prctl.analysis.polar import PolarSpec, polar_map, write_polar
     from prctl.hull.ship import hull_model_ship
 
     scheduler_check(args)
     hs = hull_model_ship(getattr(args, "ship", None))
     formats = figure_formats(args.format)
-    at = _at(args.at) if args.at is not None else None
-    if at is None and args.max_risk != 0.1:
-        raise PrctlError("--max-risk applies with --at only")
-    if not 0 <= args.max_risk < 1:
-        raise PrctlError(f"--max-risk must lie in [0, 1), got {args.max_risk}")
     spec = PolarSpec(ship=hs.ship.name, Hs=args.Hs, Tp=args.Tp, gamma=args.gamma,
                      speeds_m_s=tuple(float(v) for v in args.speeds),
                      headings_deg=tuple(float(v) for v in args.headings),
@@ -247,15 +336,7 @@ def cmd_polar(args) -> int:
             f"{worst['speed_m_s']:g} m/s, heading {worst['heading_deg']:g} deg") if worst else ""
     print(f"polar: {len(ok)} of {len(res.rows)} cells, P(roll > {spec.threshold_deg:g} deg) in {spec.hours:g} h"
           f"{line} -> {out / 'polar.csv'}")
-    if at is not None:
-        g = nearest_safe(res, *at, max_risk=args.max_risk)
-        (out / "guidance.json").write_text(json.dumps(g, indent=2))
-        if g["safe"] is None:
-            print(f"polar: no cell of the map has an estimated risk <= {args.max_risk:g}")
-        else:
-            s_, ch = g["safe"], g["change"]
-            print(f"polar: at {at[0]:g} m/s, heading {at[1]:g} deg -> nearest safe {s_['speed_m_s']:g} m/s, heading "
-                  f"{s_['heading_deg']:g} deg (change {ch['speed_m_s']:+g} m/s, turn {ch['turn_deg']:+g} deg; risk "
-                  f"{s_['p_exceed']:.2f}, 95 % interval [{s_['p_low']:.2f}, {s_['p_high']:.2f}])")
+    if g is not None:
+        _print_guidance(res.to_map(source=str(out / "polar.nc")), g, out)
     n_err = len(res.rows) - len(ok)
     return EXIT_OK if n_err == 0 else (EXIT_FAILURE if not ok else EXIT_PARTIAL)
