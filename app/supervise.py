@@ -15,10 +15,20 @@ or dask; resumable). Per sea state: P(max roll > level) with and without supervi
 Clopper-Pearson intervals, engagements and false engagements per hour (engagements in realisations whose
 uncontrolled roll stays below 5°), time engaged, speed loss, the speed-order integral (fuel proxy) and the
 actuator's effort.
+
+**A polar map as the third option** (``polar_map``: ``prctl polar``'s ``polar.nc`` of the same ship, its sea within
+``polar_sea_tolerance`` of this one, checked before any work): on every engagement the supervisor logs the map's
+nearest safe (speed, heading) from the ordered point (:class:`~prctl.mpc.supervisor.PolarAdvisor`; safe: p_high at
+most ``polar_max_risk``). The plant holds its heading, so the heading part is advice to the operator; with
+``controller="polar"`` (speed actuator) the supervisor orders the nearest safe speed at the ordered heading inside
+the speed actuator's range (:class:`~prctl.mpc.controllers.PolarSpeedOrder`) — the actuated part. The map's roll
+threshold joins the study's levels, so the summary's P(max roll > threshold) with and without supervision stand
+beside the map's estimate at the ordered point.
 """
 
 from __future__ import annotations
 
+import functools
 import json
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
@@ -33,10 +43,18 @@ from prctl.model.third_order import damping_of
 from prctl.mpc.closed_loop import FEEDBACKS, Scenario, run_closed_loop, write_closed_loop
 from prctl.mpc.guidance import check_guidance
 from prctl.mpc.studies import shared_loops
-from prctl.mpc.supervisor import ForcedAlarm, Supervisor
+from prctl.mpc.supervisor import ForcedAlarm, PolarAdvisor, Supervisor
 from prctl.plant.actuated_ship import ACTUATOR_KINDS, ControlledShip
+from prctl.plant.polar_map import (
+    DEFAULT_HEADING_SCALE_DEG,
+    DEFAULT_MAX_RISK,
+    DEFAULT_SEA_TOLERANCE,
+    DEFAULT_SPEED_SCALE_M_S,
+    read_polar_map,
+)
 from prctl.plant.sea_plant import sea_condition
 from prctl.seas.spectra import Jonswap
+from prctl.seas.waves import HEAD_SEAS
 from prctl.study_runner import Workspace, run_tasks
 
 __all__ = ["SuperviseSpec", "supervise_study", "supervise_realisation", "SUPERVISE_ACTUATORS", "LEVELS_DEG"]
@@ -49,6 +67,14 @@ COLUMNS = ("realisation", "seed", "max_roll_uncontrolled_deg", "max_roll_supervi
            "status_supervised", "engagements", "false_engagements", "first_engagement_s", "time_engaged_s",
            "alarms", "speed_loss_m_s", "speed_order_ratio", "actuator_rms_fraction", "solve_median_ms",
            "failures", "extrapolated", "omega_e_error_pct", "A_w_error_pct")
+#: the extra columns of a study with a polar map: advice issued (one per engagement), the speed ordered by the map
+POLAR_COLUMNS = ("advisories", "polar_speed_order_m_s")
+_POLAR_KEYS = ("polar_max_risk", "polar_speed_scale_m_s", "polar_heading_scale_deg", "polar_sea_tolerance")
+
+
+@functools.lru_cache(maxsize=8)
+def _read_map(path: str, mtime_ns: int):
+    return read_polar_map(path)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -85,6 +111,14 @@ class SuperviseSpec:
         The plant's model family: the ship's 3rd-order model (:class:`~prctl.plant.sea_plant.SeaPlant`) or its hull
         model (:class:`~prctl.plant.hull_plant.HullPlant`: every component in the wetted-hull pressure, no band, so
         ``band`` must be None); the controller always predicts with the 3rd-order model.
+    polar_map : str, optional
+        A polar map (``polar.nc`` or its folder) of the same ship in this sea (each of Hs, Tp, γ within
+        ``polar_sea_tolerance``, relative; default 0.05): its advice on every engagement; ``controller="polar"``
+        orders its safe speed.
+    polar_max_risk : float, optional
+        Safe: a cell's p_high at most this (default 0.2).
+    polar_speed_scale_m_s, polar_heading_scale_deg : float, optional
+        The search's metric (default 1 m/s, 10 deg).
     """
 
     Hs: float
@@ -112,6 +146,11 @@ class SuperviseSpec:
     levels_deg: tuple = field(default=LEVELS_DEG)
     guidance: str | None = None
     model: str = "3rd-order"
+    polar_map: str | None = None
+    polar_max_risk: float | None = None
+    polar_speed_scale_m_s: float | None = None
+    polar_heading_scale_deg: float | None = None
+    polar_sea_tolerance: float | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "levels_deg", tuple(float(v) for v in self.levels_deg))
@@ -119,8 +158,12 @@ class SuperviseSpec:
         if self.actuator not in SUPERVISE_ACTUATORS:
             raise ConditionError(f"--actuator must be one of {', '.join(SUPERVISE_ACTUATORS)} in a sea (heading "
                                  f"changes leave the head-sea model), got {self.actuator!r}")
-        if self.controller not in ("nmpc", "lqr", "rule"):
-            raise ConditionError(f"unknown controller {self.controller!r}; choose nmpc, lqr or rule")
+        if self.controller not in ("nmpc", "lqr", "rule", "polar"):
+            raise ConditionError(f"unknown controller {self.controller!r}; choose nmpc, lqr, rule or polar")
+        if self.controller == "polar" and not ACTUATOR_KINDS[self.actuator].speed:
+            raise ConditionError("the polar controller orders the polar map's safe speed: it needs --actuator speed")
+        if self.controller == "polar" and self.polar_map is None:
+            raise ConditionError("the polar controller needs --polar-map")
         if self.controller == "lqr" and not ACTUATOR_KINDS[self.actuator].tank:
             raise ConditionError("the LQR baseline is for the tank actuators")
         if self.controller == "rule" and not ACTUATOR_KINDS[self.actuator].speed:
@@ -152,6 +195,48 @@ class SuperviseSpec:
         Jonswap(self.Hs, self.Tp, self.gamma)  # the spectrum's own checks (steepness, gamma)
         if any(not lv > 0 for lv in self.levels_deg):
             raise ConditionError("roll levels must be positive")
+        self._polar_checks()
+
+    def _polar_checks(self):
+        """The polar map's checks before any work: the file, the same ship, the sea within the tolerance, the
+        search's settings, and for the polar controller a computed cell in head seas; the defaults resolved (so
+        the summary says which) and the map's threshold added to the levels."""
+        given = [k for k in _POLAR_KEYS if getattr(self, k) is not None]
+        if self.polar_map is None:
+            if given:
+                raise ConditionError(f"{', '.join('--' + k.replace('_', '-') for k in given)} apply with "
+                                     "--polar-map only")
+            return
+        for k, v in zip(_POLAR_KEYS, (DEFAULT_MAX_RISK, DEFAULT_SPEED_SCALE_M_S, DEFAULT_HEADING_SCALE_DEG,
+                                      DEFAULT_SEA_TOLERANCE), strict=True):
+            if getattr(self, k) is None:
+                object.__setattr__(self, k, float(v))
+        pmap = self.polar()
+        from prctl.model.ships import load_ship
+
+        pmap.check_ship(load_ship(self.ship).name)
+        pmap.check_sea(self.Hs, self.Tp, self.gamma, tolerance=self.polar_sea_tolerance)
+        self.advisor()  # max_risk and the metric's checks
+        if self.controller == "polar" and not any(abs(pmap.folded_headings() - 180.0) < 1e-9):
+            raise ConditionError(f"the polar controller orders a speed in head seas: the polar map {pmap.source} "
+                                 "has no head-sea (180 deg) column")
+        lv = tuple(sorted({*self.levels_deg, float(pmap.threshold_deg)}))
+        object.__setattr__(self, "levels_deg", lv)
+
+    def polar(self):
+        """The polar map (read once per file version), or None."""
+        if self.polar_map is None:
+            return None
+        p = Path(self.polar_map)
+        f = p / "polar.nc" if p.is_dir() else p
+        return _read_map(str(p), f.stat().st_mtime_ns if f.exists() else -1)
+
+    def advisor(self) -> PolarAdvisor | None:
+        pmap = self.polar()
+        if pmap is None:
+            return None
+        return PolarAdvisor(pmap, max_risk=self.polar_max_risk, speed_scale_m_s=self.polar_speed_scale_m_s,
+                            heading_scale_deg=self.polar_heading_scale_deg)
 
     @property
     def t_final(self) -> float:
@@ -212,10 +297,11 @@ def supervise_realisation(spec: SuperviseSpec, r: int, *, keep_series: bool = Fa
 
     c0 = loops.controller("none", sc, plant)
     r0 = run_closed_loop(plant, c0, sc, sensors=sensors(c0))
-    inner = loops.controller(spec.controller, sc, plant)
+    advisor = spec.advisor()
+    inner = loops.controller(spec.controller, sc, plant, advisor=advisor)
     sup = Supervisor(inner, _alarm(spec, sc.dt_sensor, ws), detectors=spec.detectors, quiet_s=spec.quiet_s,
                      quiet_roll_deg=spec.quiet_roll_deg, engage_roll_deg=spec.engage_roll_deg,
-                     alarm_min_roll_deg=spec.alarm_min_roll_deg)
+                     alarm_min_roll_deg=spec.alarm_min_roll_deg, advisor=advisor)
     r1 = run_closed_loop(plant, sup, sc, sensors=sensors(inner), progress=progress)
     sv = sup.summary(float(r1.time[-1]))
     if out is not None:
@@ -243,6 +329,10 @@ def supervise_realisation(spec: SuperviseSpec, r: int, *, keep_series: bool = Fa
         "omega_e_error_pct": est.get("omega_e_error_pct_median_last_200s"),
         "A_w_error_pct": est.get("A_w_error_pct_median_last_200s"),
     }
+    if advisor is not None:
+        order = getattr(inner, "polar_order", None)
+        row["advisories"] = len(sup.advice)
+        row["polar_speed_order_m_s"] = None if order is None or order["cell"] is None else order["U_c_m_s"]
     if keep_series:
         row["series"] = {"time_s": r0.time.tolist(), "roll_uncontrolled_deg": np.degrees(r0.state("phi")).tolist(),
                          "roll_supervised_deg": np.degrees(r1.state("phi")).tolist()}
@@ -321,7 +411,8 @@ def supervise_study(spec: SuperviseSpec, out: str | Path, *, workers: int | None
     """Run the study on the sweep engine; writes ``realisations.csv`` (resumable) and ``summary.json``."""
     out = Path(out)
     pts = [{"point": r, "realisation": r, "spec": asdict(spec)} for r in range(int(spec.realisations))]
-    rows = run_tasks(_point, pts, out, "realisations.csv", list(COLUMNS),
+    cols = list(COLUMNS) + (list(POLAR_COLUMNS) if spec.polar_map is not None else [])
+    rows = run_tasks(_point, pts, out, "realisations.csv", cols,
                      meta={"kind": "supervise", "spec": spec.summary()}, workers=workers, scheduler=scheduler,
                      resume=resume, loader=load_model, progress=progress)
     hull = load_model(spec.ship, family="hull") if spec.model == "hull" else None
@@ -332,8 +423,41 @@ def supervise_study(spec: SuperviseSpec, out: str | Path, *, workers: int | None
     if hull is not None:
         s["plant_damping"] = dict(hull.damping)
         s["plant_notes"] = list(hull.notes)
+    if spec.polar_map is not None:
+        s["polar_guidance"] = polar_guidance_summary(spec, rows, s)
     (out / "summary.json").write_text(json.dumps(s, indent=2))
     return s
+
+
+def polar_guidance_summary(spec: SuperviseSpec, rows: list[dict], summary: dict) -> dict:
+    """The polar map's part of a study's summary: its settings and provenance, the advice at the ordered point
+    (the same in every realisation: one ordered point, one map), what is advised and what actuated, the advice
+    issued, and the map's estimate at the ordered point beside this study's measured exceedance of its threshold."""
+    adv = spec.advisor()
+    pmap = adv.map
+    a = adv.advise(spec.U, HEAD_SEAS)
+    ok = [r for r in rows if r.get("status", "ok") == "ok"]
+    j = list(summary["levels_deg"]).index(float(pmap.threshold_deg))
+    out = {**adv.settings(), "sea_tolerance": spec.polar_sea_tolerance,
+           "advice_at_ordered_point": a.as_dict(),
+           "heading": "advised to the operator only: the supervised plant holds its heading (a heading change in "
+                      "a sea is not modelled)",
+           "speed": ("actuated: the polar controller orders the nearest safe speed at the ordered heading inside "
+                     "the speed actuator's range" if spec.controller == "polar" else
+                     f"advised to the operator; the engaged {spec.controller} controller acts by its own rule"),
+           "advisories": int(sum(int(_num(r.get("advisories")) or 0) for r in ok)),
+           "map_vs_study": {
+               "threshold_deg": float(pmap.threshold_deg),
+               "map_at_ordered_point": a.at_cell, "map_hours": float(pmap.hours), "map_model": pmap.model,
+               "study_hours": spec.hours, "study_plant_model": spec.model,
+               "p_uncontrolled": summary["p_uncontrolled"][j], "p_uncontrolled_ci": summary["p_uncontrolled_ci"][j],
+               "p_supervised": summary["p_supervised"][j], "p_supervised_ci": summary["p_supervised_ci"][j],
+               "note": "comparable only where the exposure, the plant model and the seeds agree (the map's are "
+                       "its own)"}}
+    if spec.controller == "polar":
+        orders = sorted({_num(r.get("polar_speed_order_m_s")) for r in ok} - {None})
+        out["speed_orders_m_s"] = orders
+    return out
 
 
 def _sea_model(spec: SuperviseSpec) -> str:

@@ -18,6 +18,8 @@ are labelled so).
 * :class:`LQRTank` — LQR on the calm-water linearisation of the roll (and tank) states (python-control),
   on the observer's estimate, saturated and rate-limited like the NMPC's input.
 * :class:`SpeedRule` — once the estimated |φ| exceeds ``threshold_deg``, order U_ord + dU.
+* :class:`PolarSpeedOrder` — order the polar map's nearest safe speed at the ordered heading (inside the speed
+  actuator's range), the actuated part of the supervisor's polar guidance (:mod:`prctl.mpc.supervisor`).
 """
 
 from __future__ import annotations
@@ -35,7 +37,8 @@ from .estimator import WaveEKF
 from .guidance import MU_TARGET, StabilityMap, basin_line, check_guidance
 from .nmpc import NMPC, ControlStep
 
-__all__ = ["RunInfo", "EKFObserver", "StateObserver", "NMPCController", "NoControl", "LQRTank", "SpeedRule"]
+__all__ = ["RunInfo", "EKFObserver", "StateObserver", "NMPCController", "NoControl", "LQRTank", "SpeedRule",
+           "PolarSpeedOrder"]
 
 
 @dataclass(kw_only=True, frozen=True)
@@ -315,4 +318,45 @@ class SpeedRule(_Base):
         if self.triggered:
             s = self.model.speed
             u[self.model.input_labels.index("U_c")] = float(np.clip(self.info.U_ord + self.dU, s.U_min, s.U_max))
+        return ControlStep(u=self._limit(u, u_prev), status="ok", solve_time=0.0)
+
+
+class PolarSpeedOrder(_Base):
+    """Order the nearest safe speed of a polar map at the ordered heading (full acceleration or deceleration
+    within the actuator's limits, then hold); with no safe speed in the actuator's range it keeps the ordered speed
+    and says so (``polar_order``).
+
+    Parameters
+    ----------
+    advisor : prctl.mpc.supervisor.PolarAdvisor
+        The map and the search's settings; the candidate speeds are those in [U_min, U_max] of the speed
+        actuator, the heading the ordered one (the plant does not turn).
+    """
+
+    name = "polar"
+
+    def __init__(self, model: ControlledShip, observer, *, advisor, Ts: float = 5.0):
+        if not model.has_U:
+            raise ValueError("PolarSpeedOrder needs the speed actuator")
+        super().__init__(model, observer, Ts=Ts)
+        self.advisor = advisor
+        #: what it orders: the speed [m/s], the map's cell, why (set by start)
+        self.polar_order: dict | None = None
+
+    def start(self, meas, info):
+        super().start(meas, info)
+        s = self.model.speed
+        a = self.advisor.speed_only(info.U_ord, info.chi_ord, (s.U_min, s.U_max))
+        cell = None if a.safe is None else {k: a.safe[k] for k in ("speed_m_s", "heading_deg", "p_exceed", "p_low",
+                                                                  "p_high")}
+        self.polar_order = {"U_c_m_s": float(info.U_ord if a.safe is None else a.safe["speed_m_s"]),
+                            "cell": cell, "speed_range_m_s": [float(s.U_min), float(s.U_max)],
+                            "reason": a.reason if a.safe is None else None,
+                            "what": "no safe speed at this heading inside the actuator's range: the ordered speed "
+                                    "is kept" if a.safe is None else
+                                    "the nearest safe speed at the ordered heading inside the actuator's range"}
+
+    def control(self, t, u_prev) -> ControlStep:
+        u = self.idle()
+        u[self.model.input_labels.index("U_c")] = self.polar_order["U_c_m_s"]
         return ControlStep(u=self._limit(u, u_prev), status="ok", solve_time=0.0)

@@ -33,7 +33,7 @@ from prctl.stability.ship_floquet import ship_floquet
 from prctl.study_runner import Workspace, run_tasks
 
 from .closed_loop import ClosedLoopResult, Scenario, run_closed_loop, write_closed_loop
-from .controllers import EKFObserver, LQRTank, NMPCController, NoControl, SpeedRule, StateObserver
+from .controllers import EKFObserver, LQRTank, NMPCController, NoControl, PolarSpeedOrder, SpeedRule, StateObserver
 from .guidance import StabilityMap, check_guidance
 from .mismatch import draw_mismatch
 from .nmpc import NMPC, NMPCConfig
@@ -93,8 +93,16 @@ class Loops:
         self.ctl_model = ControlledShip(self.model, self.actuator)  # the controller's model: the paper's ship
         self.cfg = NMPCConfig.for_kind(self.actuator, compiled=self.compiled)
         self.guided = self.ctl_model.has_U or self.ctl_model.has_chi
-        self.map = stability_map(self.model, capture=self.guidance == "basin") if self.guided else None
+        self._map = None  # the guidance's stability map, built when first used (the NMPC, a run's verdict)
         self._nmpc = None
+
+    @property
+    def map(self) -> StabilityMap | None:
+        """The Floquet map of a speed/heading actuator's guidance (None for the tanks), built on first use: the
+        rule and the polar speed order never need it."""
+        if self._map is None and self.guided:
+            self._map = stability_map(self.model, capture=self.guidance == "basin")
+        return self._map
 
     @property
     def Ts(self) -> float:
@@ -129,7 +137,12 @@ class Loops:
             return self.plant(sc)
         return SeaPlant(self.plant(sc), sc.sea)
 
-    def controller(self, name: str, sc: Scenario, plant: ControlledShip):
+    def controller(self, name: str, sc: Scenario, plant: ControlledShip, *, advisor=None):
+        """Controller ``name`` behind the scenario's observer; ``"polar"`` (the polar map's speed order) needs
+        ``advisor`` (:class:`~prctl.mpc.supervisor.PolarAdvisor`) and the speed actuator."""
+        if name == "polar" and (advisor is None or not self.ctl_model.has_U):
+            raise ConditionError("the polar controller orders the polar map's safe speed: it needs a polar map and "
+                                 f"the speed actuator, not {self.actuator!r}")
         if sc.feedback == "state":
             obs = StateObserver(self.ctl_model.state_labels if self.hull is not None else None)
         else:
@@ -147,6 +160,8 @@ class Loops:
             return SpeedRule(self.ctl_model, obs, Ts=self.Ts)
         if name == "none":
             return NoControl(self.ctl_model, obs, Ts=self.Ts)
+        if name == "polar":
+            return PolarSpeedOrder(self.ctl_model, obs, advisor=advisor, Ts=self.Ts)
         raise ConditionError(f"unknown controller {name!r}; choose one of {', '.join(CONTROLLERS)}")
 
     def run(self, name: str, sc: Scenario, *, progress=None) -> ClosedLoopResult:

@@ -9,6 +9,14 @@ analysis). While disengaged the supervisor applies the controller's idle input (
 ordered speed); on an alarm of one of ``detectors`` it engages; it disengages when no alarm came for
 ``quiet_s`` seconds and the measured roll stayed within ``quiet_roll_deg`` over that time.
 
+**Operator guidance from a polar map** (``advisor``: a :class:`PolarAdvisor` on a
+:class:`prctl.plant.polar_map.PolarMap`). On every engagement the supervisor logs the map's nearest safe (speed,
+heading) from the present point (the ordered speed and heading): time, present point, the advised point with its
+p_exceed and interval. The plants of a supervised run hold the heading (a heading change in a sea is not modelled),
+so the heading part is always advice to the operator; the speed part is actuated only by the
+:class:`~prctl.mpc.controllers.PolarSpeedOrder` controller (``--controller polar`` with the speed actuator), which
+orders the nearest safe speed at the present heading inside the speed actuator's range (the log names it).
+
 :class:`ForcedAlarm` is the alarm always on (the supervised loop is then the unsupervised one, sample for
 sample) or always off (no control).
 """
@@ -24,7 +32,44 @@ from prctl.plant.sensors import Measurement
 
 from .nmpc import ControlStep
 
-__all__ = ["Supervisor", "ForcedAlarm"]
+__all__ = ["Supervisor", "ForcedAlarm", "PolarAdvisor"]
+
+
+class PolarAdvisor:
+    """The nearest safe (speed, heading) of a polar map at a present point, with the settings of the search.
+
+    Parameters
+    ----------
+    polar_map : prctl.plant.polar_map.PolarMap
+    max_risk : float
+        Safe: the cell's ``p_high`` is at most this.
+    speed_scale_m_s, heading_scale_deg : float
+        The metric (:meth:`~prctl.plant.polar_map.PolarMap.nearest_safe`).
+    """
+
+    def __init__(self, polar_map, *, max_risk: float, speed_scale_m_s: float, heading_scale_deg: float):
+        self.map = polar_map
+        self.max_risk = float(max_risk)
+        self.metric = {"speed_scale_m_s": float(speed_scale_m_s), "heading_scale_deg": float(heading_scale_deg)}
+        polar_map.nearest_safe(0.0, 180.0, max_risk=self.max_risk, **self.metric)  # the settings' own checks
+
+    def advise(self, U: float, chi: float):
+        """The operator's advice at speed ``U`` [m/s] and heading ``chi`` [rad] (turns allowed)."""
+        return self.map.nearest_safe(float(U), float(np.degrees(chi)) % 360.0, max_risk=self.max_risk,
+                                     **self.metric)
+
+    def speed_only(self, U: float, chi: float, speed_range_m_s: tuple[float, float]):
+        """The nearest safe speed at the present heading inside ``speed_range_m_s`` (what a speed actuator can
+        do)."""
+        return self.map.nearest_safe(float(U), float(np.degrees(chi)) % 360.0, max_risk=self.max_risk, turn=False,
+                                     speed_range_m_s=speed_range_m_s, **self.metric)
+
+    def settings(self) -> dict:
+        return {"max_risk": self.max_risk, **self.metric, "map": self.map.provenance()}
+
+
+def _cell(c):
+    return None if c is None else {k: c[k] for k in ("speed_m_s", "heading_deg", "p_exceed", "p_low", "p_high")}
 
 
 class ForcedAlarm:
@@ -54,11 +99,14 @@ class Supervisor:
     quiet_s : float
         Disengage after this long without an alarm and with |φ| ≤ ``quiet_roll_deg`` [s].
     quiet_roll_deg : float
+    advisor : PolarAdvisor, optional
+        On every engagement, log the polar map's advice at the ordered speed and heading (``advice``).
     """
 
     def __init__(self, controller, alarm, *, detectors=("glrt", "spectral", "combined"), quiet_s: float = 300.0,
                  quiet_roll_deg: float = 3.0, engage_roll_deg: float | None = None,
-                 alarm_min_roll_deg: float | None = None, window_s: float = 60.0):
+                 alarm_min_roll_deg: float | None = None, window_s: float = 60.0,
+                 advisor: PolarAdvisor | None = None):
         if not (quiet_s > 0 and quiet_roll_deg > 0):
             raise ConditionError("quiet_s and quiet_roll_deg must be positive")
         if engage_roll_deg is not None and not engage_roll_deg > 0:
@@ -83,6 +131,10 @@ class Supervisor:
         self.engagements: list[list] = []
         self.alarm_times: list[float] = []
         self._loud: deque = deque()  # times of samples with |φ| above the quiet level
+        self.advisor = advisor
+        #: the polar map's advice, one entry per engagement (time, present point, advised point, what is actuated)
+        self.advice: list[dict] = []
+        self._present: tuple[float, float] | None = None
 
     @property
     def observer(self):
@@ -105,8 +157,30 @@ class Supervisor:
         if not self.engaged:
             self.engaged = True
             self.engagements.append([t, None])
+            if self.advisor is not None:
+                self._advise(t)
+
+    def _advise(self, t: float):
+        """Log the map's advice at the present point (the ordered speed and heading: disengaged, the ship sails
+        at its orders)."""
+        U, chi = self._present
+        a = self.advisor.advise(U, chi)
+        act = getattr(self.inner, "polar_order", None)
+        entry = {"t_s": float(t), "present": {"speed_m_s": float(U), "heading_deg": float(np.degrees(chi) % 360.0)},
+                 "present_cell": a.at_cell, "outside_map": a.outside, "advised": _cell(a.safe), "change": a.change,
+                 "alternatives": list(a.alternatives), "reason": a.reason,
+                 "heading": "advised to the operator (the supervised plant holds its heading)"}
+        if act is None:
+            entry["speed"] = (f"advised to the operator; the engaged controller ({self.inner.name}) acts by its "
+                              "own rule, not by the map")
+            entry["actuated"] = None
+        else:
+            entry["speed"] = "actuated: the nearest safe speed at the present heading inside the speed actuator's range"
+            entry["actuated"] = act
+        self.advice.append(entry)
 
     def start(self, meas: Measurement, info):
+        self._present = (float(info.U_ord), float(info.chi_ord))
         self.inner.start(meas, info)
         if self.forced:
             self._engage(meas.t)
@@ -156,4 +230,6 @@ class Supervisor:
                 "detectors": list(self.detectors), "quiet_s": self.quiet_s,
                 "engage_roll_deg": None if self.engage_roll is None else float(np.degrees(self.engage_roll)),
                 "alarm_min_roll_deg": None if self.alarm_min_roll is None else float(np.degrees(self.alarm_min_roll)),
-                "quiet_roll_deg": float(np.degrees(self.quiet_roll))}
+                "quiet_roll_deg": float(np.degrees(self.quiet_roll)),
+                **({} if self.advisor is None else {"polar_guidance": self.advisor.settings(),
+                                                      "polar_advice": self.advice})}

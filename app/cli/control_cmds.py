@@ -216,7 +216,10 @@ def cmd_supervise(args) -> int:
                          quiet_roll_deg=args.quiet_roll_deg, engage_roll_deg=args.engage_roll_deg,
                          alarm_min_roll_deg=args.alarm_min_roll_deg,
                          phi0_deg=args.phi0_deg, compiled=not args.no_compile, ship=args.ship, alarm=args.alarm,
-                         guidance=args.guidance)
+                         guidance=args.guidance, polar_map=args.polar_map, polar_max_risk=args.polar_max_risk,
+                         polar_speed_scale_m_s=args.polar_speed_scale_m_s,
+                         polar_heading_scale_deg=args.polar_heading_scale_deg,
+                         polar_sea_tolerance=args.polar_sea_tolerance)  # the polar map's checks too
     ship_model(args).coefficients.check_speed(spec.U, extrapolate=False)
     if hull:
         _hull_speed_check(args, spec.U)
@@ -230,6 +233,30 @@ def cmd_supervise(args) -> int:
           f"{s['realisations']} x {spec.hours:g} h: P(max roll) uncontrolled -> supervised: {lv}; "
           f"{s['engagements_per_hour']:.2f} engagements/h, {s['false_engagements_per_hour']:.2f} false/h "
           f"-> {out / 'summary.json'}")
+    if "polar_guidance" in s:
+        _print_polar_guidance(s["polar_guidance"])
     if s["errors"]:
         return EXIT_FAILURE if s["errors"] == spec.realisations else EXIT_PARTIAL
     return EXIT_OK
+
+
+def _print_polar_guidance(g: dict) -> None:
+    """The polar map's advice at the ordered point, what was actuated, and the map beside the study."""
+    a = g["advice_at_ordered_point"]
+    here, safe, ch = a["at_cell"], a["safe"], a["change"]
+    risk = "no computed cell" if here is None else (
+        f"the map's risk is {here['p_exceed']:.2f} [{here['p_low']:.2f}, {here['p_high']:.2f}] (its cell "
+        f"{here['speed_m_s']:g} m/s, {here['heading_deg']:g} deg)")
+    line = (f"supervise: polar map ({g['map']['source']}): at the ordered {a['at']['speed_m_s']:g} m/s, heading "
+            f"{a['at']['heading_deg']:g} deg {risk}; ")
+    if safe is None:
+        line += f"no safe cell (p_high <= {g['max_risk']:g}): {a['reason']}"
+    else:
+        line += (f"advised {safe['speed_m_s']:g} m/s, heading {safe['heading_deg']:g} deg (change "
+                 f"{ch['speed_m_s']:+g} m/s, heading {ch['turn_deg']:+g} deg; risk {safe['p_exceed']:.2f} "
+                 f"[{safe['p_low']:.2f}, {safe['p_high']:.2f}])")
+    print(line + f"; issued {g['advisories']} time(s) (once per engagement)")
+    act = g.get("speed_orders_m_s")
+    print("supervise: heading: advice only (the plant holds its heading); speed: " + (
+        f"actuated, ordered {', '.join(f'{v:g}' for v in act) or 'nothing (no safe speed in range)'} m/s"
+        if act is not None else "advice only"))

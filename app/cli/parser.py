@@ -416,7 +416,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="components outside the coefficient tables: clamp their coefficients (extrapolate, flagged; "
                          "the default) or leave them out (truncate); not with --model hull (every component modelled)")
     sv.add_argument("--actuator", choices=["tank", "utank", "speed"], default="tank")
-    sv.add_argument("--controller", choices=["nmpc", "lqr", "rule"], default="nmpc")
+    sv.add_argument("--controller", choices=["nmpc", "lqr", "rule", "polar"], default="nmpc",
+                    help="nmpc (default), lqr (tanks), rule (speed), or polar (speed: order the --polar-map's nearest "
+                         "safe speed at the ordered heading)")
     sv.add_argument("--realisations", type=positive_int, default=20)
     sv.add_argument("--hours", type=positive, default=1.0, help="duration of each realisation [h]")
     sv.add_argument("--seed", type=number_type(int, lambda v: v >= 0, "a non-negative integer"), default=1)
@@ -440,6 +442,19 @@ def build_parser() -> argparse.ArgumentParser:
                     help="the plant's model family: the 3rd-order model (default) or, for a ship with a hull and BEM, "
                          "the hull model (large roll, every sea component modelled); the controller always predicts "
                          "with the ship's 3rd-order model")
+    sv.add_argument("--polar-map", help="a polar map of the ship in this sea (prctl polar's polar.nc or its folder): "
+                    "on every engagement the supervisor logs its nearest safe (speed, heading) from the ordered point "
+                    "(advice; the heading part is never actuated, the speed part with --controller polar)")
+    sv.add_argument("--polar-max-risk", type=float,
+                    help="with --polar-map: safe = a cell's p_high (upper end of the 95 %% interval) at most this "
+                         "(default 0.2)")
+    sv.add_argument("--polar-speed-scale-m-s", type=positive,
+                    help="with --polar-map: the search's speed scale [m/s] (default 1)")
+    sv.add_argument("--polar-heading-scale-deg", type=positive,
+                    help="with --polar-map: the search's heading scale [deg] (default 10: 1 m/s counts as 10 deg)")
+    sv.add_argument("--polar-sea-tolerance", type=non_negative,
+                    help="with --polar-map: Hs, Tp and gamma must each be the map's within this relative tolerance "
+                         "(default 0.05)")
     sv.add_argument("--workers", type=positive_int, help="local worker processes (default: all cores)")
     sv.add_argument("--scheduler", help="dask.distributed scheduler address (tcp://HOST:PORT), or 'serial'")
     sv.add_argument("--restart", action="store_true", help="discard the rows of an earlier run in --out")
