@@ -55,17 +55,21 @@ class PolarAdvisor:
 
     def advise(self, U: float, chi: float):
         """The operator's advice at speed ``U`` [m/s] and heading ``chi`` [rad] (turns allowed)."""
-        return self.map.nearest_safe(float(U), float(np.degrees(chi)) % 360.0, max_risk=self.max_risk,
-                                     **self.metric)
+        return self.map.nearest_safe(float(U), _deg(chi), max_risk=self.max_risk, **self.metric)
 
     def speed_only(self, U: float, chi: float, speed_range_m_s: tuple[float, float]):
         """The nearest safe speed at the present heading inside ``speed_range_m_s`` (what a speed actuator can
         do)."""
-        return self.map.nearest_safe(float(U), float(np.degrees(chi)) % 360.0, max_risk=self.max_risk, turn=False,
+        return self.map.nearest_safe(float(U), _deg(chi), max_risk=self.max_risk, turn=False,
                                      speed_range_m_s=speed_range_m_s, **self.metric)
 
     def settings(self) -> dict:
         return {"max_risk": self.max_risk, **self.metric, "map": self.map.provenance()}
+
+
+def _deg(chi: float) -> float:
+    """A heading [rad] in [0, 360) deg, rounded to 1e-9 deg (π is 180, not 180 + 3e-14)."""
+    return round(float(np.degrees(chi)) % 360.0, 9) % 360.0
 
 
 def _cell(c):
@@ -166,7 +170,7 @@ class Supervisor:
         U, chi = self._present
         a = self.advisor.advise(U, chi)
         act = getattr(self.inner, "polar_order", None)
-        entry = {"t_s": float(t), "present": {"speed_m_s": float(U), "heading_deg": float(np.degrees(chi) % 360.0)},
+        entry = {"t_s": float(t), "present": {"speed_m_s": float(U), "heading_deg": _deg(chi)},
                  "present_cell": a.at_cell, "outside_map": a.outside, "advised": _cell(a.safe), "change": a.change,
                  "alternatives": list(a.alternatives), "reason": a.reason,
                  "heading": "advised to the operator (the supervised plant holds its heading)"}

@@ -226,18 +226,26 @@ def cmd_supervise(args) -> int:
     out = out_dir(args.out)
     s = supervise_study(spec, out, workers=args.workers, scheduler=args.scheduler, resume=not args.restart,
                         progress=progress_for(args, "supervise"))
-    lv = ", ".join(f">{a:g} deg {u:.3f} -> {v:.3f}" for a, u, v in zip(s["levels_deg"], s["p_uncontrolled"],
+    lv = ", ".join(f">{a:g} deg {_f3(u)} -> {_f3(v)}" for a, u, v in zip(s["levels_deg"], s["p_uncontrolled"],
                                                                            s["p_supervised"], strict=True))
     print(f"supervise {spec.actuator}/{spec.controller} (plant {spec.model} model, controller 3rd-order model), "
           f"Hs {spec.Hs:g} m, Tp {spec.Tp:g} s, U {spec.U:g} m/s, "
           f"{s['realisations']} x {spec.hours:g} h: P(max roll) uncontrolled -> supervised: {lv}; "
-          f"{s['engagements_per_hour']:.2f} engagements/h, {s['false_engagements_per_hour']:.2f} false/h "
+          f"{_f2(s['engagements_per_hour'])} engagements/h, {_f2(s['false_engagements_per_hour'])} false/h "
           f"-> {out / 'summary.json'}")
     if "polar_guidance" in s:
         _print_polar_guidance(s["polar_guidance"])
     if s["errors"]:
         return EXIT_FAILURE if s["errors"] == spec.realisations else EXIT_PARTIAL
     return EXIT_OK
+
+
+def _f2(v) -> str:
+    return "-" if v is None else f"{v:.2f}"
+
+
+def _f3(v) -> str:
+    return "-" if v is None else f"{v:.3f}"
 
 
 def _print_polar_guidance(g: dict) -> None:
