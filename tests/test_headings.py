@@ -209,8 +209,8 @@ def test_polar_cli_map_and_guidance(run_cli, tmp_path, monkeypatch):
     assert float(r["p_low"]) == pytest.approx(lo, abs=1e-7) and float(r["p_high"]) == pytest.approx(hi, abs=1e-7)
     g = json.loads((out / "guidance.json").read_text())
     assert g["at"] == {"speed_m_s": 4.0, "heading_deg": 180.0} and g["max_risk"] == 0.5
-    if g["safe"] is not None:
-        assert g["safe"]["p_exceed"] <= 0.5
+    # safe is judged by the interval's upper end: 2 realisations give at least 0.84 (> 0.5), so no cell is safe
+    assert g["safe"] is None and "2 realisations" in g["reason"] and g["at_cell"]["p_high"] >= 0.84
     assert (out / "polar.png").stat().st_size > 1000
     # a regular wave across the hull through `prctl simulate --model hull` keeps its own condition
     sim = tmp_path / "sim"
