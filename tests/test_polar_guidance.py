@@ -204,8 +204,15 @@ def test_map_file_round_trip_and_polar_at(run_cli, tmp_path):
         rc, err = run_cli(argv + extra)
         assert rc == 2 and err.startswith("prctl: error:") and len(err.strip().splitlines()) == 1, (extra, err)
         assert not bad.exists()
-    rc, err = run_cli(["polar", "--map", str(tmp_path / "nowhere"), "--at", "1,180", "--out", str(tmp_path / "b")])
-    assert rc == 2 and "no polar map" in err and not (tmp_path / "b").exists()
+    (tmp_path / "garbage.nc").write_text("not NetCDF")
+    import xarray as xr
+
+    xr.Dataset({"p_exceed": (("speed", "heading"), np.zeros((1, 1)))},
+               coords={"speed": [1.0], "heading": [180.0]}).to_netcdf(tmp_path / "other.nc", engine="h5netcdf")
+    for path, msg in ((tmp_path / "nowhere", "no polar map"), (tmp_path / "garbage.nc", "not a readable NetCDF"),
+                      (tmp_path / "other.nc", "lacks p_low, p_high, ship")):
+        rc, err = run_cli(["polar", "--map", str(path), "--at", "1,180", "--out", str(tmp_path / "b")])
+        assert rc == 2 and msg in err and len(err.strip().splitlines()) == 1 and not (tmp_path / "b").exists(), err
 
 
 # ---------------------------------------------------------------------- the supervisor
@@ -290,7 +297,9 @@ def test_supervised_polar_speed_order(tmp_path):
     once at t = 0 says turn to 160 deg (advised only); the actuated part is the nearest safe speed at the ordered
     heading inside the actuator's 3-9 m/s, 3 m/s (4 m/s is risky), ordered as U_c; the ship slows by its
     surge lag (closed form below); the map's threshold joins the levels."""
-    from prctl.app.supervise import SuperviseSpec, supervise_realisation
+    from dataclasses import replace
+
+    from prctl.app.supervise import SuperviseSpec, supervise_realisation, supervise_study
     from prctl.hull.ship import load_model
     from prctl.study_runner import Workspace
 
@@ -309,3 +318,10 @@ def test_supervised_polar_speed_order(tmp_path):
     # U(60 s) = 3 + 2.5 exp(-60/420); the order's own rate limit (1 m/s per s: 2.5 s to reach 3 m/s) and the control
     # sample shift it by less than 2.5 s x 0.006 m/s^2 = 0.015 m/s
     assert s["final_U_m_s"] == pytest.approx(3.0 + 2.5 * np.exp(-60.0 / 420.0), abs=0.015)
+    # the study: its summary's polar part (the advice at the ordered point, what is actuated, the map beside it)
+    st = supervise_study(replace(spec, realisations=1), tmp_path / "study", scheduler="serial")
+    g = st["polar_guidance"]
+    assert g["advisories"] == 1 and g["speed_orders_m_s"] == [3.0] and "actuated" in g["speed"]
+    assert g["advice_at_ordered_point"]["safe"]["heading_deg"] == 160.0 and "operator" in g["heading"]
+    assert g["map_vs_study"]["map_at_ordered_point"]["p_exceed"] == 1.0 and g["map_vs_study"]["threshold_deg"] == 20.0
+    assert g["map"]["source"] == str((paper / "polar.nc").resolve())
