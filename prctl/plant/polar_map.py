@@ -290,10 +290,9 @@ class PolarMap:
         Umin, Umax = float(self.speeds_m_s.min()), float(self.speeds_m_s.max())
         if U0 > Umax or U0 < Umin:
             outside["speed_m_s"] = U0 - Umax if U0 > Umax else U0 - Umin
-        f, fmin, fmax = fold_heading(c0), float(self.folded_headings().min()), float(self.folded_headings().max())
-        if f > fmax or f < fmin:
-            outside["heading_deg"] = f - fmax if f > fmax else f - fmin
-        f0 = fold_heading(c0)
+        f0, fmin, fmax = fold_heading(c0), float(self.folded_headings().min()), float(self.folded_headings().max())
+        if f0 > fmax or f0 < fmin:
+            outside["heading_deg"] = f0 - fmax if f0 > fmax else f0 - fmin
         pool = cands
         if not turn:
             pool = [r for r in pool if abs(heading_change_deg(c0, r[1])) < 1e-9]
