@@ -207,7 +207,6 @@ class SuperviseSpec:
                 raise ConditionError(f"{', '.join('--' + k.replace('_', '-') for k in given)} apply with "
                                      "--polar-map only")
             return
-        object.__setattr__(self, "polar_map", str(Path(self.polar_map).resolve()))  # the same file in any worker
         for k, v in zip(_POLAR_KEYS, (DEFAULT_MAX_RISK, DEFAULT_SPEED_SCALE_M_S, DEFAULT_HEADING_SCALE_DEG,
                                       DEFAULT_SEA_TOLERANCE), strict=True):
             if getattr(self, k) is None:

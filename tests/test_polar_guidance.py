@@ -324,4 +324,4 @@ def test_supervised_polar_speed_order(tmp_path):
     assert g["advisories"] == 1 and g["speed_orders_m_s"] == [3.0] and "actuated" in g["speed"]
     assert g["advice_at_ordered_point"]["safe"]["heading_deg"] == 160.0 and "operator" in g["heading"]
     assert g["map_vs_study"]["map_at_ordered_point"]["p_exceed"] == 1.0 and g["map_vs_study"]["threshold_deg"] == 20.0
-    assert g["map"]["source"] == str((paper / "polar.nc").resolve())
+    assert g["map"]["source"] == str(paper / "polar.nc")
