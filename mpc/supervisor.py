@@ -179,7 +179,7 @@ class Supervisor:
                               "own rule, not by the map")
             entry["actuated"] = None
         else:
-            entry["speed"] = "actuated: the nearest safe speed at the present heading inside the speed actuator's range"
+            entry["speed"] = f"actuated by the polar controller: {act['what']}"
             entry["actuated"] = act
         self.advice.append(entry)
 
