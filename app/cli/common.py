@@ -320,10 +320,13 @@ def finish_builds(wait: bool, quiet: bool = False) -> None:
         c.finish_builds(timeout=0.0)
 
 
-def figure_formats(text: str) -> tuple:
-    """``--format png,svg,pdf`` as a tuple (each once, in the order given); anything else is one error line."""
+def figure_formats(text: str | None) -> tuple:
+    """``--format png,svg,pdf`` as a tuple (each once, in the order given; None, the option not given: png);
+    anything else is one error line."""
     from prctl._runtime.formats import FIGURE_FORMATS
 
+    if text is None:
+        return ("png",)
     formats = tuple(dict.fromkeys(f.strip() for f in text.split(",") if f.strip()))
     bad = [f for f in formats if f not in FIGURE_FORMATS]
     if bad or not formats:
@@ -332,7 +335,7 @@ def figure_formats(text: str) -> tuple:
 
 
 def no_figures_check(args, formats: tuple) -> None:
-    """``--no-figures`` with a ``--format`` other than the default: an ignored option, so an error."""
-    if args.no_figures and formats != ("png",):
+    """``--no-figures`` with ``--format``: an ignored option, so an error."""
+    if args.no_figures and args.format is not None:
         raise PrctlError("--format chooses the figures' formats; with --no-figures no figure is written")
 
