@@ -277,7 +277,7 @@ def nearest_safe(result: PolarResult, speed_m_s: float, heading_deg: float, *, m
 
 def write_polar(result: PolarResult, out: str | Path, *, formats=("png",), extra: dict | None = None) -> list[Path]:
     """``polar.csv`` (header row first), ``polar.json`` (its provenance), ``summary.json`` (with ``extra``'s
-    entries, e.g. the measured sway/yaw neglect), ``polar.nc`` and the figure in ``out``."""
+    entries, e.g. the measured sway/yaw neglect), ``polar.nc`` and the figure in ``out`` in each of ``formats`` (none for ``()``)."""
     import xarray as xr
 
     out = Path(out)
@@ -318,8 +318,9 @@ def write_polar(result: PolarResult, out: str | Path, *, formats=("png",), extra
             attrs={k: (json.dumps(v) if isinstance(v, (list, dict)) else v) for k, v in summary.items()})
         ds.to_netcdf(out / "polar.nc", engine="h5netcdf")
         paths.append(out / "polar.nc")
-        plot_polar(result, out / "polar.png", formats=formats)
-        paths += [out / f"polar.{fmt}" for fmt in formats]
+        if formats:  # () writes the tables only
+            plot_polar(result, out / "polar.png", formats=formats)
+            paths += [out / f"polar.{fmt}" for fmt in formats]
     return paths
 
 

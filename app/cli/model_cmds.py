@@ -42,7 +42,7 @@ def cmd_validate(args) -> int:
     formats = figure_formats(args.format)
     whole_steps("--t-final", args.t_final, args.h)
     if args.model == "hull":
-        if formats != ("png",):
+        if args.format is not None:
             raise PrctlError("--format applies to the 3rd-order validation's figures; --model hull writes tables "
                              "only")
         return _validate_hull(args)
