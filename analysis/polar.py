@@ -277,7 +277,8 @@ def nearest_safe(result: PolarResult, speed_m_s: float, heading_deg: float, *, m
 
 def write_polar(result: PolarResult, out: str | Path, *, formats=("png",), extra: dict | None = None) -> list[Path]:
     """``polar.csv`` (header row first), ``polar.json`` (its provenance), ``summary.json`` (with ``extra``'s
-    entries, e.g. the measured sway/yaw neglect), ``polar.nc`` and the figure in ``out`` in each of ``formats`` (none for ``()``)."""
+    entries, e.g. the measured sway/yaw neglect), ``polar.nc`` and the figure in ``out`` in each of ``formats``
+    (none for ``()``)."""
     import xarray as xr
 
     out = Path(out)
