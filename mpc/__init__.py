@@ -9,12 +9,13 @@ Modules (each name below is importable from this package; it is loaded on first 
 * ``controllers``: ``RunInfo``, ``EKFObserver``, ``StateObserver``, ``NMPCController``, ``NoControl``, ``LQRTank``,
   ``SpeedRule``
 * ``estimator``: ``WaveEKF``, ``EKFTuning``, ``omega_from_encounter``
-* ``guidance``: ``StabilityMap``, ``smooth_line``, ``MU_TARGET``, ``basin_line``, ``GuidanceLine``, ``GUIDANCES``,
-  ``default_guidance``, ``check_guidance``
+* ``guidance``: ``StabilityMap``, ``ModelStabilityMap``, ``smooth_line``, ``MU_TARGET``, ``basin_line``,
+  ``GuidanceLine``, ``GUIDANCES``, ``default_guidance``, ``check_guidance``
 * ``mismatch``: ``Mismatch``, ``PROFILES``, ``draw_mismatch``
 * ``nmpc``: ``NMPCConfig``, ``NMPC``, ``ControlStep``, ``StepStatus``
 * ``studies``: ``CompareSpec``, ``RobustSpec``, ``scenario``, ``run_scenario``, ``compare_controllers``,
-  ``robust_study``, ``Loops``, ``judge_run``, ``stability_map``, ``shared_loops``, ``CONTROLLERS``, ``ACTUATORS``,
+  ``robust_study``, ``Loops``, ``judge_run``, ``stability_map``, ``guidance_map``,
+  ``guidance_grid``, ``shared_loops``, ``CONTROLLERS``, ``ACTUATORS``,
   ``actuator_names``
 * ``supervisor``: ``Supervisor``, ``ForcedAlarm``
 """
@@ -41,6 +42,7 @@ _WHERE = {
     "EKFTuning": "estimator",
     "omega_from_encounter": "estimator",
     "StabilityMap": "guidance",
+    "ModelStabilityMap": "guidance",
     "smooth_line": "guidance",
     "MU_TARGET": "guidance",
     "basin_line": "guidance",
@@ -64,6 +66,8 @@ _WHERE = {
     "Loops": "studies",
     "judge_run": "studies",
     "stability_map": "studies",
+    "guidance_map": "studies",
+    "guidance_grid": "studies",
     "shared_loops": "studies",
     "CONTROLLERS": "studies",
     "ACTUATORS": "studies",

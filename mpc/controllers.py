@@ -168,7 +168,7 @@ class NMPCController(_Base):
         if nmpc.guided and stability_map is None:
             raise ValueError("a speed/heading NMPC needs its Floquet stability map")
         guidance = check_guidance(nmpc.model.kind, guidance)
-        if guidance == "basin" and stability_map.capture is None:
+        if guidance == "basin" and not stability_map.has_capture:
             raise ValueError("the basin guidance needs a stability map with capture amplitudes")
         self.nmpc = nmpc
         self.map = stability_map

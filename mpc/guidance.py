@@ -36,11 +36,13 @@ import casadi as ca
 import numpy as np
 
 from prctl.errors import ConditionError
+from prctl.model.third_order import Condition
 from prctl.plant.actuated_ship import ACTUATOR_KINDS
 from prctl.seas.waves import encounter_frequency
+from prctl.stability.bistability import speed_line
 
-__all__ = ["StabilityMap", "GuidanceLine", "basin_line", "smooth_line", "MU_TARGET", "GUIDANCES", "default_guidance",
-           "check_guidance"]
+__all__ = ["StabilityMap", "ModelStabilityMap", "GuidanceLine", "basin_line", "smooth_line", "MU_TARGET", "GUIDANCES",
+           "default_guidance", "check_guidance"]
 
 #: guidance of the speed/heading NMPC: the Floquet map alone, or the Floquet map and the large orbits' basins
 GUIDANCES = ("floquet", "basin")
@@ -76,38 +78,21 @@ def check_guidance(kind: str, guidance: str | None) -> str | None:
 MU_TARGET = 0.97
 
 
-@dataclass(kw_only=True, frozen=True)
-class StabilityMap:
-    """ln max|μ| on (U_eff, ω, A_w); ``extrapolated[i]`` marks U_eff outside the tabulated speeds."""
+class _Lines:
+    """What the guidance asks of a map: the Floquet line and the capture amplitudes on ``U_eff`` at a sea (ω, A_w)."""
 
     U_eff: np.ndarray
-    omega: np.ndarray
-    A_w: np.ndarray
-    log_mu: np.ndarray  # (nU, nω, nA)
-    U_table: tuple[float, float]
-    capture: np.ndarray | None = None  # (nU, nω, nA) [rad], see prctl.stability.bistability.capture_grid
 
-    def line(self, omega: float, A_w: float) -> np.ndarray:
-        """ln max|μ| on the U_eff grid at (ω, A_w), bilinear in (ω, A_w), clamped to the grid."""
-        return self._bilinear(self.log_mu, omega, A_w)
+    def line(self, omega: float, A_w: float) -> np.ndarray:  # pragma: no cover - interface
+        raise NotImplementedError
 
-    def capture_line(self, omega: float, A_w: float) -> np.ndarray:
-        """The capture amplitude [rad] on the U_eff grid at (ω, A_w) (``capture`` required; +inf, "nothing large
-        within reach", is taken as 90° for the interpolation)."""
-        if self.capture is None:
-            raise ValueError("this stability map has no capture amplitudes (prctl.stability.bistability.capture_grid)")
-        return self._bilinear(np.minimum(self.capture, np.pi / 2), omega, A_w)
+    def capture_line(self, omega: float, A_w: float) -> np.ndarray:  # pragma: no cover - interface
+        raise NotImplementedError
 
-    def _bilinear(self, L: np.ndarray, omega: float, A_w: float) -> np.ndarray:
-        om = float(np.clip(omega, self.omega[0], self.omega[-1]))
-        A = float(np.clip(A_w, self.A_w[0], self.A_w[-1]))
-        i = int(np.clip(np.searchsorted(self.omega, om) - 1, 0, len(self.omega) - 2)) if len(self.omega) > 1 else 0
-        j = int(np.clip(np.searchsorted(self.A_w, A) - 1, 0, len(self.A_w) - 2))
-        wo = 0.0 if len(self.omega) == 1 else (om - self.omega[i]) / (self.omega[i + 1] - self.omega[i])
-        wa = (A - self.A_w[j]) / (self.A_w[j + 1] - self.A_w[j])
-        i1 = min(i + 1, len(self.omega) - 1)
-        return ((1 - wo) * ((1 - wa) * L[:, i, j] + wa * L[:, i, j + 1])
-                + wo * ((1 - wa) * L[:, i1, j] + wa * L[:, i1, j + 1]))
+    @property
+    def has_capture(self) -> bool:
+        """Whether the map has the large orbits' capture amplitudes (the basin guidance needs them)."""
+        raise NotImplementedError  # pragma: no cover - interface
 
     def max_abs_multiplier(self, U_eff: float, omega: float, A_w: float) -> float:
         """max|μ| at one point (linear interpolation along the line)."""
@@ -133,6 +118,117 @@ class StabilityMap:
         if U_eff > bad.max():
             return 1
         return 0
+
+
+@dataclass(kw_only=True, frozen=True)
+class StabilityMap(_Lines):
+    """ln max|μ| on (U_eff, ω, A_w); ``extrapolated[i]`` marks U_eff outside the tabulated speeds.
+
+    A grid, interpolated bilinearly in (ω, A_w) at fixed U_eff and clamped to it: adequate where the tongue moves
+    little across one ω step (synthetic maps, a fine grid); the closed loops use :class:`ModelStabilityMap`, which
+    computes the lines at the estimated sea itself (on the S175 the tongue moves 2.5 m/s in U_eff between two ω
+    rows 0.025 rad/s apart, and the bilinear line put its lower edge 0.6 m/s too low: issue 28)."""
+
+    U_eff: np.ndarray
+    omega: np.ndarray
+    A_w: np.ndarray
+    log_mu: np.ndarray  # (nU, nω, nA)
+    U_table: tuple[float, float]
+    capture: np.ndarray | None = None  # (nU, nω, nA) [rad], see prctl.stability.bistability.capture_grid
+
+    @property
+    def has_capture(self) -> bool:
+        return self.capture is not None
+
+    def line(self, omega: float, A_w: float) -> np.ndarray:
+        """ln max|μ| on the U_eff grid at (ω, A_w), bilinear in (ω, A_w), clamped to the grid."""
+        return self._bilinear(self.log_mu, omega, A_w)
+
+    def capture_line(self, omega: float, A_w: float) -> np.ndarray:
+        """The capture amplitude [rad] on the U_eff grid at (ω, A_w) (``capture`` required; +inf, "nothing large
+        within reach", is taken as 90° for the interpolation)."""
+        if self.capture is None:
+            raise ValueError("this stability map has no capture amplitudes (prctl.stability.bistability.capture_grid)")
+        return self._bilinear(np.minimum(self.capture, np.pi / 2), omega, A_w)
+
+    def _bilinear(self, L: np.ndarray, omega: float, A_w: float) -> np.ndarray:
+        om = float(np.clip(omega, self.omega[0], self.omega[-1]))
+        A = float(np.clip(A_w, self.A_w[0], self.A_w[-1]))
+        i = int(np.clip(np.searchsorted(self.omega, om) - 1, 0, len(self.omega) - 2)) if len(self.omega) > 1 else 0
+        j = int(np.clip(np.searchsorted(self.A_w, A) - 1, 0, len(self.A_w) - 2))
+        wo = 0.0 if len(self.omega) == 1 else (om - self.omega[i]) / (self.omega[i + 1] - self.omega[i])
+        wa = (A - self.A_w[j]) / (self.A_w[j + 1] - self.A_w[j])
+        i1 = min(i + 1, len(self.omega) - 1)
+        return ((1 - wo) * ((1 - wa) * L[:, i, j] + wa * L[:, i, j + 1])
+                + wo * ((1 - wa) * L[:, i1, j] + wa * L[:, i1, j + 1]))
+
+
+class ModelStabilityMap(_Lines):
+    """The guidance's lines computed from the controller's own model at the estimated sea, on demand.
+
+    At a sea (ω [rad/s], A_w [m]), rounded to ``omega_resolution`` and ``A_w_resolution`` (the cache key; the lines
+    are computed at the rounded values, so a run is deterministic), :func:`prctl.stability.bistability.speed_line`
+    of ``model`` gives the Floquet line on ``U_eff`` (one batched Floquet call, ~0.03 s) and, when asked for, the
+    large orbits and their capture amplitudes along it (a continuation by simulation from every tongue and a
+    bisection from rest: 0.5-3 s on the S175). Nothing of the plant is used: the model is the controller's.
+
+    Why not the grid (:class:`StabilityMap`): its rows are 0.025 rad/s apart in ω and the tongue, a band of
+    encounter frequency, moves across U_eff by (1 + 2ωU/g)/(ω²/g) ≈ 50 m/s per rad/s of ω at 5 m/s, so interpolating
+    two rows at fixed U_eff blends two tongues 1.2 m/s apart; the +inf of "no large orbit" blended as 90° made
+    speeds in a bistable band look safe; and a single start from 30° at rest, which may lie outside a large orbit's
+    basin, marked speeds inside the band as free. On the S175 (ω 0.5555 rad/s, A_w 1.5 m, issue 28) the map put the
+    tongue's lower edge at 3.9 m/s (the continuation: 4.48) and chose 9.1-9.4 m/s, inside the band where the large
+    orbit exists (7.67 m/s to beyond the actuator's 12 m/s): the ship arrived at 22° and stayed there.
+    """
+
+    def __init__(self, model, U_eff, *, U_table: tuple[float, float], capture: bool = True,
+                 omega_resolution: float = 1e-3, A_w_resolution: float = 0.05, settings: dict | None = None):
+        self.model = model
+        self.U_eff = np.asarray(U_eff, float)
+        self.U_table = tuple(U_table)
+        self._capture = bool(capture)
+        self.omega_resolution = float(omega_resolution)
+        self.A_w_resolution = float(A_w_resolution)
+        self.settings = dict(settings or {})
+        self._lines: dict = {}
+        self._speed_lines: dict = {}
+
+    @property
+    def has_capture(self) -> bool:
+        return self._capture
+
+    def key(self, omega: float, A_w: float) -> tuple[float, float]:
+        """The sea the lines are computed at: (ω, A_w) rounded to the resolutions (A_w ≥ 0, ω > 0)."""
+        om = max(round(float(omega) / self.omega_resolution), 1) * self.omega_resolution
+        A = max(round(float(A_w) / self.A_w_resolution), 0) * self.A_w_resolution
+        return round(om, 9), round(A, 9)
+
+    def line(self, omega: float, A_w: float) -> np.ndarray:
+        """ln max|μ| on the U_eff grid at the rounded (ω, A_w)."""
+        k = self.key(omega, A_w)
+        if k in self._speed_lines:
+            return self._speed_lines[k].log_mu
+        if k not in self._lines:
+            from prctl.stability.ship_floquet import ship_floquet_batch
+
+            conds = [Condition(omega=k[0], U=float(u), A_w=k[1]) for u in self.U_eff]
+            res = ship_floquet_batch(self.model, conds, n_steps=self.settings.get("n_steps", 48), extrapolate=True)
+            self._lines[k] = np.log(np.array([f.verdict.max_abs for f in res]))
+        return self._lines[k]
+
+    def speed_line(self, omega: float, A_w: float):
+        """The :class:`~prctl.stability.bistability.SpeedLine` (Floquet line, large orbits, capture) at the rounded
+        (ω, A_w)."""
+        if not self._capture:
+            raise ValueError("this stability map was built without capture amplitudes")
+        k = self.key(omega, A_w)
+        if k not in self._speed_lines:
+            self._speed_lines[k] = speed_line(self.model, k[0], k[1], self.U_eff, **self.settings)
+        return self._speed_lines[k]
+
+    def capture_line(self, omega: float, A_w: float) -> np.ndarray:
+        """The capture amplitude [rad] on the U_eff grid (+inf: no large orbit found there)."""
+        return self.speed_line(omega, A_w).capture
 
 
 @dataclass(kw_only=True, frozen=True)

@@ -34,12 +34,13 @@ from prctl.study_runner import Workspace, run_tasks
 
 from .closed_loop import ClosedLoopResult, Scenario, run_closed_loop, write_closed_loop
 from .controllers import EKFObserver, LQRTank, NMPCController, NoControl, SpeedRule, StateObserver
-from .guidance import StabilityMap, check_guidance
+from .guidance import ModelStabilityMap, StabilityMap, check_guidance
 from .mismatch import draw_mismatch
 from .nmpc import NMPC, NMPCConfig
 
 __all__ = ["CompareSpec", "RobustSpec", "scenario", "run_scenario", "compare_controllers", "robust_study",
-           "CONTROLLERS", "ACTUATORS", "actuator_names", "Loops", "judge_run", "stability_map", "shared_loops"]
+           "CONTROLLERS", "ACTUATORS", "actuator_names", "Loops", "judge_run", "stability_map", "guidance_map",
+           "guidance_grid", "shared_loops"]
 
 CONTROLLERS = ("nmpc", "lqr", "rule", "none")
 #: the built-in actuators a closed loop can use (registered ones are taken by name too)
@@ -63,6 +64,26 @@ def stability_map(model: ShipModel, *, capture: bool = False) -> StabilityMap:
         return StabilityMap(U_eff=g.U_eff, omega=g.omega, A_w=g.A_w, log_mu=g.log_mu, U_table=g.U_table,
                             capture=capture_grid(model, g) if capture else None)
     return model.functions.get(("stability_map", capture), build)
+
+
+def guidance_grid(cm: ControlledShip) -> np.ndarray:
+    """The U_eff grid [m/s] of a guided NMPC's line: 2.5-9.5 m/s every 0.125 m/s (the Floquet grid's), widened to
+    half a metre per second beyond the speed actuator's limits (the S175: 4-12 m/s), so that every speed the NMPC
+    may plan lies on it."""
+    lo, hi = 2.5, 9.5
+    if cm.has_U:
+        lo, hi = min(lo, cm.speed.U_min - 0.5), max(hi, cm.speed.U_max + 0.5)
+    lo = max(lo, 0.0)
+    return np.round(lo + 0.125 * np.arange(int(round((hi - lo) / 0.125)) + 1), 6)
+
+
+def guidance_map(model: ShipModel, cm: ControlledShip, *, capture: bool = True) -> ModelStabilityMap:
+    """The guidance's lines from the controller's model (:class:`~prctl.mpc.guidance.ModelStabilityMap`) on
+    :func:`guidance_grid`, built once per model and grid (its lines cached by sea)."""
+    U = guidance_grid(cm)
+    r = model.coefficients.range
+    return model.functions.get(("guidance_map", capture, tuple(U)),
+                               lambda: ModelStabilityMap(model, U, U_table=(r.U_min, r.U_max), capture=capture))
 
 
 @dataclass
@@ -93,7 +114,7 @@ class Loops:
         self.ctl_model = ControlledShip(self.model, self.actuator)  # the controller's model: the paper's ship
         self.cfg = NMPCConfig.for_kind(self.actuator, compiled=self.compiled)
         self.guided = self.ctl_model.has_U or self.ctl_model.has_chi
-        self.map = stability_map(self.model, capture=self.guidance == "basin") if self.guided else None
+        self.map = guidance_map(self.model, self.ctl_model, capture=self.guidance == "basin") if self.guided else None
         self._nmpc = None
 
     @property
@@ -157,7 +178,7 @@ class Loops:
         return run_closed_loop(plant, ctl, sc, sensors=sensors, progress=progress)
 
 
-def judge_run(res: ClosedLoopResult, model: ShipModel, smap: StabilityMap | None) -> dict:
+def judge_run(res: ClosedLoopResult, model: ShipModel, smap: StabilityMap | ModelStabilityMap | None) -> dict:
     """Floquet verdict of the controller's model at the run's final speed/heading, and (speed/heading runs)
     whether the speed trajectory crossed the unstable band from one side to the other."""
     c = res.condition

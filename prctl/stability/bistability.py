@@ -17,13 +17,15 @@ subcritical flip and growing towards the fold, +inf where nothing large is reach
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from prctl.model.third_order import Condition, ShipModel
 from prctl.simulation.simulator import simulate_batch
 from prctl.stability.growth_grid import FloquetGrid
 
-__all__ = ["bistable_grid", "capture_grid"]
+__all__ = ["bistable_grid", "capture_grid", "speed_line", "SpeedLine"]
 
 
 def bistable_grid(model: ShipModel, grid: FloquetGrid, *, phi0_deg: float = 20.0, t_final: float = 1000.0,
@@ -86,3 +88,125 @@ def capture_grid(model: ShipModel, grid: FloquetGrid, *, phi0_max_deg: float = 3
     for (i, j, k), h in zip(idx, hi, strict=True):
         cap[i, j, k] = h
     return cap
+
+
+@dataclass(kw_only=True, frozen=True)
+class SpeedLine:
+    """The upright ship's Floquet line and its large orbits along the speed at one sea (ω, A_w), head seas.
+
+    Attributes
+    ----------
+    U_eff : array
+        The head-sea speeds [m/s].
+    omega, A_w : float
+        Wave frequency [rad/s] and amplitude [m] of the line.
+    log_mu : array
+        ln max|μ| of the upright orbit (max|μ| < 1: linearly stable).
+    orbit : array
+        Amplitude [rad] of the large roll orbit found at each speed (max |φ| over the late window), 0 where none
+        is found: by the continuation (up and down in speed from every tongue, each run starting from the state
+        the previous speed's run ended in) or from a start at ``phi0_max`` at rest.
+    capture : array
+        Smallest initial roll [rad] (at rest) that ends on the large orbit: 0 where the upright ship is unstable,
+        +inf where no large orbit is found, elsewhere the bisection's upper end, at most the orbit's amplitude (a
+        ship already rolling as much as the orbit is on it, even where no start at rest up to ``phi0_max`` is
+        caught).
+    settings : dict
+        What produced it (times, level, bisections, φ0_max).
+    """
+
+    U_eff: np.ndarray
+    omega: float
+    A_w: float
+    log_mu: np.ndarray
+    orbit: np.ndarray
+    capture: np.ndarray
+    settings: dict
+
+    def large_orbit_band(self) -> list[tuple[float, float]]:
+        """The speed intervals [m/s] where a large orbit coexists with the linearly stable upright ship."""
+        ok = (self.orbit > 0) & (self.log_mu <= 0)
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], ok.astype(int), [0]])))
+        return [(float(self.U_eff[a]), float(self.U_eff[b - 1])) for a, b in zip(edges[::2], edges[1::2],
+                                                                                   strict=True)]
+
+
+def speed_line(model: ShipModel, omega: float, A_w: float, U_eff, *, n_steps: int = 48, phi0_max_deg: float = 30.0,
+               bisections: int = 5, t_grow: float = 1000.0, t_step: float = 400.0, t_final: float = 1000.0,
+               window: float = 200.0, level_deg: float = 5.0) -> SpeedLine:
+    """The Floquet line, the large orbits and their capture amplitudes along ``U_eff`` [m/s] at (ω [rad/s],
+    A_w [m]) of ``model`` (head seas; the coefficients clamped outside the tables).
+
+    The large orbit is followed by simulation, as a brute-force continuation: inside every run of linearly unstable
+    speeds (a tongue) a run from 2° of roll grows for ``t_grow`` seconds at its most unstable speed; from its final
+    state (all seven states, the wave's phase included) the next speed up runs ``t_step`` seconds, and so on while the
+    roll over its last ``window`` seconds stays at or above ``level_deg`` (the orbit exists there; a capsize counts
+    as caught and the next speed starts again from the last state that did not capsize); then down in the same way.
+    This follows the stable orbit past a subcritical flip to its fold, where a start at one speed from rest, which
+    the capture grid uses, may decay although the orbit exists (the basin of a large orbit need not contain a start
+    at rest). A run from ``phi0_max_deg`` at rest at every linearly stable speed adds orbits not connected to a
+    tongue. Capture amplitudes: bisection on φ0 at rest as :func:`capture_grid` (``bisections`` halvings, ``t_final``,
+    ``window``), where the start from ``phi0_max_deg`` is caught; at most the orbit's amplitude.
+    """
+    from prctl.stability.ship_floquet import ship_floquet_batch
+
+    U = np.asarray(U_eff, float)
+    omega, A_w = float(omega), float(A_w)
+    conds = [Condition(omega=omega, U=float(u), A_w=A_w) for u in U]
+    L = np.log(np.array([f.verdict.max_abs for f in ship_floquet_batch(model, conds, n_steps=n_steps,
+                                                                        extrapolate=True)]))
+    level = np.radians(level_deg)
+    orbit = np.zeros(len(U))
+
+    def late(r, t_end):
+        return np.inf if r.status == "capsized" else r.max_abs("phi", t_from=t_end - window)
+
+    unstable = L > 0
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], unstable.astype(int), [0]])))
+    for a, b in zip(edges[::2], edges[1::2], strict=True):
+        k0 = a + int(np.argmax(L[a:b]))
+        r0 = simulate_batch(model, [Condition(omega=omega, U=float(U[k0]), A_w=A_w, phi0=np.radians(2.0))],
+                            t_final=t_grow, h=1.0, extrapolate=True)[0]
+        amp0 = late(r0, t_grow)
+        if not amp0 >= level:
+            continue
+        orbit[k0] = max(orbit[k0], amp0)
+        for step in (1, -1):
+            x = r0.states[-1] if r0.status != "capsized" else None
+            k = k0 + step
+            while 0 <= k < len(U) and x is not None:
+                r = simulate_batch(model, [Condition(omega=omega, U=float(U[k]), A_w=A_w)], t_final=t_step, h=1.0,
+                                   x0=[x], extrapolate=True)[0]
+                amp = late(r, t_step)
+                if not amp >= level:
+                    break
+                orbit[k] = max(orbit[k], amp)
+                if r.status != "capsized":
+                    x = r.states[-1]
+                k += step
+    stable = np.flatnonzero(~unstable)
+    cap = np.where(unstable, 0.0, np.inf)
+    if stable.size:
+        top = np.radians(phi0_max_deg)
+        sims = simulate_batch(model, [Condition(omega=omega, U=float(U[i]), A_w=A_w, phi0=top) for i in stable],
+                              t_final=t_final, h=1.0, extrapolate=True)
+        big = np.array([late(r, t_final) for r in sims])
+        from_top = big >= level
+        orbit[stable[from_top]] = np.maximum(orbit[stable[from_top]], big[from_top])
+        idx, bg = stable[from_top], big[from_top]
+        lo, hi = np.zeros(len(idx)), np.full(len(idx), top)
+        for _ in range(bisections if len(idx) else 0):
+            mid = 0.5 * (lo + hi)
+            sims = simulate_batch(model, [Condition(omega=omega, U=float(U[i]), A_w=A_w, phi0=float(p))
+                                          for i, p in zip(idx, mid, strict=True)],
+                                  t_final=t_final, h=1.0, extrapolate=True)
+            lr = np.array([late(r, t_final) for r in sims])
+            yes = (lr >= level) & (lr >= 0.75 * np.where(np.isfinite(bg), bg, mid))
+            hi = np.where(yes, mid, hi)
+            lo = np.where(yes, lo, mid)
+        cap[idx] = hi
+        exists = stable[orbit[stable] > 0]
+        cap[exists] = np.minimum(cap[exists], np.where(np.isfinite(orbit[exists]), orbit[exists], top))
+    settings = {"n_steps": n_steps, "phi0_max_deg": phi0_max_deg, "bisections": bisections, "t_grow_s": t_grow,
+                "t_step_s": t_step, "t_final_s": t_final, "window_s": window, "level_deg": level_deg}
+    return SpeedLine(U_eff=U, omega=omega, A_w=A_w, log_mu=L, orbit=orbit, capture=cap, settings=settings)
