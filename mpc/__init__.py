@@ -15,7 +15,7 @@ Modules (each name below is importable from this package; it is loaded on first 
 * ``nmpc``: ``NMPCConfig``, ``NMPC``, ``ControlStep``, ``StepStatus``
 * ``studies``: ``CompareSpec``, ``RobustSpec``, ``scenario``, ``run_scenario``, ``compare_controllers``,
   ``robust_study``, ``Loops``, ``judge_run``, ``stability_map``, ``guidance_map``,
-  ``guidance_grid``, ``shared_loops``, ``CONTROLLERS``, ``ACTUATORS``,
+  ``guidance_grid``, ``guidance_outcome``, ``shared_loops``, ``CONTROLLERS``, ``ACTUATORS``,
   ``actuator_names``
 * ``supervisor``: ``Supervisor``, ``ForcedAlarm``
 """
@@ -68,6 +68,7 @@ _WHERE = {
     "stability_map": "studies",
     "guidance_map": "studies",
     "guidance_grid": "studies",
+    "guidance_outcome": "studies",
     "shared_loops": "studies",
     "CONTROLLERS": "studies",
     "ACTUATORS": "studies",

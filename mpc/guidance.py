@@ -182,7 +182,7 @@ class ModelStabilityMap(_Lines):
     """
 
     def __init__(self, model, U_eff, *, U_table: tuple[float, float], capture: bool = True,
-                 omega_resolution: float = 1e-3, A_w_resolution: float = 0.05, settings: dict | None = None):
+                 omega_resolution: float = 5e-4, A_w_resolution: float = 0.05, settings: dict | None = None):
         self.model = model
         self.U_eff = np.asarray(U_eff, float)
         self.U_table = tuple(U_table)

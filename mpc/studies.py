@@ -40,7 +40,7 @@ from .nmpc import NMPC, NMPCConfig
 
 __all__ = ["CompareSpec", "RobustSpec", "scenario", "run_scenario", "compare_controllers", "robust_study",
            "CONTROLLERS", "ACTUATORS", "actuator_names", "Loops", "judge_run", "stability_map", "guidance_map",
-           "guidance_grid", "shared_loops"]
+           "guidance_grid", "guidance_outcome", "shared_loops"]
 
 CONTROLLERS = ("nmpc", "lqr", "rule", "none")
 #: the built-in actuators a closed loop can use (registered ones are taken by name too)
@@ -226,6 +226,8 @@ def run_scenario(sc: Scenario, actuator: str, *, controller: str = "nmpc", model
     if hull is not None:
         extra |= {"plant_notes": list(loops.plant(sc).notes), "plant_damping": dict(hull.damping),
                   "floquet_verdict_model": "3rd-order (the controller's model)"}
+    if loops.guided and controller == "nmpc":
+        extra |= guidance_outcome(res.summary()["final_roll_amplitude_deg"], base.summary()["final_roll_amplitude_deg"])
     if out is not None:
         return write_closed_loop(res, out, baseline=base, extra=extra)
     s = res.summary()
@@ -234,6 +236,23 @@ def run_scenario(sc: Scenario, actuator: str, *, controller: str = "nmpc", model
     s["uncontrolled_final_roll_amplitude_deg"] = sb["final_roll_amplitude_deg"]
     s.update(extra)
     return s
+
+
+#: a guided run "ends worse than uncontrolled" when its settled roll exceeds the uncontrolled twin's by more than
+#: this [deg] or 5 % of it, whichever is larger (the sensors' noise alone leaves 0.04-0.08° of settled roll)
+WORSE_TOLERANCE_DEG = 0.1
+
+
+def guidance_outcome(settled_deg: float, uncontrolled_settled_deg: float) -> dict:
+    """The summary's verdict on a speed/heading NMPC run against its uncontrolled twin on the same plant:
+    ``guidance_failed`` (its settled roll, the largest |φ| over the last 100 s, exceeds the uncontrolled one's by
+    more than :data:`WORSE_TOLERANCE_DEG` or 5 %) and ``status`` ("partial" then, else "ok"); ``prctl mpc`` exits 3
+    on a failed guidance, so that a controller that makes the roll worse than doing nothing is never silent."""
+    tol = max(WORSE_TOLERANCE_DEG, 0.05 * uncontrolled_settled_deg)
+    failed = bool(settled_deg > uncontrolled_settled_deg + tol)
+    return {"guidance_failed": failed, "status": "partial" if failed else "ok",
+            "guidance_check": f"settled roll {settled_deg:.2f} deg against {uncontrolled_settled_deg:.2f} deg "
+                              f"uncontrolled (worse if above by more than {tol:.2f} deg)"}
 
 
 def _compared(actuator: str) -> tuple:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 
 from prctl.errors import PrctlError
@@ -154,6 +156,10 @@ def cmd_mpc(args) -> int:
     print(damping_line(s["damping"]))
     for n in s["actuator_hardware"].get("notes", []):
         print(f"note: {n}")
+    if s.get("guidance_failed"):
+        print(f"prctl: warning: the {s['guidance']} guidance failed: the NMPC ends worse than uncontrolled "
+              f"({s['guidance_check']}); summary status partial", file=sys.stderr)
+        return EXIT_PARTIAL
     return EXIT_OK
 
 
