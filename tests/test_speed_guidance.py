@@ -154,7 +154,8 @@ def test_cli_exits_3_on_a_failed_guidance(run_cli, tmp_path, monkeypatch):
 
     def fake(sc, actuator, **kw):
         s = {"controller": "nmpc", "actuator": actuator, "mode": sc.mode, "feedback": "output", "noise": "imu",
-             "mismatch": {"profile": "none"}, "guidance": "basin", "max_roll_deg": 23.1, "uncontrolled_max_roll_deg": 8.1,
+             "mismatch": {"profile": "none"}, "guidance": "basin", "max_roll_deg": 23.1,
+             "uncontrolled_max_roll_deg": 8.1,
              "final_roll_amplitude_deg": 22.7, "failures": 0, "solve_time_ms": {}, "extrapolated": False,
              "damping": {"method": "ikeda", "source": "test"}, "actuator_hardware": {"notes": []}}
         return s | studies.guidance_outcome(22.7, 7.6)
