@@ -77,9 +77,19 @@ def guidance_grid(cm: ControlledShip) -> np.ndarray:
     return np.round(lo + 0.125 * np.arange(int(round((hi - lo) / 0.125)) + 1), 6)
 
 
-def guidance_map(model: ShipModel, cm: ControlledShip, *, capture: bool = True) -> ModelStabilityMap:
-    """The guidance's lines from the controller's model (:class:`~prctl.mpc.guidance.ModelStabilityMap`) on
-    :func:`guidance_grid`, built once per model and grid (its lines cached by sea)."""
+def guidance_map(model: ShipModel, cm: ControlledShip, *, capture: bool = True) -> StabilityMap | ModelStabilityMap:
+    """The guidance's map of a guided NMPC on ``model`` (built once per model and grid).
+
+    A ship from its hull: :class:`~prctl.mpc.guidance.ModelStabilityMap`, the lines computed from the controller's
+    model at the estimated sea on :func:`guidance_grid` (cached by sea; issue 28: the grid's blend failed on the
+    S175). The paper's ship (its tables, ``model.data``): the grid :func:`stability_map`, with which its closed-loop
+    studies were built and measured (``reports/mpc``); with the lines at the estimate its speed recovery comparison
+    fell from 12/13 to 9/13 (1174, 1186, 1188: at 2° of roll the exact capture amplitude of the first stable speed
+    above the tongue, 2.8° against the grid's 3.9°, turns a successful escape by the fast side into a slow one
+    through the tongue's peak; measured, docs/studies/hull-closed-loops.md), so it keeps the grid until that choice
+    is studied on its own."""
+    if model.data is not None:
+        return stability_map(model, capture=capture)
     U = guidance_grid(cm)
     r = model.coefficients.range
     return model.functions.get(("guidance_map", capture, tuple(U)),

@@ -61,15 +61,20 @@ def _brute_force_late_roll(model, U, *, phi0_deg=(8.0, 16.0, 24.0, 32.0), phases
 
 
 def test_grid_covers_the_speed_actuator(s175, loops, model):
-    """The S175's line spans its speed actuator (4-12 m/s) with half a metre per second to spare; the paper ship keeps
-    the Floquet grid's 2.5-9.5 m/s (its actuator: 3-9 m/s), so its NLP is the one it was."""
-    from prctl.mpc.studies import Loops, guidance_grid
+    """The S175's lines are computed at the estimated sea and span its speed actuator (4-12 m/s) with half a metre per
+    second to spare; the paper ship keeps its grid map (2.5-9.5 m/s; its actuator: 3-9 m/s), so its NLP and its
+    measured closed loops are the ones they were."""
+    from prctl.mpc.guidance import ModelStabilityMap, StabilityMap
+    from prctl.mpc.studies import Loops, guidance_grid, stability_map
 
+    assert isinstance(loops.map, ModelStabilityMap)
+    paper_loops = Loops(model, "speed", compiled=False, guidance="floquet")
+    assert type(paper_loops.map) is StabilityMap and paper_loops.map is stability_map(model)
     U = loops.map.U_eff
     sp = loops.ctl_model.speed
     assert U[0] <= sp.U_min - 0.5 + 1e-9 and U[-1] >= sp.U_max + 0.5 - 1e-9
     np.testing.assert_allclose(np.diff(U), STEP, atol=1e-9)
-    paper = guidance_grid(Loops(model, "speed", compiled=False, guidance="floquet").ctl_model)
+    paper = guidance_grid(paper_loops.ctl_model)
     np.testing.assert_array_equal(paper, np.round(np.arange(2.5, 9.5 + 1e-9, 0.125), 6))
 
 
