@@ -126,8 +126,9 @@ class StabilityMap(_Lines):
 
     A grid, interpolated bilinearly in (ω, A_w) at fixed U_eff and clamped to it: adequate where the tongue moves
     little across one ω step (synthetic maps, a fine grid; the paper ship's closed loops, measured with it); the closed
-    loops of a ship from its hull use :class:`ModelStabilityMap`, which computes the lines at the estimated sea itself (on the S175 the tongue moves 2.5 m/s in U_eff between two ω
-    rows 0.025 rad/s apart, and the bilinear line put its lower edge 0.6 m/s too low: issue 28)."""
+    loops of a ship from its hull use :class:`ModelStabilityMap`, which computes the lines at the estimated sea itself
+    (on the S175 the tongue moves 2.5 m/s in U_eff between two ω rows 0.025 rad/s apart, and the bilinear line put its
+    lower edge 0.6 m/s too low: issue 28)."""
 
     U_eff: np.ndarray
     omega: np.ndarray
