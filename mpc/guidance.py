@@ -141,6 +141,12 @@ class StabilityMap(_Lines):
     def has_capture(self) -> bool:
         return self.capture is not None
 
+    def describe(self) -> dict:
+        """What a run's summary says of its guidance map."""
+        return {"kind": "grid", "U_eff_m_s": [float(self.U_eff[0]), float(self.U_eff[-1])],
+                "omega_rad_s": [float(self.omega[0]), float(self.omega[-1])], "n_omega": int(len(self.omega)),
+                "A_w_m": [float(self.A_w[0]), float(self.A_w[-1])], "capture": self.has_capture}
+
     def line(self, omega: float, A_w: float) -> np.ndarray:
         """ln max|μ| on the U_eff grid at (ω, A_w), bilinear in (ω, A_w), clamped to the grid."""
         return self._bilinear(self.log_mu, omega, A_w)
@@ -197,6 +203,14 @@ class ModelStabilityMap(_Lines):
     @property
     def has_capture(self) -> bool:
         return self._capture
+
+    def describe(self) -> dict:
+        """What a run's summary says of its guidance map: its kind, grid, resolutions and the seas computed so far."""
+        return {"kind": "controller model at the estimated sea", "U_eff_m_s": [float(self.U_eff[0]),
+                                                                                float(self.U_eff[-1])],
+                "omega_resolution_rad_s": self.omega_resolution, "A_w_resolution_m": self.A_w_resolution,
+                "capture": self.has_capture, "seas_floquet": len(set(self._lines) | set(self._speed_lines)),
+                "seas_large_orbits": len(self._speed_lines)}
 
     def key(self, omega: float, A_w: float) -> tuple[float, float]:
         """The sea the lines are computed at: (ω, A_w) rounded to the resolutions (A_w ≥ 0, ω > 0)."""

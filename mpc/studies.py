@@ -237,6 +237,7 @@ def run_scenario(sc: Scenario, actuator: str, *, controller: str = "nmpc", model
         extra |= {"plant_notes": list(loops.plant(sc).notes), "plant_damping": dict(hull.damping),
                   "floquet_verdict_model": "3rd-order (the controller's model)"}
     if loops.guided and controller == "nmpc":
+        extra["guidance_map"] = loops.map.describe()
         extra |= guidance_outcome(res.summary()["final_roll_amplitude_deg"], base.summary()["final_roll_amplitude_deg"])
     if out is not None:
         return write_closed_loop(res, out, baseline=base, extra=extra)

@@ -137,6 +137,8 @@ def test_target_lies_below_the_lower_flip(loops, line):
         assert np.all(line.log_mu[inside] <= np.log(MU_TARGET)) and np.all(line.orbit[inside] == 0)
     small = basin_line(loops.map, OMEGA, A_W, U_eff=U0, roll_amplitude=np.radians(0.5), speed=sp)
     assert small.verdict == "floquet"
+    d = loops.map.describe()
+    assert d["seas_large_orbits"] >= 1 and d["U_eff_m_s"] == [2.5, 12.5] and d["omega_resolution_rad_s"] == 5e-4
 
 
 def test_guidance_outcome_verdict():
