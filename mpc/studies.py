@@ -34,12 +34,13 @@ from prctl.study_runner import Workspace, run_tasks
 
 from .closed_loop import ClosedLoopResult, Scenario, run_closed_loop, write_closed_loop
 from .controllers import EKFObserver, LQRTank, NMPCController, NoControl, PolarSpeedOrder, SpeedRule, StateObserver
-from .guidance import StabilityMap, check_guidance
+from .guidance import ModelStabilityMap, StabilityMap, check_guidance
 from .mismatch import draw_mismatch
 from .nmpc import NMPC, NMPCConfig
 
 __all__ = ["CompareSpec", "RobustSpec", "scenario", "run_scenario", "compare_controllers", "robust_study",
-           "CONTROLLERS", "ACTUATORS", "actuator_names", "Loops", "judge_run", "stability_map", "shared_loops"]
+           "CONTROLLERS", "ACTUATORS", "actuator_names", "Loops", "judge_run", "stability_map", "guidance_map",
+           "guidance_grid", "guidance_outcome", "shared_loops"]
 
 CONTROLLERS = ("nmpc", "lqr", "rule", "none")
 #: the built-in actuators a closed loop can use (registered ones are taken by name too)
@@ -63,6 +64,36 @@ def stability_map(model: ShipModel, *, capture: bool = False) -> StabilityMap:
         return StabilityMap(U_eff=g.U_eff, omega=g.omega, A_w=g.A_w, log_mu=g.log_mu, U_table=g.U_table,
                             capture=capture_grid(model, g) if capture else None)
     return model.functions.get(("stability_map", capture), build)
+
+
+def guidance_grid(cm: ControlledShip) -> np.ndarray:
+    """The U_eff grid [m/s] of a guided NMPC's line: 2.5-9.5 m/s every 0.125 m/s (the Floquet grid's), widened to
+    half a metre per second beyond the speed actuator's limits (the S175: 4-12 m/s), so that every speed the NMPC
+    may plan lies on it."""
+    lo, hi = 2.5, 9.5
+    if cm.has_U:
+        lo, hi = min(lo, cm.speed.U_min - 0.5), max(hi, cm.speed.U_max + 0.5)
+    lo = max(lo, 0.0)
+    return np.round(lo + 0.125 * np.arange(int(round((hi - lo) / 0.125)) + 1), 6)
+
+
+def guidance_map(model: ShipModel, cm: ControlledShip, *, capture: bool = True) -> StabilityMap | ModelStabilityMap:
+    """The guidance's map of a guided NMPC on ``model`` (built once per model and grid).
+
+    A ship from its hull: :class:`~prctl.mpc.guidance.ModelStabilityMap`, the lines computed from the controller's
+    model at the estimated sea on :func:`guidance_grid` (cached by sea; issue 28: the grid's blend failed on the
+    S175). The paper's ship (its tables, ``model.data``): the grid :func:`stability_map`, with which its closed-loop
+    studies were built and measured (``reports/mpc``); with the lines at the estimate its speed recovery comparison
+    fell from 12/13 to 9/13 (1174, 1186, 1188: at 2° of roll the exact capture amplitude of the first stable speed
+    above the tongue, 2.8° against the grid's 3.9°, turns a successful escape by the fast side into a slow one
+    through the tongue's peak; measured, docs/studies/hull-closed-loops.md), so it keeps the grid until that choice
+    is studied on its own."""
+    if model.data is not None:
+        return stability_map(model, capture=capture)
+    U = guidance_grid(cm)
+    r = model.coefficients.range
+    return model.functions.get(("guidance_map", capture, tuple(U)),
+                               lambda: ModelStabilityMap(model, U, U_table=(r.U_min, r.U_max), capture=capture))
 
 
 @dataclass
@@ -101,7 +132,7 @@ class Loops:
         """The Floquet map of a speed/heading actuator's guidance (None for the tanks), built on first use: the
         rule and the polar speed order never need it."""
         if self._map is None and self.guided:
-            self._map = stability_map(self.model, capture=self.guidance == "basin")
+            self._map = guidance_map(self.model, self.ctl_model, capture=self.guidance == "basin")
         return self._map
 
     @property
@@ -172,7 +203,7 @@ class Loops:
         return run_closed_loop(plant, ctl, sc, sensors=sensors, progress=progress)
 
 
-def judge_run(res: ClosedLoopResult, model: ShipModel, smap: StabilityMap | None) -> dict:
+def judge_run(res: ClosedLoopResult, model: ShipModel, smap: StabilityMap | ModelStabilityMap | None) -> dict:
     """Floquet verdict of the controller's model at the run's final speed/heading, and (speed/heading runs)
     whether the speed trajectory crossed the unstable band from one side to the other."""
     c = res.condition
@@ -220,6 +251,9 @@ def run_scenario(sc: Scenario, actuator: str, *, controller: str = "nmpc", model
     if hull is not None:
         extra |= {"plant_notes": list(loops.plant(sc).notes), "plant_damping": dict(hull.damping),
                   "floquet_verdict_model": "3rd-order (the controller's model)"}
+    if loops.guided and controller == "nmpc":
+        extra["guidance_map"] = loops.map.describe()
+        extra |= guidance_outcome(res.summary()["final_roll_amplitude_deg"], base.summary()["final_roll_amplitude_deg"])
     if out is not None:
         return write_closed_loop(res, out, baseline=base, extra=extra, formats=formats)
     s = res.summary()
@@ -228,6 +262,23 @@ def run_scenario(sc: Scenario, actuator: str, *, controller: str = "nmpc", model
     s["uncontrolled_final_roll_amplitude_deg"] = sb["final_roll_amplitude_deg"]
     s.update(extra)
     return s
+
+
+#: a guided run "ends worse than uncontrolled" when its settled roll exceeds the uncontrolled twin's by more than
+#: this [deg] or 5 % of it, whichever is larger (the sensors' noise alone leaves 0.04-0.08° of settled roll)
+WORSE_TOLERANCE_DEG = 0.1
+
+
+def guidance_outcome(settled_deg: float, uncontrolled_settled_deg: float) -> dict:
+    """The summary's verdict on a speed/heading NMPC run against its uncontrolled twin on the same plant:
+    ``guidance_failed`` (its settled roll, the largest |φ| over the last 100 s, exceeds the uncontrolled one's by
+    more than :data:`WORSE_TOLERANCE_DEG` or 5 %) and ``status`` ("partial" then, else "ok"); ``prctl mpc`` exits 3
+    on a failed guidance, so that a controller that makes the roll worse than doing nothing is never silent."""
+    tol = max(WORSE_TOLERANCE_DEG, 0.05 * uncontrolled_settled_deg)
+    failed = bool(settled_deg > uncontrolled_settled_deg + tol)
+    return {"guidance_failed": failed, "status": "partial" if failed else "ok",
+            "guidance_check": f"settled roll {settled_deg:.2f} deg against {uncontrolled_settled_deg:.2f} deg "
+                              f"uncontrolled (worse if above by more than {tol:.2f} deg)"}
 
 
 def _compared(actuator: str) -> tuple:
