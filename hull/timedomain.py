@@ -37,11 +37,12 @@ def hull_sections(hull) -> HullSections:
                                                       f"{n_side} points per side, Simpson between stations)")
 
 
-def _equilibrium(sec: HullSections, lo, rho, g, start) -> tuple[float, float]:
-    """(Z_G, θ) where the sections' heave force and pitch moment vanish (upright, calm water), by Newton."""
+def _equilibrium(sec: HullSections, lo, rho, g, start, tables=None) -> tuple[float, float]:
+    """(Z_G, θ) where the sections' heave force and pitch moment vanish (upright, calm water), by Newton (the forces
+    from the sections' ``tables`` if given)."""
     q = ca.MX.sym("q", 2)
     Q = wetted_forces(sec, xG=lo.LCG, KG=lo.KG, mass=lo.mass, rho=rho, g=g, zG=q[0], phi=0.0, theta=q[1],
-                      amplitude=[], k=[], phase=[])
+                      amplitude=[], k=[], phase=[], tables=tables)
     r = ca.vertcat(Q[0], Q[2])
     F = ca.Function("eq", [q], [r, ca.jacobian(r, q)])
     x = np.array(start, dtype=float)
@@ -91,9 +92,26 @@ def cached_radiation_fit(name: str, omega, A, B):
     return fit
 
 
-def hull_model_data(hull) -> HullModelData:
+#: how the hull model's wetted-hull forces may be evaluated (:func:`hull_model_data`)
+WETTED = ("exact", "tables")
+
+
+def hull_model_data(hull, *, wetted: str = "exact", deta_m: float | None = None,
+                    dphi_deg: float | None = None) -> HullModelData:
     """The data of the hull model of ``hull`` (a :class:`~prctl.hull.ship.HullShip`); a ship without offsets or
-    without BEM radiation is a :class:`DataError` before any computation."""
+    without BEM radiation is a :class:`DataError` before any computation.
+
+    ``wetted``: ``"exact"`` (the default and the reference: every section polygon clipped in closed form at every
+    right-hand side) or ``"tables"`` (each section's wetted integrals from cubic B-spline tables over immersion and
+    heel, :mod:`prctl.model.sectional_tables`, on a grid of ``deta_m`` [m] and ``dphi_deg`` [deg], built once and
+    cached by content hash; about 3x faster, the S175's GZ within 0.03 % of the exact sections). The choice and
+    the grid are stated in the model's notes (every result's ``ship_notes``)."""
+    from prctl.model import sectional_tables as st
+
+    if wetted not in WETTED:
+        raise DataError(f"wetted must be one of {', '.join(WETTED)}, got {wetted!r}")
+    if wetted == "exact" and (deta_m is not None or dphi_deg is not None):
+        raise DataError("deta_m and dphi_deg set the sectional tables' grid: they need wetted = \"tables\"")
     if not hull.uses_bem:
         raise DataError(f"the hull model needs BEM radiation; ship {hull.ship.name!r} takes its added mass and damping "
                         f"from {hull.ship.hydrodynamics.get('source', 'values')!r} (give [hydrodynamics] source = "
@@ -101,7 +119,12 @@ def hull_model_data(hull) -> HullModelData:
     sec = hull_sections(hull)
     lo = hull.loading
     eq = hull.equilibrium
-    zG, th = _equilibrium(sec, lo, hull.rho, hull.g, (eq.zG, eq.theta))
+    tables = None
+    if wetted == "tables":
+        tables = st.cached_section_tables(sec, deta_m=st.DEFAULT_DETA_M if deta_m is None else deta_m,
+                                          dphi_deg=st.DEFAULT_DPHI_DEG if dphi_deg is None else dphi_deg,
+                                          name=hull.ship.name)
+    zG, th = _equilibrium(sec, lo, hull.rho, hull.g, (eq.zG, eq.theta), tables)
     b = hull.bem()
     A = np.transpose(b["A"], (0, 2, 1))  # [omega, influenced, radiating]
     B = np.transpose(b["B"], (0, 2, 1))
@@ -140,6 +163,8 @@ def hull_model_data(hull) -> HullModelData:
                      for k, v in rad.fit_error.items())
     notes += [
         "hull model: restoring and Froude-Krylov forces from the instantaneous wetted hull (sections, Smith effect)",
+        "wetted-hull forces: " + ("exact (every section polygon clipped in closed form)" if tables is None else
+                                  tables.describe() + " (wetted = tables; the exact clipping is the reference)"),
         f"radiation by Cummins' equation from the BEM on {b['omega'][0]:.3g}-{b['omega'][-1]:.3g} rad/s ({errs}; "
         f"passive: {rad.passivity.is_passive if rad.passivity else 'unchecked'})",
         "radiation at forward speed: Salvesen-Tuck-Faltinsen (1970) speed terms of A35, A53, B35, B53, A55, B55 "
@@ -162,10 +187,14 @@ def hull_model_data(hull) -> HullModelData:
         B44q=np.asarray(rd["B44q"], dtype=float), omega_bem=np.asarray(b["omega"], dtype=float),
         diffraction=np.asarray(b["F_D"]), A44_bem=A[:, 1, 1].copy(), draught_m=float(lo.draught),
         headings=headings, diffraction_headings=diff_h, froude_krylov_headings=fk_h, heave_block=heave_block,
-        notes=tuple(notes),
+        tables=tables, notes=tuple(notes),
         provenance={"radiation_order": rad.order, "radiation_fit_error": rad.fit_error,
                     "mesh_equilibrium": {"zG_m": eq.zG, "theta_rad": eq.theta},
                     "sections_equilibrium": {"zG_m": zG, "theta_rad": th},
+                    "wetted": wetted if tables is None else {"method": wetted, "deta_m": tables.deta,
+                                                             "dphi_deg": float(np.degrees(tables.dphi)),
+                                                             "coefficients": int(tables.coef.size),
+                                                             "build_s": tables.build_s, "key": tables.key},
                     "damping": hull.damping_summary()},
     )
 
@@ -234,6 +263,7 @@ def sway_yaw_neglect(hull, model: HullModel | None = None, *, U: float = 0.0) ->
                             "linear part at U (the quadratic part left out)"]}
 
 
-def hull_model(hull) -> HullModel:
-    """The hull model of a :class:`~prctl.hull.ship.HullShip`."""
-    return HullModel(hull_model_data(hull))
+def hull_model(hull, *, wetted: str = "exact", **grid) -> HullModel:
+    """The hull model of a :class:`~prctl.hull.ship.HullShip` (``wetted`` and the tables' grid as
+    :func:`hull_model_data`)."""
+    return HullModel(hull_model_data(hull, wetted=wetted, **grid))

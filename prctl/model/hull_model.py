@@ -128,6 +128,9 @@ class HullModelData:
         (start, stop) of the zero-speed heave kernel K33's states in ξ (the entry driven by ż into the heave force):
         the radiation's forward-speed terms are built from it (:meth:`HullModel.speed_memory`); None: no speed terms
         (the radiation of the zero-speed table at every speed).
+    tables : prctl.model.sectional_tables.SectionTables, optional
+        The sections' tables: the wetted-hull forces from their splines (``wetted = "tables"``) instead of the
+        closed-form clipping of the polygons (None, the default and the reference).
     notes : tuple of str
         What every result of this model states.
     """
@@ -158,6 +161,7 @@ class HullModelData:
     diffraction_headings: np.ndarray | None = None
     froude_krylov_headings: np.ndarray | None = None
     heave_block: tuple | None = None
+    tables: object | None = field(default=None, compare=False)
     notes: tuple = ()
     provenance: dict = field(default_factory=dict, compare=False)
 
@@ -199,6 +203,8 @@ class HullModel:
                              + tuple(f"zeta_{i}" for i in range(self.n_speed)))
         self.n_states = len(self.state_labels)
         self.notes = tuple(data.notes)
+        #: how the wetted-hull forces are evaluated: "exact" (closed-form clipping) or "tables" (sectional tables)
+        self.wetted = "exact" if data.tables is None else "tables"
         #: which roll damping the model uses (:func:`prctl.model.third_order.damping_of`), from its data
         self.damping = dict((data.provenance or {}).get("damping", {}))
         self.functions = FunctionCache()
@@ -260,7 +266,8 @@ class HullModel:
     def _Q(self, s, amplitude, k, phase, kx=None, ky=None):
         d = self.data
         return wetted_forces(d.sections, xG=d.xG, KG=d.KG, mass=d.mass, rho=d.rho, g=d.g, zG=d.zG_eq - s[0],
-                             phi=s[1], theta=d.theta_eq + s[2], amplitude=amplitude, k=k, phase=phase, kx=kx, ky=ky)
+                             phi=s[1], theta=d.theta_eq + s[2], amplitude=amplitude, k=k, phase=phase, kx=kx, ky=ky,
+                             tables=d.tables)
 
     def _rhs(self, x, u, B44v, B44q, comps, *, rate, oblique: bool, U):
         """ẋ for wave components ``comps`` (each as :data:`COMPONENT_LABELS`); ψ̇ = rate; U the ship's speed [m/s].
@@ -392,7 +399,7 @@ class HullModel:
         d = self.data
 
         def build():
-            A, k, kx, ky, ps = (ca.SX.sym(n) for n in ("A", "k", "kx", "ky", "psi"))
+            A, k, kx, ky, ps = (ca.MX.sym(n) for n in ("A", "k", "kx", "ky", "psi"))
             Q = self._Q(ca.DM.zeros(3), [A], [k], [ps], [kx], [ky])
             return ca.Function("dQdA", [A, k, kx, ky, ps], [ca.jacobian(Q, A)])
 

@@ -49,6 +49,7 @@ import casadi as ca
 import numpy as np
 
 from prctl.errors import DataError
+from prctl.model.sectional_tables import gather
 
 __all__ = ["HullSections", "section_quantities", "wetted_forces"]
 
@@ -268,7 +269,7 @@ def _polygons(sec: HullSections, tol: float = 1e-9, multiple: int = 4) -> list[t
 
 
 def _section_forces(m: int, n_comp: int, *, KG: float, rg: float, smith: bool, oblique: bool,
-                    where: str = "") -> ca.Function:
+                    where: str = "", tables=None) -> ca.Function:
     """``sec(y, z, xb, w, cos, sin, zG, cphi, sphi, ct, st, wave) -> (FZ, Mx, My, Mz, FY)``: one section's share (its
     quadrature weight w included) of the sums of :func:`wetted_forces`, as one SX Function of a polygon of ``m``
     vertices in a wave of ``n_comp`` components (cos and sin of their phases at the section), called once per
@@ -279,32 +280,44 @@ def _section_forces(m: int, n_comp: int, *, KG: float, rg: float, smith: bool, o
     components are taken before the multiplication by the section's moments (the same terms, regrouped). With
     the Smith effect, the body for a section in a trough (``where="trough"``: ζ ≤ 0, so that min(0, ζ) = ζ) has
     one cut for both, the body for a section in a crest (``"crest"``: ζ > 0) takes min(0, ζ) = 0 (no decay on the
-    lid); each equals the general body (``""``) there."""
-    y, z = ca.SX.sym("y", m), ca.SX.sym("z", m)
+    lid); each equals the general body (``""``) there.
+
+    With ``tables`` (:class:`prctl.model.sectional_tables.SectionTables`) the cuts come from the section's tables
+    instead of its polygon: inputs ``Gh`` (16 P1 coefficients at the wetted cut), ``Gl`` (32 of P1 and P2 at the cut
+    below min(0, ζ)), their rows ``rh``, ``rl`` and heel column ``col`` (:func:`_section_cells`), the section's
+    ``zc``, ``eta0``, ``ncell``, and ``phi`` (the roll) in place of ``y``, ``z`` (``m`` is then unused)."""
     xb, wt, zG, cph, sph, ct, st = (ca.SX.sym(n) for n in ("xb", "w", "zG", "cphi", "sphi", "ct", "st"))
     Cs, Ss = ca.SX.sym("cos", n_comp), ca.SX.sym("sin", n_comp)
-    C, S = Cs.T, Ss.T  # (1, n_comp)
-    n_rows = 2 + 6 * smith + 4 * oblique
-    W = ca.SX.sym("wave", n_rows, n_comp)
-    row = dict(zip(_WAVE_ROWS[:2] + (_WAVE_ROWS[2:8] if smith else ()) + (_WAVE_ROWS[8:] if oblique else ()),
-                   (W[i, :] for i in range(n_rows)), strict=True))
-    zeta = ca.sum2(row["A"] * C)
-    pX = ca.sum2(row["cX"] * S)  # ∂p/∂X without the decay
-    if oblique:  # the cut: c_δ V − s_δ Y < h, a heel of φ − δ in the section (tan δ = ∂ζ/∂Y / cos θ)
-        slope = ca.sum2(row["cS"] * S)  # ∂ζ/∂Y at the centreline
-        pY = ca.sum2(row["cY0"] * S)  # ∂p/∂Y without the decay
-        r = ca.sqrt(ct**2 + slope**2)
-        cd, sd = ct / r, slope / r
-        cps, sps = cph * cd + sph * sd, sph * cd - cph * sd
+    W = ca.SX.sym("wave", 2 + 6 * smith + 4 * oblique, n_comp)
+    if tables is None:
+        y, z = ca.SX.sym("y", m), ca.SX.sym("z", m)
+        geometry, names = [y, z], ["y", "z"]
     else:
-        r, cd, sd, cps, sps = ct, 1.0, 0.0, cph, sph
-    edges = _edges(y.T, z.T, cps, sps)
+        Gh, Gl = ca.SX.sym("Gh", 16), ca.SX.sym("Gl", 32)
+        rh, rl, col, zc, e0, nc, phi = (ca.SX.sym(n) for n in ("rh", "rl", "col", "zc", "eta0", "ncell", "phi"))
+        geometry, names = [Gh, Gl, rh, rl, col, zc, e0, nc, phi], ["Gh", "Gl", "rh", "rl", "col", "zc", "eta0",
+                                                                   "ncell", "phi"]
+    frame = _cut_frame(n_comp, xb, zG, cph, sph, ct, st, Cs, Ss, W, smith=smith, oblique=oblique, where=where,
+                       phi=None if tables is None else phi)
+    row, hb, zeta, pX, slope, pY, r, cd, sd, cps, sps, h, level, phi_eff = frame
+    C, S = Cs.T, Ss.T
+    if tables is None:
+        edges = _edges(y.T, z.T, cps, sps)
+
+        def cut(lev, second, third):
+            return _cut(edges, lev, second, third)
+    else:
+        from prctl.model.sectional_tables import cut_quantities
+
+        def cut(lev, second, third):
+            return cut_quantities(Gl if second else Gh, rl if second else rh, lev, phi_eff, zc, e0, nc, tables.deta,
+                                  tables.dphi, col, cps, sps, second, third)
 
     def region(hh, second=False):
         """Area a, first moments ∫∫ Y, ∫∫ (Z − Z_G), ∫∫ X dA (earth, about G), chord and the lid's ∫ Y dl,
         ∫ (Z − Z_G) dl of the section below the line at height hh; with ``second`` also ∫∫ (Z − Z_c)² dA,
         ∫∫ Y (Z − Z_c) dA and ∫∫ Y² dA."""
-        out = _cut(edges, hh + KG * cps, second, second and oblique)
+        out = cut(hh + KG * cps, second, second and oblique)
         a, Su, Sv, chord, chord_u = out[:5]
         U1, V1 = Su + KG * sps * a, Sv + hh * a  # ∫∫ U', ∫∫ V' about G in the cut's frame
         SY, SV = cd * U1 - sd * V1, sd * U1 + cd * V1
@@ -324,10 +337,8 @@ def _section_forces(m: int, n_comp: int, *, KG: float, rg: float, smith: bool, o
         IYY = cd**2 * Iuu - 2 * cd * sd * Iuv + sd**2 * Ivv
         return (*first, ct**2 * IVV, ct * IYV, IYY + SY**2 * ia)
 
-    h = (zeta - zG - st * xb) / r  # the waterline's height above G, normal to it in the (tilted) section frame
     smith = bool(n_comp and smith)
     trough = smith and where == "trough"
-    level = 0.0 if where == "crest" else ca.fmin(zeta, 0)  # min(0, ζ)
     wetted = region(h, second=trough)
     a, SY, SZ, SX, chord, lidY, lidZ = wetted[:7]
     PZ, PZY, PZX = -rg * a, -rg * SY, -rg * SX
@@ -338,7 +349,7 @@ def _section_forces(m: int, n_comp: int, *, KG: float, rg: float, smith: bool, o
         # where e^{kZ} is integrated to second order about its centroid Z_c (∫∫ e^{kZ} = e^{kZ_c} (a + k² V/2),
         # ∫∫ Y e^{kZ} = e^{kZ_c} (S_Y + k C), ∫∫ (Z − Z_G) e^{kZ} = e^{kZ_c} (S_Z + k V) with V, C the second
         # moments; ∫∫ Y² e^{kZ} to leading order)
-        below = wetted if trough else region((level - zG - st * xb) / r, second=True)
+        below = wetted if trough else region(hb, second=True)
         a0, SY0, SZ0, SX0, _, _, _, V0, C0, YY0 = below
         Zc = zG + SZ0 / (a0 + 1e-9)
         E = ca.exp(row["k"] * ca.fmin(Zc, 0))
@@ -355,7 +366,9 @@ def _section_forces(m: int, n_comp: int, *, KG: float, rg: float, smith: bool, o
         PXY = SY0 * D0 + C0 * D1 + pX * (SY - SY0)
         PXZ = SZ0 * D0 + V0 * D1 + pX * (SZ - SZ0)
         lid = C if where == "crest" else C * ca.exp(row["k"] * level)
-        pL = -rg * zeta + total("cL", lid)  # the lid's pressure
+        pL = -rg * zeta + total("cL", lid)  # the lid's pressure (in a crest zero: ρ g (ζ − ζ))
+        if tables is not None and where == "crest":
+            pL = 0.0  # exactly (the chord is then not needed)
         if oblique:
             Y0, Y1, Y2 = total("cY0", t), total("cY1", t), total("cY2", t)
             PZ = PZ + SY0 * Y1 + C0 * Y2
@@ -375,15 +388,45 @@ def _section_forces(m: int, n_comp: int, *, KG: float, rg: float, smith: bool, o
     Mz = PXY - (PYX + X_lid * pL * chord * sd)
     FY = -PY - pL * chord * sd
     out = [wt * v for v in (FZ, Mx, My, Mz, FY)]
-    name = f"hull_section_forces_{m}_{n_comp}{'_smith' if smith else ''}{'_' + where if smith and where else ''}"
+    size = m if tables is None else "tables"
+    name = f"hull_section_forces_{size}_{n_comp}{'_smith' if smith else ''}{'_' + where if smith and where else ''}"
     return ca.Function(f"{name}{'_oblique' if oblique else ''}",
-                       [y, z, xb, wt, Cs, Ss, zG, cph, sph, ct, st, W], out,
-                       ["y", "z", "xb", "w", "cos", "sin", "zG", "cphi", "sphi", "ct", "st", "wave"],
+                       [*geometry, xb, wt, Cs, Ss, zG, cph, sph, ct, st, W], out,
+                       [*names, "xb", "w", "cos", "sin", "zG", "cphi", "sphi", "ct", "st", "wave"],
                        ["FZ", "Mx", "My", "Mz", "FY"])
 
 
+def _cut_frame(n_comp, xb, zG, cph, sph, ct, st, Cs, Ss, W, *, smith: bool, oblique: bool, where: str, phi=None):
+    """What a section's cuts share (SX): the wave input's rows by name, the heights of the cut below min(0, ζ) and of
+    the wetted cut ``h`` (both above G normal to the waterline in the tilted section frame), the wave ``zeta``, its gradients ``pX``,
+    ``slope``, ``pY``, the tilt ``r``, ``cd``, ``sd``, the cut's heel ``cps``, ``sps`` (and, given the roll ``phi``,
+    the cut's heel angle ``phi_eff``), and ``level`` = min(0, ζ)."""
+    C, S = Cs.T, Ss.T  # (1, n_comp)
+    n_rows = 2 + 6 * smith + 4 * oblique
+    row = dict(zip(_WAVE_ROWS[:2] + (_WAVE_ROWS[2:8] if smith else ()) + (_WAVE_ROWS[8:] if oblique else ()),
+                   (W[i, :] for i in range(n_rows)), strict=True))
+    zeta = ca.sum2(row["A"] * C)
+    pX = ca.sum2(row["cX"] * S)  # ∂p/∂X without the decay
+    slope = pY = 0.0
+    phi_eff = phi
+    if oblique:  # the cut: c_δ V − s_δ Y < h, a heel of φ − δ in the section (tan δ = ∂ζ/∂Y / cos θ)
+        slope = ca.sum2(row["cS"] * S)  # ∂ζ/∂Y at the centreline
+        pY = ca.sum2(row["cY0"] * S)  # ∂p/∂Y without the decay
+        r = ca.sqrt(ct**2 + slope**2)
+        cd, sd = ct / r, slope / r
+        cps, sps = cph * cd + sph * sd, sph * cd - cph * sd
+        if phi is not None:
+            phi_eff = phi - ca.atan2(slope, ct)
+    else:
+        r, cd, sd, cps, sps = ct, 1.0, 0.0, cph, sph
+    h = (zeta - zG - st * xb) / r  # the waterline's height above G, normal to it in the (tilted) section frame
+    level = 0.0 if where == "crest" else ca.fmin(zeta, 0)  # min(0, ζ)
+    below = (level - zG - st * xb) / r
+    return row, below, zeta, pX, slope, pY, r, cd, sd, cps, sps, h, level, phi_eff
+
+
 def wetted_forces(sec: HullSections, *, xG: float, KG: float, mass: float, rho: float, g: float, zG, phi, theta,
-                  amplitude, k, phase, kx=None, ky=None, smith: bool = True, lateral: bool = False):
+                  amplitude, k, phase, kx=None, ky=None, smith: bool = True, lateral: bool = False, tables=None):
     """Generalized forces Q = [Q_z, Q_φ, Q_θ] [N, N m, N m] of the pressure on the wetted hull, weight included.
 
     Parameters
@@ -410,12 +453,18 @@ def wetted_forces(sec: HullSections, *, xG: float, KG: float, mass: float, rho: 
         profile ρ g (ζ − Z) (``False``: the 'GM in waves' convention).
     lateral : bool
         Also return the sway force F_Y [N] (to port) as a fourth row (not part of the 3-DOF model; for checks).
+    tables : prctl.model.sectional_tables.SectionTables, optional
+        The sections' tables (:func:`prctl.model.sectional_tables.build_section_tables` of ``sec``): the cuts from
+        their splines instead of the polygons' closed form (the same formulas otherwise); MX or numeric arguments.
 
     Returns
     -------
     casadi.SX, (3, 1) (or (4, 1) with ``lateral``): SX for SX or numeric arguments, MX for MX ones (then the
-    sections are calls of one ``_section_forces``).
+    sections are calls of one ``_section_forces``); with ``tables`` MX, or DM for numeric arguments.
     """
+    if tables is not None:
+        return _tabled_forces(sec, tables, xG=xG, KG=KG, mass=mass, rho=rho, g=g, zG=zG, phi=phi, theta=theta,
+                              amplitude=amplitude, k=k, phase=phase, kx=kx, ky=ky, smith=smith, lateral=lateral)
     amplitude, k, phase = list(amplitude), list(k), list(phase)
     kx = list(k) if kx is None else list(kx)
     ky = [0.0] * len(kx) if ky is None else list(ky)
@@ -457,3 +506,85 @@ def wetted_forces(sec: HullSections, *, xG: float, KG: float, mass: float, rho: 
     if lateral:
         return ca.vertcat(Qz, Qphi, Qtheta, FY)
     return ca.vertcat(Qz, Qphi, Qtheta)
+
+
+def _tabled_forces(sec: HullSections, tab, *, xG, KG, mass, rho, g, zG, phi, theta, amplitude, k, phase, kx, ky,
+                   smith, lateral):
+    """:func:`wetted_forces` with the cuts from the sections' tables: all sections at once (MX): their cells (one SX
+    body mapped over the sections), the tables' blocks there (one parametric gather each), the forces (one SX body
+    mapped over the sections; with the Smith effect a switch per section between crest and trough)."""
+    args = [zG, phi, theta, *amplitude, *k, *phase, *(kx or []), *(ky or [])]
+    if any(isinstance(v, ca.SX) for v in args):
+        raise DataError("the sectional tables' forces take MX or numeric arguments (CasADi's parametric indexing)")
+    if tab.n_sections != sec.n_sections:
+        raise DataError(f"the tables have {tab.n_sections} sections, the hull {sec.n_sections}")
+    if not any(isinstance(v, ca.MX) for v in args):  # numeric: evaluate the MX expression
+        q = ca.MX.sym("q", 3)
+        out = _tabled_forces(sec, tab, xG=xG, KG=KG, mass=mass, rho=rho, g=g, zG=q[0], phi=q[1], theta=q[2],
+                             amplitude=amplitude, k=k, phase=phase, kx=kx, ky=ky, smith=smith, lateral=lateral)
+        return ca.Function("Q", [q], [out])(ca.vertcat(zG, phi, theta))
+    amplitude, k, phase = list(amplitude), list(k), list(phase)
+    kx = list(k) if kx is None else list(kx)
+    ky = [0.0] * len(kx) if ky is None else list(ky)
+    oblique = any(not (isinstance(v, (int, float)) and v == 0.0) for v in ky)
+    n_comp = len(amplitude)
+    smith = bool(smith and n_comp)
+    rg = rho * g
+    ct, st = ca.cos(theta), ca.sin(theta)
+    xb = sec.x - xG
+    n = sec.n_sections
+    if n_comp:
+        A, kk, ps, kxv, kyv = (ca.vertcat(*v) for v in (amplitude, k, phase, kx, ky))
+        Cl, Sl = _phases(xb, kxv * ct, ps)
+        C, S = ca.horzcat(*Cl), ca.horzcat(*Sl)
+        wave = _wave_rows(A.T, kk.T, kxv.T, kyv.T, rg, smith, oblique)
+    else:
+        C = S = ca.DM.zeros(0, n)
+        wave = ca.DM.zeros(2, 0)
+    shared = (zG, ca.cos(phi), ca.sin(phi), ct, st, wave)
+    per = [ca.DM(v).T for v in (tab.z_c, tab.eta0, tab.n_cells.astype(float))]
+    cells = _section_cells(n_comp, tab, KG=KG, smith=smith, oblique=oblique).map(n)
+    rh, rl, col, index = cells(ca.DM(xb).T, C, S, *per, ca.DM(tab.offset.astype(float)).T, phi, *shared)
+    G = gather(tab, index)
+    Gh = G[:16, :]
+    Gl = G[16:, :] if smith else ca.DM.zeros(32, n)
+    geometry = (Gh, Gl, rh, rl, col, *per, phi)
+    rest = (ca.DM(xb).T, ca.DM(sec.weights).T, C, S, *shared)
+
+    def body(where=""):
+        return _section_forces(0, n_comp, KG=KG, rg=rg, smith=smith, oblique=oblique, where=where, tables=tab)
+
+    if smith:
+        f = ca.Function.conditional(f"hull_section_switch_tables_{n_comp}{'_oblique' if oblique else ''}",
+                                    [body("crest")], body("trough"))
+        parts = f.map(n)(ca.mtimes(A.T, C) <= 0, *geometry, *rest)
+    else:
+        parts = body().map(n)(*geometry, *rest)
+    FZ, Mx, My, Mz, FY = (ca.sum2(p) for p in parts)
+    Qz = -(FZ - mass * g)
+    Qphi = Mx * ct + Mz * st
+    Qtheta = -My
+    if lateral:
+        return ca.vertcat(Qz, Qphi, Qtheta, FY)
+    return ca.vertcat(Qz, Qphi, Qtheta)
+
+
+def _section_cells(n_comp: int, tab, *, KG: float, smith: bool, oblique: bool) -> ca.Function:
+    """``cells(xb, cos, sin, zc, eta0, ncell, phi, zG, cphi, sphi, ct, st, wave) -> (rh, rl, col)``: one section's
+    spline cells (rows of the wetted cut and of the cut below min(0, ζ), heel column) in its tables, from the same
+    expressions as :func:`_section_forces`."""
+    from prctl.model.sectional_tables import block_indices, cell
+
+    xb, zG, cph, sph, ct, st, zc, e0, nc, off, phi = (ca.SX.sym(v) for v in ("xb", "zG", "cphi", "sphi", "ct", "st",
+                                                                               "zc", "eta0", "ncell", "offset", "phi"))
+    Cs, Ss = ca.SX.sym("cos", n_comp), ca.SX.sym("sin", n_comp)
+    W = ca.SX.sym("wave", 2 + 6 * smith + 4 * oblique, n_comp)
+    _, hb, _, _, _, _, _, _, _, cps, sps, h, _, phi_eff = _cut_frame(n_comp, xb, zG, cph, sph, ct, st, Cs, Ss, W,
+                                                                     smith=smith, oblique=oblique, where="", phi=phi)
+    rh, col = cell(h + KG * cps, phi_eff, zc, e0, nc, tab.deta, tab.dphi, cps)
+    rl, _ = cell(hb + KG * cps, phi_eff, zc, e0, nc, tab.deta, tab.dphi, cps)
+    index = block_indices(off, rh, col, tab.n_phi, tab.n_cols, False)
+    if smith:
+        index += block_indices(off, rl, col, tab.n_phi, tab.n_cols, True)
+    return ca.Function(f"hull_section_cells_{n_comp}{'_smith' if smith else ''}{'_oblique' if oblique else ''}",
+                       [xb, Cs, Ss, zc, e0, nc, off, phi, zG, cph, sph, ct, st, W], [rh, rl, col, ca.vertcat(*index)])
