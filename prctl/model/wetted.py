@@ -399,8 +399,8 @@ def _section_forces(m: int, n_comp: int, *, KG: float, rg: float, smith: bool, o
 def _cut_frame(n_comp, xb, zG, cph, sph, ct, st, Cs, Ss, W, *, smith: bool, oblique: bool, where: str, phi=None):
     """What a section's cuts share (SX): the wave input's rows by name, the heights of the cut below min(0, ζ) and of
     the wetted cut ``h`` (both above G normal to the waterline in the tilted section frame), the wave ``zeta``, its
-    gradients ``pX``, ``slope``, ``pY``, the tilt ``r``, ``cd``, ``sd``, the cut's heel ``cps``, ``sps`` (and, given the roll ``phi``,
-    the cut's heel angle ``phi_eff``), and ``level`` = min(0, ζ)."""
+    gradients ``pX``, ``slope``, ``pY``, the tilt ``r``, ``cd``, ``sd``, the cut's heel ``cps``, ``sps``, the wetted
+    cut ``h``, ``level`` = min(0, ζ) and, given the roll ``phi``, the cut's heel angle ``phi_eff``."""
     C, S = Cs.T, Ss.T  # (1, n_comp)
     n_rows = 2 + 6 * smith + 4 * oblique
     row = dict(zip(_WAVE_ROWS[:2] + (_WAVE_ROWS[2:8] if smith else ()) + (_WAVE_ROWS[8:] if oblique else ()),
