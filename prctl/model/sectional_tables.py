@@ -271,16 +271,18 @@ def _basis(t):
 
 
 def cut_quantities(G, row, level, phi_eff, zc, eta0, n_cells, deta, dphi, col, cps, sps, second: bool,
-                   third: bool):
+                   third: bool, heel_weights=None):
     """The tuple of :func:`prctl.model.wetted._cut` (hull frame: the cut v ≤ ``level`` [m] at the heel ``phi_eff``
     [rad] whose cos and sin are ``cps``, ``sps``) of one section from its tables' block ``G`` (16 P1 coefficients,
     or with ``second`` the 32 of P1 and P2 interleaved: rows, columns, table) at immersion row ``row`` and heel
-    column ``col`` (:func:`cell`); ``zc``, ``eta0``, ``n_cells`` the section's, ``deta``, ``dphi`` the grid's."""
+    column ``col`` (:func:`cell`); ``zc``, ``eta0``, ``n_cells`` the section's, ``deta``, ``dphi`` the grid's;
+    ``heel_weights`` the heel cell's B-spline weights and their derivatives if computed once for all sections
+    (:func:`heel_basis`, head seas: one heel), else from ``phi_eff`` and ``col``."""
     x = (level - zc * cps - eta0) / deta
     xc = ca.fmin(ca.fmax(x, 0.0), n_cells)
     delta = (x - xc) * deta  # beyond the grid's edge (a wholly dry or submerged section), else 0
     w, dw, ddw = _basis(xc - row)
-    wb, dwb, ddwb = _basis(phi_eff / dphi - col)
+    wb, dwb, ddwb = heel_weights if heel_weights is not None else _basis(phi_eff / dphi - col)
     step = 2 if second else 1
 
     def rows(tab, weights):
@@ -317,6 +319,14 @@ def cut_quantities(G, row, level, phi_eff, zc, eta0, n_cells, deta, dphi, col, c
     return a, Su, Sv, chord, chord_u, Svv, Suv, Suu
 
 
+def heel_basis(phi, dphi: float):
+    """(col, weights): the heel cell's column floor(φ / Δφ) and its B-spline weights and their first and second
+    derivatives (three 4-tuples) at the roll ``phi`` (SX or MX): shared by all sections when the cut's heel is the
+    roll itself (waves along the hull)."""
+    col = ca.floor(phi / dphi)
+    return col, _basis(phi / dphi - col)
+
+
 def cell(level, phi_eff, zc, eta0, n_cells, deta, dphi, cps):
     """(row, col) of a section's spline cell at the level η [m] and heel φ [rad] (SX or float): the immersion cell's
     first row (the level clamped to the grid) and the heel cell's column (unwrapped)."""
@@ -325,16 +335,23 @@ def cell(level, phi_eff, zc, eta0, n_cells, deta, dphi, cps):
     return ca.fmin(ca.floor(xc), n_cells - 1), ca.floor(phi_eff / dphi)
 
 
-def block_indices(offset, row, col, n_phi: int, n_cols: int, second: bool) -> list:
-    """The flat indices into the coefficients (:attr:`SectionTables.coef`) of a section's block at its cell ``row``,
-    ``col`` (SX, MX or float; ``offset`` the section's first coefficient pair): 16 of P1, or with ``second`` 32 of P1
-    and P2 interleaved; the heel columns col − 1 .. col + 2 wrapped around the circle and reflected into the stored
-    half (the tables are even in φ)."""
-    cols = []
+def heel_columns(col, n_phi: int) -> list:
+    """Twice the stored heel columns (the flat index's heel part) of the cell ``col``: col − 1 .. col + 2 wrapped
+    around the circle and reflected into the stored half (the tables are even in φ)."""
+    out = []
     for db in (-1, 0, 1, 2):
         m = col + db
         m = m - n_phi * ca.floor(m / n_phi)
-        cols.append(2 * ca.fmin(m, n_phi - m))
+        out.append(2 * ca.fmin(m, n_phi - m))
+    return out
+
+
+def block_indices(offset, row, col, n_phi: int, n_cols: int, second: bool, cols=None) -> list:
+    """The flat indices into the coefficients (:attr:`SectionTables.coef`) of a section's block at its cell ``row``,
+    ``col`` (SX, MX or float; ``offset`` the section's first coefficient pair): 16 of P1, or with ``second`` 32 of P1
+    and P2 interleaved; the heel columns col − 1 .. col + 2 wrapped around the circle and reflected into the stored
+    half (the tables are even in φ); ``cols`` those columns (:func:`heel_columns`) if computed once."""
+    cols = heel_columns(col, n_phi) if cols is None else cols
     q = 2 * (offset + row * n_cols)
     out = []
     for da in range(4):

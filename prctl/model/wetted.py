@@ -49,7 +49,7 @@ import casadi as ca
 import numpy as np
 
 from prctl.errors import DataError
-from prctl.model.sectional_tables import gather
+from prctl.model.sectional_tables import gather, heel_basis, heel_columns
 
 __all__ = ["HullSections", "section_quantities", "wetted_forces"]
 
@@ -293,10 +293,12 @@ def _section_forces(m: int, n_comp: int, *, KG: float, rg: float, smith: bool, o
         y, z = ca.SX.sym("y", m), ca.SX.sym("z", m)
         geometry, names = [y, z], ["y", "z"]
     else:
-        Gh, Gl = ca.SX.sym("Gh", 16), ca.SX.sym("Gl", 32)
+        Gh, Gl, hw = ca.SX.sym("Gh", 16), ca.SX.sym("Gl", 32), ca.SX.sym("hw", 12)
         rh, rl, col, zc, e0, nc, phi = (ca.SX.sym(n) for n in ("rh", "rl", "col", "zc", "eta0", "ncell", "phi"))
-        geometry, names = [Gh, Gl, rh, rl, col, zc, e0, nc, phi], ["Gh", "Gl", "rh", "rl", "col", "zc", "eta0",
-                                                                   "ncell", "phi"]
+        geometry, names = [Gh, Gl, rh, rl, col, zc, e0, nc, phi, hw], ["Gh", "Gl", "rh", "rl", "col", "zc", "eta0",
+                                                                       "ncell", "phi", "hw"]
+        # along the hull the cut's heel is the roll: its weights computed once for all sections (input hw)
+        heel_w = None if oblique else (tuple(hw[0:4].nz), tuple(hw[4:8].nz), tuple(hw[8:12].nz))
     frame = _cut_frame(n_comp, xb, zG, cph, sph, ct, st, Cs, Ss, W, smith=smith, oblique=oblique, where=where,
                        phi=None if tables is None else phi)
     row, hb, zeta, pX, slope, pY, r, cd, sd, cps, sps, h, level, phi_eff = frame
@@ -311,7 +313,7 @@ def _section_forces(m: int, n_comp: int, *, KG: float, rg: float, smith: bool, o
 
         def cut(lev, second, third):
             return cut_quantities(Gl if second else Gh, rl if second else rh, lev, phi_eff, zc, e0, nc, tables.deta,
-                                  tables.dphi, col, cps, sps, second, third)
+                                  tables.dphi, col, cps, sps, second, third, heel_w)
 
     def region(hh, second=False):
         """Area a, first moments ∫∫ Y, ∫∫ (Z − Z_G), ∫∫ X dA (earth, about G), chord and the lid's ∫ Y dl,
@@ -544,11 +546,18 @@ def _tabled_forces(sec: HullSections, tab, *, xG, KG, mass, rho, g, zG, phi, the
     shared = (zG, ca.cos(phi), ca.sin(phi), ct, st, wave)
     per = [ca.DM(v).T for v in (tab.z_c, tab.eta0, tab.n_cells.astype(float))]
     cells = _section_cells(n_comp, tab, KG=KG, smith=smith, oblique=oblique).map(n)
-    rh, rl, col, index = cells(ca.DM(xb).T, C, S, *per, ca.DM(tab.offset.astype(float)).T, phi, *shared)
+    cols = ca.DM.zeros(4, 1) if oblique else ca.vertcat(*heel_columns(ca.floor(phi / tab.dphi), tab.n_phi))
+    rh, rl, col, index = cells(ca.DM(xb).T, C, S, *per, ca.DM(tab.offset.astype(float)).T, phi, cols, *shared)
     G = gather(tab, index)
     Gh = G[:16, :]
     Gl = G[16:, :] if smith else ca.DM.zeros(32, n)
-    geometry = (Gh, Gl, rh, rl, col, *per, phi)
+    if oblique:
+        hw = ca.DM.zeros(12, 1)
+    else:
+        col0, wts = heel_basis(phi, tab.dphi)
+        hw = ca.vertcat(*wts[0], *wts[1], *wts[2])
+        col = ca.repmat(col0, 1, n)
+    geometry = (Gh, Gl, rh, rl, col, *per, phi, hw)
     rest = (ca.DM(xb).T, ca.DM(sec.weights).T, C, S, *shared)
 
     def body(where=""):
@@ -570,21 +579,25 @@ def _tabled_forces(sec: HullSections, tab, *, xG, KG, mass, rho, g, zG, phi, the
 
 
 def _section_cells(n_comp: int, tab, *, KG: float, smith: bool, oblique: bool) -> ca.Function:
-    """``cells(xb, cos, sin, zc, eta0, ncell, phi, zG, cphi, sphi, ct, st, wave) -> (rh, rl, col)``: one section's
-    spline cells (rows of the wetted cut and of the cut below min(0, ζ), heel column) in its tables, from the same
-    expressions as :func:`_section_forces`."""
+    """``cells(xb, cos, sin, zc, eta0, ncell, offset, phi, cols, zG, cphi, sphi, ct, st, wave) -> (rh, rl, col,
+    index)``: one section's
+    spline cells (rows of the wetted cut and of the cut below min(0, ζ), heel column) in its tables and the flat
+    indices of their blocks, from the same expressions as :func:`_section_forces`."""
     from prctl.model.sectional_tables import block_indices, cell
 
     xb, zG, cph, sph, ct, st, zc, e0, nc, off, phi = (ca.SX.sym(v) for v in ("xb", "zG", "cphi", "sphi", "ct", "st",
                                                                                "zc", "eta0", "ncell", "offset", "phi"))
-    Cs, Ss = ca.SX.sym("cos", n_comp), ca.SX.sym("sin", n_comp)
+    Cs, Ss, cols = ca.SX.sym("cos", n_comp), ca.SX.sym("sin", n_comp), ca.SX.sym("cols", 4)
     W = ca.SX.sym("wave", 2 + 6 * smith + 4 * oblique, n_comp)
     _, hb, _, _, _, _, _, _, _, cps, sps, h, _, phi_eff = _cut_frame(n_comp, xb, zG, cph, sph, ct, st, Cs, Ss, W,
                                                                      smith=smith, oblique=oblique, where="", phi=phi)
     rh, col = cell(h + KG * cps, phi_eff, zc, e0, nc, tab.deta, tab.dphi, cps)
     rl, _ = cell(hb + KG * cps, phi_eff, zc, e0, nc, tab.deta, tab.dphi, cps)
-    index = block_indices(off, rh, col, tab.n_phi, tab.n_cols, False)
+    # along the hull the heel columns are the roll's, shared by all sections (input cols)
+    heel = heel_columns(col, tab.n_phi) if oblique else list(cols.nz)
+    index = block_indices(off, rh, col, tab.n_phi, tab.n_cols, False, heel)
     if smith:
-        index += block_indices(off, rl, col, tab.n_phi, tab.n_cols, True)
+        index += block_indices(off, rl, col, tab.n_phi, tab.n_cols, True, heel)
     return ca.Function(f"hull_section_cells_{n_comp}{'_smith' if smith else ''}{'_oblique' if oblique else ''}",
-                       [xb, Cs, Ss, zc, e0, nc, off, phi, zG, cph, sph, ct, st, W], [rh, rl, col, ca.vertcat(*index)])
+                       [xb, Cs, Ss, zc, e0, nc, off, phi, cols, zG, cph, sph, ct, st, W],
+                       [rh, rl, col, ca.vertcat(*index)])
