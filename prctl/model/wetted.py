@@ -19,9 +19,12 @@ Method (chosen against two alternatives, by measurement; see the README's large-
   polygon is clipped in closed form and the area integrals are edge sums by Green's theorem in the waterline frame
   (the waterline itself contributes nothing, so several chords of a non-convex section need no ordering). No
   table, no fit: exact at every heel, C¹ in the pose (the area's derivative is the chord), differentiable by
-  CasADi. The alternative of sectional B-spline tables over (immersion, heel) was refused: CasADi's B-spline
-  interpolants do not enter SX graphs (the simulator's compiled RK4 batches), and a 2-D table per section costs
-  more memory and loses exactness at the deck edge.
+  CasADi. The alternative, sectional B-spline tables over (immersion, heel), is the option ``tables``
+  (:mod:`prctl.model.sectional_tables`, ``hull_model_data(hull, wetted="tables")``): CasADi's own B-spline
+  interpolants do not enter the SX section bodies, so the tables' 4 × 4 blocks are fetched by MX parametric
+  indexing and the spline is SX arithmetic; measured on the S175 3.2x faster in simulation, within 0.03 % of these
+  exact sections in GZ and 0.4 % in C44 (the study page's "Speed"); the exact clipping stays the default and the
+  reference.
 * The Smith decay e^{k_j min(Z, 0)} is taken at the centroid of each wetted section (the error is second order in
   k times the section's vertical spread: about 0.5 % of the dynamic pressure for the S175 in a wave of L_pp).
 * In a trough the continued pressure does not vanish at the surface (ρ g ζ (e^{kζ} − 1) ≈ ρ g k ζ²); the lid term
