@@ -123,7 +123,7 @@ class SectionTables:
     key : str
         Content hash of the sections and grid (the cache key).
     build_s : float
-        Seconds it took to build them (0 when read from the cache... the stored build's own time).
+        Seconds it took to build them (read from the cache: the stored build's own time).
     """
 
     deta: float
@@ -158,6 +158,11 @@ class SectionTables:
         return (f"sectional tables: cubic B-splines of each section's wetted integrals over immersion (step "
                 f"{self.deta:g} m) and heel (step {np.degrees(self.dphi):g} deg, the whole circle), "
                 f"{self.coef.size} coefficients ({self.nbytes / 1e6:.1f} MB) for {self.n_sections} sections")
+
+    def __getstate__(self):  # the MX constant is made again where it is needed (a dask worker, the cache)
+        state = dict(self.__dict__)
+        state["_mx"] = []
+        return state
 
     def constant(self) -> ca.MX:
         """The coefficients as one MX constant (made once per tables object)."""
