@@ -137,7 +137,8 @@ def test_hull_model_with_tables_meets_the_issue_checks(hull, data):
 
 def test_tables_are_cached_by_content_and_bad_options_refused(hull, data):
     """The second request of the same tables comes from the (test session's) hull cache with the same key and
-    coefficients; they pickle (without their CasADi constant); another grid is another key; wetted = "foo" or a grid without tables is one DataError."""
+    coefficients; they pickle (without their CasADi constant); another grid is another key; wetted = "foo" or a grid
+    without tables is one DataError."""
     again = cached_section_tables(data.sections, name=hull.ship.name)
     assert again.key == data.tables.key
     import pickle
