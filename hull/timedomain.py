@@ -94,9 +94,11 @@ def cached_radiation_fit(name: str, omega, A, B):
 
 #: how the hull model's wetted-hull forces may be evaluated (:func:`hull_model_data`)
 WETTED = ("exact", "tables")
+#: the default: the exact clipping (the reference; the tables pass the hull-model tests too, see the study page)
+DEFAULT_WETTED = "exact"
 
 
-def hull_model_data(hull, *, wetted: str = "exact", deta_m: float | None = None,
+def hull_model_data(hull, *, wetted: str = DEFAULT_WETTED, deta_m: float | None = None,
                     dphi_deg: float | None = None) -> HullModelData:
     """The data of the hull model of ``hull`` (a :class:`~prctl.hull.ship.HullShip`); a ship without offsets or
     without BEM radiation is a :class:`DataError` before any computation.
@@ -263,7 +265,7 @@ def sway_yaw_neglect(hull, model: HullModel | None = None, *, U: float = 0.0) ->
                             "linear part at U (the quadratic part left out)"]}
 
 
-def hull_model(hull, *, wetted: str = "exact", **grid) -> HullModel:
+def hull_model(hull, *, wetted: str = DEFAULT_WETTED, **grid) -> HullModel:
     """The hull model of a :class:`~prctl.hull.ship.HullShip` (``wetted`` and the tables' grid as
     :func:`hull_model_data`)."""
     return HullModel(hull_model_data(hull, wetted=wetted, **grid))
