@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import re
 import shlex
 import shutil
 import subprocess
@@ -146,9 +147,23 @@ class Heartbeat:
         return False
 
 
-def compile_estimate_s(n_bytes: int, flags: tuple[str, ...]) -> float:
-    """gcc's time for ``n_bytes`` of generated C at ``flags`` [s]: :data:`GCC_S_AT_1MB` x MB^:data:`GCC_EXPONENT`."""
-    return GCC_S_AT_1MB[_level(flags)] * (n_bytes / 1e6) ** GCC_EXPONENT
+def compile_estimate_s(n_bytes: int, flags: tuple[str, ...], data_bytes: int = 0) -> float:
+    """gcc's time for ``n_bytes`` of generated C code at ``flags`` [s]: :data:`GCC_S_AT_1MB` x MB^:data:`GCC_EXPONENT`,
+    plus :data:`GCC_S_PER_MB_DATA` per MB of ``data_bytes`` (constant arrays, :func:`source_sizes`)."""
+    return GCC_S_AT_1MB[_level(flags)] * (n_bytes / 1e6) ** GCC_EXPONENT + GCC_S_PER_MB_DATA * data_bytes / 1e6
+
+
+#: gcc's time per MB of generated constant arrays (a table of numbers: linear in its size, not the code's rate;
+#: measured 24 MB of doubles in 6 s at -O2 on this project's machine)
+GCC_S_PER_MB_DATA = 0.25
+_DATA = re.compile(r"static const casadi_real casadi_c\d+\[\d+\] =\s*\{[^}]*\};")
+
+
+def source_sizes(source: str) -> tuple[int, int]:
+    """(code, data) bytes of a generated C source: the constant arrays of numbers (e.g. the hull model's sectional
+    tables) apart, since gcc reads them at a far lower cost per byte than code."""
+    data = sum(m.end() - m.start() for m in _DATA.finditer(source))
+    return len(source) - data, data
 
 
 def _level(flags) -> str:
@@ -162,14 +177,18 @@ def _what(name: str) -> str:
     return name
 
 
-def _compile_notice(name: str, n_bytes: int, flags, where: Path, *, background: bool = False) -> float:
-    est = compile_estimate_s(n_bytes, flags)
+def _compile_notice(name: str, n_bytes: int, flags, where: Path, *, background: bool = False,
+                    data_bytes: int = 0) -> float:
+    if data_bytes < 100_000:  # a few constants: counted as code (the size the estimate was fitted to)
+        n_bytes, data_bytes = n_bytes + data_bytes, 0
+    est = compile_estimate_s(n_bytes, flags, data_bytes)
     if est >= ANNOUNCE_MIN_S:
         of = f" of {_SUBJECT}" if _SUBJECT else ""
         how = ("in the background (meanwhile this run solves it interpreted, slower; later runs start compiled)"
                if background else "once")
-        notice(f"compiling {_what(name)}{of} {how}: {n_bytes / 1e6:.2f} MB of C, about {duration(est)} (the size "
-               f"x gcc's measured rate); cached afterwards in {where}")
+        data = f" and {data_bytes / 1e6:.2f} MB of constants" if data_bytes else ""
+        notice(f"compiling {_what(name)}{of} {how}: {n_bytes / 1e6:.2f} MB of C{data}, about {duration(est)} (the "
+               f"size x gcc's measured rate); cached afterwards in {where}")
     return est
 
 
@@ -276,17 +295,17 @@ class CompileCache:
         obj = tmp.with_suffix(".so")
         try:
             src.write_text(source)
-            self._run_compiler(name, self._compile_cmd(cc[0], src, obj, flags), len(source), flags)
+            self._run_compiler(name, self._compile_cmd(cc[0], src, obj, flags), source_sizes(source), flags)
             os.replace(obj, so)
         finally:
             src.unlink(missing_ok=True)
             obj.unlink(missing_ok=True)
         return so
 
-    def _run_compiler(self, name: str, cmd: list[str], n_bytes: int, flags) -> None:
+    def _run_compiler(self, name: str, cmd: list[str], sizes: tuple[int, int], flags) -> None:
         """Run the compiler (at most 1800 s), announced when it is estimated long, with a line every
-        :data:`HEARTBEAT_S` while it runs, and the time it took."""
-        est = _compile_notice(name, n_bytes, flags, self.directory)
+        :data:`HEARTBEAT_S` while it runs, and the time it took; ``sizes`` the source's (code, data) bytes."""
+        est = _compile_notice(name, sizes[0], flags, self.directory, data_bytes=sizes[1])
         t0 = time.monotonic()
         proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
         while True:
@@ -306,7 +325,7 @@ class CompileCache:
             raise subprocess.CalledProcessError(proc.returncode, cmd, out, err)
         el = time.monotonic() - t0
         if est >= ANNOUNCE_MIN_S or el >= HEARTBEAT_S:
-            notice(f"compiled {_what(name)} in {el:.0f} s ({n_bytes / 1e6:.2f} MB of C, {' '.join(flags)})")
+            notice(f"compiled {_what(name)} in {el:.0f} s ({sum(sizes) / 1e6:.2f} MB of C, {' '.join(flags)})")
 
     def _load(self, name: str, source: str, flags, loader):
         for attempt in range(2):
@@ -368,7 +387,8 @@ class CompileCache:
         except FileNotFoundError:
             pass
         mark.write_text(str(os.getpid()))
-        _compile_notice(so.stem.rsplit("-", 1)[0], len(source), flags, so.parent, background=True)
+        code, data = source_sizes(source)
+        _compile_notice(so.stem.rsplit("-", 1)[0], code, flags, so.parent, background=True, data_bytes=data)
         tmp = so.parent / f".{so.stem}-{uuid.uuid4().hex}"
         src, obj = tmp.with_suffix(".c"), tmp.with_suffix(".so")
         src.write_text(source)
