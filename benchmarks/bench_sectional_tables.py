@@ -8,6 +8,8 @@ Run:  .venv/bin/python benchmarks/bench_sectional_tables.py [--ship s175] [--pos
   effect: the largest |tables - exact| relative to m g, m g 25 m, m g L_pp, m g.
 * Cost: one compiled evaluation of the forces (a regular wave, Smith effect) in microseconds, both ways (CPU time of
   one thread, 2000 poses per call), and the tables' build time and size.
+* ``--trajectories``: roll from 30-45 deg over 300 s (RK4 h = 0.25 s; calm water, and head waves lambda = L_pp of
+  A_w 1-3 m at tunings 2.0-2.2), the hull model both ways: the largest roll difference.
 """
 
 import argparse
@@ -30,6 +32,7 @@ ap.add_argument("--ship", default="s175")
 ap.add_argument("--poses", type=int, default=80)
 ap.add_argument("--deta", type=float, default=0.5)
 ap.add_argument("--dphi", type=float, default=3.0)
+ap.add_argument("--trajectories", action="store_true")
 a = ap.parse_args()
 hull = HullShip(a.ship)
 d = hull_model_data(hull)
@@ -81,3 +84,28 @@ for t in (None, tab):
         ts.append(time.thread_time() - t1)
     print(f"{'tables' if t is not None else 'exact':7s} one force evaluation (regular wave, Smith): "
           f"{min(ts) / N * 1e6:.2f} us")
+
+if a.trajectories:
+    from prctl.hull.timedomain import hull_model
+    from prctl.model.third_order import Condition
+    from prctl.simulation.simulator import simulate_batch
+
+    ex, tb = hull_model(hull), hull_model(hull, wetted="tables", deta_m=a.deta, dphi_deg=a.dphi)
+    L = float(hull.ship.particulars["L_pp_m"])
+    om = float(np.sqrt(2 * np.pi * hull.g / L))
+    w0 = ex.roll_natural_frequency()
+
+    def speed(t):
+        return float((t * w0 - om) * hull.g / om**2)
+
+    conds = [Condition(omega=om, U=0.0, A_w=0.0, phi0=np.radians(30)),
+             Condition(omega=om, U=0.0, A_w=0.0, phi0=np.radians(45)),
+             Condition(omega=om, U=speed(2.0), A_w=2.0, phi0=np.radians(30)),
+             Condition(omega=om, U=speed(2.2), A_w=3.0, phi0=np.radians(45)),
+             Condition(omega=om, U=speed(2.1), A_w=1.0, phi0=np.radians(35))]
+    ra, rb = (simulate_batch(m, conds, t_final=300.0, h=0.25) for m in (ex, tb))
+    for c, x, y in zip(conds, ra, rb, strict=True):
+        dphi = np.degrees(np.abs(x.states[:, 1] - y.states[:, 1])).max()
+        print(f"roll from {np.degrees(c.phi0):.0f} deg, A_w {c.A_w:g} m, U {c.U:.2f} m/s: largest difference "
+              f"{dphi:.4f} deg; largest roll over the last 100 s exact {np.degrees(x.max_abs('phi', 200)):.3f}, "
+              f"tables {np.degrees(y.max_abs('phi', 200)):.3f} deg")
