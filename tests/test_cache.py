@@ -108,12 +108,20 @@ def test_a_compile_says_so_before_and_while_it_runs_and_a_cached_one_says_nothin
     monkeypatch.setattr(pc, "HEARTBEAT_S", 0.01)
     lines = []
     prev = pc.set_notices(lines.append, subject="the probe ship")
+    sources = []
+    real = pc._compile_notice
+    monkeypatch.setattr(pc, "_compile_notice", lambda name, source, *a, **k: (sources.append(source),
+                                                                             real(name, source, *a, **k))[1])
     try:
         c = CompileCache(tmp_path)
         c.function(_f())
         assert lines[0].startswith("compiling cache_probe of the probe ship once: ") and str(tmp_path) in lines[0]
         n_bytes = float(re.search(r"([\d.]+) MB of C", lines[0]).group(1)) * 1e6
-        assert f"about {pc.duration(pc.compile_estimate_s(n_bytes, ('-O2',)))}" in lines[0]
+        # the estimate of the probe's generated source (its size to the line's rounding), per function
+        src = sources[-1]
+        assert abs(len(src) - n_bytes) <= 5e3
+        est = pc.compile_estimate_s(len(src), ('-O2',), function_bytes=pc.function_sizes(src))
+        assert f"about {pc.duration(est)}" in lines[0]
         assert any(ln.startswith("compiling cache_probe: ") for ln in lines[1:-1])  # the heartbeat
         assert lines[-1].startswith("compiled cache_probe in ")
         n = len(lines)

@@ -147,18 +147,20 @@ class Heartbeat:
         return False
 
 
-def compile_estimate_s(n_bytes: int, flags: tuple[str, ...], *, function_bytes=None) -> float:
-    """gcc's time for ``n_bytes`` of generated C at ``flags`` [s]: :data:`GCC_S_AT_1MB` x MB^:data:`GCC_EXPONENT`
+def compile_estimate_s(n_bytes: int, flags: tuple[str, ...], *, function_bytes=None, data_bytes: int = 0) -> float:
+    """gcc's time for ``n_bytes`` of generated C code at ``flags`` [s]: :data:`GCC_S_AT_1MB` x MB^:data:`GCC_EXPONENT`
     for one function body; with ``function_bytes`` (the sizes of its functions, :func:`function_sizes`) the sum of
     that over the functions, since gcc's superlinear cost is per function: the S175 hull model's simulator, 0.92 MB
     in 51 functions of at most 0.10 MB, compiled in 8 s where one body of its size would take 46 s (this estimate: 16
-    s); one-body sources (the Newton and period maps, the EKF step) keep the calibrated value."""
+    s); one-body sources (the Newton and period maps) keep the calibrated value. Plus :data:`GCC_S_PER_MB_DATA` per
+    MB of ``data_bytes`` (constant arrays, :func:`source_sizes`)."""
     a, k = GCC_S_AT_1MB[_level(flags)], GCC_EXPONENT
+    data = GCC_S_PER_MB_DATA * data_bytes / 1e6
     if function_bytes is None:
-        return a * (n_bytes / 1e6) ** k
+        return a * (n_bytes / 1e6) ** k + data
     sizes = [int(b) for b in function_bytes]
     rest = max(0, int(n_bytes) - sum(sizes))
-    return sum(a * (b / 1e6) ** k for b in [*sizes, rest])
+    return sum(a * (b / 1e6) ** k for b in [*sizes, rest]) + data
 
 
 _FUNCTION_START = re.compile(r"^(?:static |CASADI_SYMBOL_EXPORT )?\w[\w ]*\*? ?\w+\([^;{]*\)\s*\{", re.M)
@@ -169,6 +171,19 @@ def function_sizes(source: str) -> list[int]:
     line to the next one's; what precedes the first is not counted)."""
     starts = [m.start() for m in _FUNCTION_START.finditer(source)]
     return [b - a for a, b in zip(starts, [*starts[1:], len(source)], strict=True)]
+
+
+#: gcc's time per MB of generated constant arrays (a table of numbers: linear in its size, not the code's rate;
+#: measured 24 MB of doubles in 6 s at -O2 on this project's machine)
+GCC_S_PER_MB_DATA = 0.25
+_DATA = re.compile(r"static const casadi_real casadi_c\d+\[\d+\] =\s*\{[^}]*\};")
+
+
+def source_sizes(source: str) -> tuple[int, int]:
+    """(code, data) bytes of a generated C source: the constant arrays of numbers (e.g. the hull model's sectional
+    tables) apart, since gcc reads them at a far lower cost per byte than code."""
+    data = sum(m.end() - m.start() for m in _DATA.finditer(source))
+    return len(source) - data, data
 
 
 def _level(flags) -> str:
@@ -183,14 +198,20 @@ def _what(name: str) -> str:
 
 
 def _compile_notice(name: str, source: str, flags, where: Path, *, background: bool = False) -> float:
-    n_bytes = len(source)
-    est = compile_estimate_s(n_bytes, flags, function_bytes=function_sizes(source))
+    n_bytes, data_bytes = source_sizes(source)
+    if data_bytes < 100_000:  # a few constants: counted as code (the size the estimate was fitted to)
+        n_bytes, data_bytes = n_bytes + data_bytes, 0
+        code = source
+    else:  # the functions' sizes without the constant arrays (counted at the data rate)
+        code = _DATA.sub("", source)
+    est = compile_estimate_s(n_bytes, flags, function_bytes=function_sizes(code), data_bytes=data_bytes)
     if est >= ANNOUNCE_MIN_S:
         of = f" of {_SUBJECT}" if _SUBJECT else ""
         how = ("in the background (meanwhile this run solves it interpreted, slower; later runs start compiled)"
                if background else "once")
-        notice(f"compiling {_what(name)}{of} {how}: {n_bytes / 1e6:.2f} MB of C, about {duration(est)} (the size "
-               f"of its functions x gcc's measured rate); cached afterwards in {where}")
+        data = f" and {data_bytes / 1e6:.2f} MB of constants" if data_bytes else ""
+        notice(f"compiling {_what(name)}{of} {how}: {n_bytes / 1e6:.2f} MB of C{data}, about {duration(est)} (the "
+               f"size of its functions x gcc's measured rate); cached afterwards in {where}")
     return est
 
 
