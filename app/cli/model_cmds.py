@@ -216,6 +216,12 @@ def cmd_simulate(args) -> int:
     return EXIT_OK
 
 
+#: ``prctl simulate --model hull`` compiles its RK4 batch from this many steps on (fewer: CasADi's virtual machine,
+#: the same arithmetic): the S175's batch takes gcc 5-10 s and runs interpreted at 2.8 ms a step (regular wave,
+#: measured 2026-12-18), so the compile pays off from about 3000 steps
+HULL_COMPILE_MIN_STEPS = 3000
+
+
 def _simulate_hull(args, formats: tuple) -> int:
     """``prctl simulate --model hull``: every check before the model is built, then one run."""
     from prctl.analysis.plots import plot_time_series
@@ -256,14 +262,17 @@ def _simulate_hull(args, formats: tuple) -> int:
     model = ship_model(args, family="hull")  # seconds (sections, Cummins fit, Ikeda); its errors before --out exists
     model.check_heading(np.radians(args.chi_deg))
     out = out_dir(args.out)
+    # a short run is interpreted: compiling the hull model's batch (gcc 5-10 s) pays off only beyond ~3000 steps
+    # (interpreted 2.8 ms a step on the S175, measured; the same arithmetic either way)
+    compiled = round(args.t_final / args.h) >= HULL_COMPILE_MIN_STEPS
     if run is None:
         res = simulate(model, cond, t_final=args.t_final, h=args.h, extrapolate=args.extrapolate,
-                       capsize_deg=args.capsize_deg)
+                       capsize_deg=args.capsize_deg, compiled=compiled)
         sea_d = seas.regular(cond.A_w, cond.omega).to_dict()
         bem_fraction = 1.0 if model.data.omega_bem[0] <= cond.omega <= model.data.omega_bem[-1] else 0.0
     else:
         res = simulate_hull_sea(model, run, t_final=args.t_final, h=args.h, extrapolate=args.extrapolate,
-                                capsize_deg=args.capsize_deg)
+                                capsize_deg=args.capsize_deg, compiled=compiled)
         sea_d = run.sea.to_dict()
         bem_fraction = res.condition.extras["bem_grid_energy_fraction"]
         if args.sea != "regular":  # a regular wave across the hull keeps its own condition (A_w, not Hs/2)
