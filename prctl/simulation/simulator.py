@@ -163,17 +163,20 @@ class _RK4Batch:
         self.n_p = p.numel()
         self.compiled = compiled
         self._mapped: dict[tuple[int, int], ca.Function] = {}
+        self._one: ca.Function | None = None
 
     def __call__(self, X0: np.ndarray, P: np.ndarray) -> np.ndarray:
         n = X0.shape[1]
         nt = batch_threads()
         if (n, nt) not in self._mapped:
-            mapped = self.traj.map(n, "thread", nt) if n > 1 and nt > 1 else (
-                self.traj.map(n) if n > 1 else self.traj)
-            Xa = ca.MX.sym("Xa", self.nx, n)
-            Pa = ca.MX.sym("Pa", self.n_p, n)
-            self._mapped[n, nt] = jit_function(f"rk4_batch_{n}", [Xa, Pa], [mapped(Xa, Pa)], compiled=self.compiled,
-                                               flags=self.flags)
+            # one case's trajectory is compiled once, and mapped over any number of cases (threads): a batch of a
+            # new size does not compile again (the same C per case, so the same numbers)
+            if self._one is None:
+                X1, P1 = ca.MX.sym("X1", self.nx), ca.MX.sym("P1", self.n_p)
+                self._one = jit_function("rk4_batch", [X1, P1], [self.traj(X1, P1)], compiled=self.compiled,
+                                         flags=self.flags)
+            one = self._one
+            self._mapped[n, nt] = one.map(n, "thread", nt) if n > 1 and nt > 1 else (one.map(n) if n > 1 else one)
         return np.array(self._mapped[n, nt](X0, P))
 
 

@@ -164,9 +164,10 @@ def ship_floquet_batch(
         fkey = ("newton_map", method, n_steps, n, nt)
 
         def build():
-            mapped = newton.map(n, "thread", nt) if n > 1 else newton
-            Pm = ca.MX.sym("P", P.shape[0], n)
-            return jit_function(f"newton_map_{n}", [Pm], list(mapped(Pm)))
+            # one condition's Newton map compiled once (model.functions), mapped over any number of conditions:
+            # a grid of a new size does not compile again (the same C per condition, so the same numbers)
+            one = model.functions.get(("newton_map", method, n_steps), lambda: _compiled_newton(newton))
+            return one.map(n, "thread", nt) if n > 1 else one
 
         X, M, q, r = model.functions.get(fkey, build)(P)
         X = np.array(X).T
@@ -180,6 +181,12 @@ def ship_floquet_batch(
         qs = np.array([float(o[2]) for o in outs])
         rs = np.array([float(o[3]) for o in outs])
     return _results(model, conds, params, X, Ms, qs, rs, tol)
+
+
+def _compiled_newton(newton: ca.Function) -> ca.Function:
+    """The Newton map of one condition, compiled (where a C compiler works)."""
+    Pm = ca.MX.sym("P", newton.size1_in(0))
+    return jit_function("newton_map", [Pm], list(newton(Pm)))
 
 
 def ship_floquet(model: ShipModel, condition: Condition, *, method: str = "rk4", n_steps: int = 96,
