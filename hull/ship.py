@@ -291,8 +291,11 @@ class HullShip:
         """The body-motion restoring coefficients (Table 12 for this hull; calm water only)."""
         if "_restoring" not in self.__dict__:
             omega = self.omega_grid()  # the full set's cache entry has them (same method), else calm water only
-            cached = self.__dict__.get("_coef_memo", {}).get(self._cache_key(omega, True)) or _read_cached(
-                hull_cache_dir() / f"{self.ship.name}-{self._cache_key(omega, True)}.nc")
+            key = self._cache_key(omega, True)
+            tab = self.ship.grid.get("coefficients_table")
+            cached = self.__dict__.get("_coef_memo", {}).get(key) or (
+                tab and _read_cached(self.ship.folder / str(tab), key=key, remove_unreadable=False)) or _read_cached(
+                hull_cache_dir() / f"{self.ship.name}-{key}.nc")
             if cached is not None:
                 self._restoring = dict(cached.restoring)
             else:
@@ -344,7 +347,12 @@ class HullShip:
         if key in memo:
             return memo[key]
         path = hull_cache_dir() / f"{self.ship.name}-{key}.nc"
-        hc = _read_cached(path) if cache else None
+        hc = None
+        tab = self.ship.grid.get("coefficients_table") if cache else None
+        if tab:  # the committed table, when it is this ship's, grid's and method's (its key)
+            hc = _read_cached(self.ship.folder / str(tab), key=key, remove_unreadable=False)
+        if hc is None and cache:
+            hc = _read_cached(path)
         if hc is None:
             from prctl._runtime.cache import Ticker, notice
 
@@ -354,9 +362,21 @@ class HullShip:
             hc = compute_coefficients(self.hydrostatics, eq.zG, eq.theta, omega, g=self.g, smith=smith,
                                       progress=Ticker("coefficients", unit="poses of the hull", always_end=True))
             if cache:
-                _write_cached(path, hc, self)
+                _write_cached(path, hc, self, key)
         memo[key] = hc
         return hc
+
+    def write_coefficients_table(self, path=None) -> Path:
+        """Write the coefficients on the ship's grid (Smith effect on) as the committed table of ``[grid]
+        coefficients_table`` (default: that file in the ship's folder), with its key; returns the path."""
+        tab = self.ship.grid.get("coefficients_table")
+        if path is None and not tab:
+            raise DataError(f"{self.ship.name}: no [grid] coefficients_table in its ship.toml")
+        path = Path(path) if path is not None else self.ship.folder / str(tab)
+        omega = self.omega_grid()
+        hc = self.coefficients(omega, cache=False)
+        _write_cached(path, hc, self, self._cache_key(omega, True))
+        return path
 
     # ------------------------------------------------------------------ hydrodynamics (BEM + Ikeda)
     @property
@@ -763,7 +783,7 @@ def _bem_title(name: str, what: str, where: Path | None) -> str:
     return f"solving the {what} of {name} once ({keep})"
 
 
-def _write_cached(path: Path, hc: HullCoefficients, hs: HullShip) -> None:
+def _write_cached(path: Path, hc: HullCoefficients, hs: HullShip, key: str = "") -> None:
     import xarray as xr
 
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -776,7 +796,7 @@ def _write_cached(path: Path, hc: HullCoefficients, hs: HullShip) -> None:
            "restoring_error": ("term", [hc.restoring_error[t] for t in terms])},
         coords={"omega": ("omega", hc.omega, {"units": "rad/s"}), "term": terms},
         attrs={"ship": hs.ship.name, "method": COEFFICIENTS_VERSION, "steps": json.dumps(list(hc.steps)),
-               "smith": int(hc.smith), "geometry_file": str(hs.ship.geometry["file"])},
+               "smith": int(hc.smith), "geometry_file": str(hs.ship.geometry["file"]), "key": key},
     )
     tmp = path.with_suffix(f".tmp{os.getpid()}")
     ds.to_netcdf(tmp, engine="h5netcdf")
@@ -799,9 +819,10 @@ def _load_netcdf(path: Path, *, remove_unreadable: bool):
         return None
 
 
-def _read_cached(path: Path) -> HullCoefficients | None:
-    ds = _load_netcdf(path, remove_unreadable=True)
-    if ds is None:
+def _read_cached(path: Path, *, key: str | None = None, remove_unreadable: bool = True) -> HullCoefficients | None:
+    """The coefficients stored at ``path``, or None (no file, unreadable, or, with ``key``, another key's)."""
+    ds = _load_netcdf(path, remove_unreadable=remove_unreadable)
+    if ds is None or (key is not None and ds.attrs.get("key") != key):
         return None
     terms = [str(t) for t in ds["term"].values]
     wave = {n: ds[n].values for n in ds.data_vars if not n.startswith(("error_", "extra_", "restoring"))}

@@ -342,3 +342,27 @@ def test_with_omega_coefficients_replaces_only_the_given_terms(model):
         assert a[n] == b[n], n
     assert b["K_wph_c"] == pytest.approx(0.92, rel=1e-12) and b["K_wph_s"] == 0.0
     assert cm.source != "test" and new.source == "test"
+
+
+def test_committed_coefficient_tables_are_current(monkeypatch):
+    """Every ship that commits its coefficients ([grid] coefficients_table) holds the table of its present ship.toml,
+    hull file, grid and method (its key), and the coefficients come from it without computing; its roll stiffness
+    equals an independent central difference (±0.5°) of the pressure integral at the calm-water pose (0.1 %: the
+    difference's truncation, (0.5°)² K_φφφ/K_φ/6 ~ 1e-5, and the table's stencil fit)."""
+    import xarray as xr
+
+    import prctl.hull.ship as hs
+    from prctl.hull.hydrostatics import Pose
+    from prctl.model.ships import load_ship, ship_names
+
+    committed = [n for n in ship_names() if load_ship(n).grid.get("coefficients_table")]
+    assert "s175" in committed
+    monkeypatch.setattr(hs, "compute_coefficients", lambda *a, **k: pytest.fail("computed, not read"))
+    for name in committed:
+        ship = hs.HullShip(name)
+        with xr.open_dataset(ship.ship.folder / ship.ship.grid["coefficients_table"], engine="h5netcdf") as ds:
+            assert ds.attrs["key"] == ship._cache_key(ship.omega_grid(), True), f"{name}: regenerate its table"
+        hc = ship.coefficients()
+        eq, d = ship.equilibrium, np.radians(0.5)
+        K = [ship.hydrostatics.generalized_forces(Pose(eq.zG, s * d, eq.theta))[1] for s in (1, -1)]
+        assert hc.restoring["K_ph"] == pytest.approx(-(K[0] - K[1]) / (2 * d), rel=1e-3)

@@ -99,3 +99,13 @@ def test_a_virtual_g_above_the_deck_is_refused(tmp_path, run_cli):
                                                                                "free_surface_m = 6.0"))
     rc, err = run_cli(["ship", "info", "--ship", f"{d}@slack", "--out", str(tmp_path / "o")])
     assert rc == 2 and "[loadings.slack] KG_m + free_surface_m = 15.55 m" in err and "deck edge" in err, err
+
+
+def test_a_named_loading_has_its_own_coefficients(ship_dir):
+    """The coefficients' key (and so the cache entry and a committed table) belongs to the loading condition: a
+    named loading never reads the default loading's coefficients (its GM differs by the free surface's 0.2 m)."""
+    base, slack = HullShip(load_ship(ship_dir)), HullShip(load_ship(f"{ship_dir}@slack"))
+    omega = base.omega_grid()
+    assert base._cache_key(omega, True) != slack._cache_key(omega, True)
+    # the committed table (the default loading's, same ship.toml apart from EXTRA) is never read for another key
+    assert base.ship.grid.get("coefficients_table") and slack.ship.grid.get("coefficients_table")

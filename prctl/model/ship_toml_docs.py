@@ -180,6 +180,10 @@ KEYS: dict[str, dict[str, str]] = {
         "U_max_m_s": "Highest speed the hydrodynamic values are declared valid for [m/s] (default 12).",
         "reference_omega": "Wave frequency of the default condition [rad/s] (default: lambda = L_pp).",
         "reference_U_m_s": "Speed of the default condition [m/s] (default: the middle of the speed range).",
+        "coefficients_table": "A committed table of the hull's coefficients on this grid (NetCDF, written by "
+                              "HullShip.write_coefficients_table), used when its key matches the ship.toml, the "
+                              "hull file, the grid and the method (else computed and cached as usual): saves the "
+                              "first run's minute of pressure integrations.",
     },
     "actuators": {
         "speed_min_m_s": "Lowest manoeuvring speed [m/s] (default: speed_max_m_s / 3 for a hull ship).",

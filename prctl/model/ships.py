@@ -136,10 +136,13 @@ class Ship:
         return float(self.environment.get("g_m_s2", 9.81))
 
     def digest(self) -> str:
-        """SHA-256 of the ship.toml and the geometry file (the key of computed coefficients)."""
+        """SHA-256 of the ship.toml, the geometry file and the loading condition in use (the key of computed
+        coefficients; the default loading's as before named loadings existed)."""
         h = hashlib.sha256((self.folder / "ship.toml").read_bytes())
         if self.kind == "hull":
             h.update(self.geometry_file.read_bytes())
+        if self.loading_name:
+            h.update(b"@" + self.loading_name.encode())
         return h.hexdigest()
 
 
@@ -175,7 +178,7 @@ HULL_SCHEMA: dict[str, dict[str, Key]] = {
     "environment": {"rho_kg_m3": POSITIVE, "g_m_s2": POSITIVE},
     "grid": {"omega_min": POSITIVE, "omega_max": POSITIVE, "n_omega": INT4,
              "U_min_m_s": Key(kind="number", minimum=0.0), "U_max_m_s": POSITIVE, "reference_omega": NUMBER,
-             "reference_U_m_s": NUMBER},
+             "reference_U_m_s": NUMBER, "coefficients_table": Key(kind="string")},
 }
 NON_NEG = Key(kind="number", minimum=0.0)
 #: a ship's [actuators] (any kind of ship; every key optional, defaults in :func:`prctl.plant.actuators.actuator_spec`)
