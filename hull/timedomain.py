@@ -56,24 +56,39 @@ def _equilibrium(sec: HullSections, lo, rho, g, start, tables=None) -> tuple[flo
     raise DataError("no calm-water equilibrium of the hull sections (Newton did not converge)")
 
 
-def cached_radiation_fit(name: str, omega, A, B):
-    """:func:`prctl.model.radiation.fit_radiation` of the BEM tables, kept in the hull cache folder
-    (``PRCTL_HULL_CACHE_DIR``, else the user cache's ``prctl/hull``, as :func:`prctl.hull.ship.hull_cache_dir`) under
-    a key of the tables and of the fitting code itself (a change of
-    either refits). The fit takes 0.4 s for the S175 and ~40 s for container-2007-hull's table (its irregular
-    frequencies make entries refit with A(∞) jointly)."""
+def radiation_key(omega, A, B) -> str:
+    """The key of a radiation fit: the BEM tables and the fitting code itself (a change of either refits)."""
     import hashlib
-    import pickle
     from pathlib import Path
 
-    from prctl._runtime.cache import cache_folder
     from prctl.model import radiation
 
     h = hashlib.sha256()
     for a in (omega, A, B):
         h.update(np.ascontiguousarray(a, dtype=float).tobytes())
     h.update(Path(radiation.__file__).read_bytes())
-    path = cache_folder("PRCTL_HULL_CACHE_DIR", "hull") / f"{name}-radiation-{h.hexdigest()[:20]}.pkl"
+    return h.hexdigest()[:20]
+
+
+def cached_radiation_fit(name: str, omega, A, B, *, committed=None):
+    """:func:`prctl.model.radiation.fit_radiation` of the BEM tables, kept in the hull cache folder
+    (``PRCTL_HULL_CACHE_DIR``, else the user cache's ``prctl/hull``, as :func:`prctl.hull.ship.hull_cache_dir`) under
+    a key of the tables and of the fitting code itself (a change of
+    either refits). The fit takes 0.4 s for the S175 and ~40 s for container-2007-hull's table (its irregular
+    frequencies make entries refit with A(∞) jointly). ``committed``: a ship's committed fit (``[bem]
+    radiation_table``, JSON of :func:`prctl.model.radiation.radiation_to_json`), used first when its key matches."""
+    import pickle
+    from pathlib import Path
+
+    from prctl._runtime.cache import cache_folder
+    from prctl.model import radiation
+
+    key = radiation_key(omega, A, B)
+    if committed is not None and Path(committed).is_file():
+        fit, attrs = radiation.radiation_from_json(Path(committed).read_text())
+        if attrs.get("key") == key:
+            return fit
+    path = cache_folder("PRCTL_HULL_CACHE_DIR", "hull") / f"{name}-radiation-{key}.pkl"
     if path.is_file():
         try:
             fit = pickle.loads(path.read_bytes())
@@ -130,7 +145,9 @@ def hull_model_data(hull, *, wetted: str = DEFAULT_WETTED, deta_m: float | None 
     b = hull.bem()
     A = np.transpose(b["A"], (0, 2, 1))  # [omega, influenced, radiating]
     B = np.transpose(b["B"], (0, 2, 1))
-    rad = cached_radiation_fit(hull.ship.name, b["omega"], A, B)
+    tab = hull.ship.bem.get("radiation_table")
+    rad = cached_radiation_fit(hull.ship.name, b["omega"], A, B,
+                               committed=None if not tab else hull.ship.folder / str(tab))
     Ar, Br, Cr, A_inf = rad.matrices()
     # A(∞) of a body at zero speed is symmetric; the fit's A35/A53 differ by the tail assumption beyond the grid
     # (measured 9.3e7 against 9.7e7 kg m for the S175): their mean keeps the inertia symmetric and the restoring
@@ -269,3 +286,22 @@ def hull_model(hull, *, wetted: str = DEFAULT_WETTED, **grid) -> HullModel:
     """The hull model of a :class:`~prctl.hull.ship.HullShip` (``wetted`` and the tables' grid as
     :func:`hull_model_data`)."""
     return HullModel(hull_model_data(hull, wetted=wetted, **grid))
+
+
+def write_radiation_table(hull, path=None):
+    """Write the Cummins fit of ``hull``'s BEM tables (:class:`~prctl.hull.ship.HullShip`) as the committed table of
+    its ``[bem] radiation_table`` (default: that file in the ship's folder), with its key; returns the path."""
+    from pathlib import Path
+
+    from prctl.model.radiation import fit_radiation, radiation_to_json
+
+    tab = hull.ship.bem.get("radiation_table")
+    if path is None and not tab:
+        raise DataError(f"{hull.ship.name}: no [bem] radiation_table in its ship.toml")
+    path = Path(path) if path is not None else hull.ship.folder / str(tab)
+    b = hull.bem()
+    A, B = np.transpose(b["A"], (0, 2, 1)), np.transpose(b["B"], (0, 2, 1))
+    fit = fit_radiation(b["omega"], A, B)
+    path.write_text(radiation_to_json(fit, key=radiation_key(b["omega"], A, B), ship=hull.ship.name,
+                                      bem_key=b["key"], written_by="prctl.hull.timedomain.write_radiation_table"))
+    return path

@@ -892,3 +892,70 @@ def to_casadi(model: RadiationModel):
     import casadi as ca
 
     return tuple(ca.DM(m) for m in model.matrices())
+
+
+# ---------------------------------------------------------------------------------------------------------
+# text form (a committed fit beside its BEM table)
+
+def _encode(v):
+    import dataclasses
+
+    if dataclasses.is_dataclass(v):
+        return {"__type__": type(v).__name__, **{f.name: _encode(getattr(v, f.name)) for f in dataclasses.fields(v)}}
+    if isinstance(v, np.ndarray):
+        if np.iscomplexobj(v):
+            return {"__complex__": True, "shape": list(v.shape), "re": v.real.ravel().tolist(),
+                    "im": v.imag.ravel().tolist()}
+        return {"__array__": True, "shape": list(v.shape), "data": v.ravel().tolist()}
+    if isinstance(v, tuple):
+        return {"__tuple__": [_encode(x) for x in v]}
+    if isinstance(v, dict):
+        return {"__dict__": {str(k): _encode(x) for k, x in v.items()}}
+    if isinstance(v, np.generic):
+        return v.item()
+    return v
+
+
+_TYPES = {"EntryFit": EntryFit, "PassivityReport": PassivityReport, "RadiationModel": RadiationModel}
+
+
+def _decode(v):
+    if isinstance(v, dict):
+        if "__type__" in v:
+            cls = _TYPES[v["__type__"]]
+            return cls(**{k: _decode(x) for k, x in v.items() if k != "__type__"})
+        if v.get("__complex__"):
+            a = (np.array(v["re"], float) + 1j * np.array(v["im"], float)).reshape(v["shape"])
+        elif v.get("__array__"):
+            a = np.array(v["data"], float).reshape(v["shape"])
+        elif "__tuple__" in v:
+            return tuple(_decode(x) for x in v["__tuple__"])
+        elif "__dict__" in v:
+            return {k: _decode(x) for k, x in v["__dict__"].items()}
+        else:
+            raise DataError("not a radiation fit's text form")
+        a.setflags(write=False)
+        return a
+    return v
+
+
+def radiation_to_json(fit: RadiationModel, **attrs) -> str:
+    """The fit as JSON text (every array exactly: floats by their shortest repr), with ``attrs`` (e.g. its key and
+    provenance) beside it."""
+    import json
+
+    return json.dumps({"attrs": attrs, "fit": _encode(fit)}, indent=None, separators=(",", ":"))
+
+
+def radiation_from_json(text: str) -> tuple[RadiationModel, dict]:
+    """``(fit, attrs)`` of :func:`radiation_to_json`'s text; anything else is a :class:`DataError`."""
+    import json
+
+    try:
+        d = json.loads(text)
+        fit = _decode(d["fit"])
+    except (ValueError, KeyError, TypeError) as exc:
+        raise DataError(f"not a radiation fit's text form: {exc}") from None
+    if not isinstance(fit, RadiationModel):
+        raise DataError("not a radiation fit's text form")
+    return fit, dict(d.get("attrs", {}))

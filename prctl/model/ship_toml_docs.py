@@ -166,6 +166,9 @@ KEYS: dict[str, dict[str, str]] = {
         "table": "A committed BEM solution (NetCDF, written by prctl ship bem), used when it matches the hull, "
                  "loading and settings; otherwise the BEM is solved and cached.",
         "headings_table": "A committed BEM solution for waves from every heading (NetCDF), used when it matches.",
+        "radiation_table": "The hull model's committed Cummins fit of the BEM table (JSON, written by "
+                           "prctl.hull.timedomain.write_radiation_table), used when its key (the table and the "
+                           "fitting code) matches, else fitted and cached as usual: saves a fit of up to a minute.",
         "headings_deg": "Headings of the every-heading BEM solution [deg] (default 0-180 by 15).",
     },
     "environment": {
