@@ -113,7 +113,7 @@ WETTED = ("exact", "tables")
 DEFAULT_WETTED = "exact"
 
 
-def hull_model_data(hull, *, wetted: str = DEFAULT_WETTED, deta_m: float | None = None,
+def hull_model_data(hull, *, wetted: str | None = None, deta_m: float | None = None,
                     dphi_deg: float | None = None) -> HullModelData:
     """The data of the hull model of ``hull`` (a :class:`~prctl.hull.ship.HullShip`); a ship without offsets or
     without BEM radiation is a :class:`DataError` before any computation.
@@ -122,8 +122,19 @@ def hull_model_data(hull, *, wetted: str = DEFAULT_WETTED, deta_m: float | None 
     right-hand side) or ``"tables"`` (each section's wetted integrals from cubic B-spline tables over immersion and
     heel, :mod:`prctl.model.sectional_tables`, on a grid of ``deta_m`` [m] and ``dphi_deg`` [deg], built once and
     cached by content hash; about 3x faster, the S175's GZ within 0.03 % of the exact sections). The choice and
-    the grid are stated in the model's notes (every result's ``ship_notes``)."""
+    the grid are stated in the model's notes (every result's ``ship_notes``). None (each): the ship.toml's
+    ``[hull_model]`` (``wetted``, ``tables_deta_m``, ``tables_dphi_deg``), else :data:`DEFAULT_WETTED` and the tables'
+    defaults."""
     from prctl.model import sectional_tables as st
+
+    hm = hull.ship.hull_model
+    wetted = hm.get("wetted", DEFAULT_WETTED) if wetted is None else wetted
+    if wetted == "tables":
+        deta_m = hm.get("tables_deta_m") if deta_m is None else deta_m
+        dphi_deg = hm.get("tables_dphi_deg") if dphi_deg is None else dphi_deg
+    elif hm.get("tables_deta_m") is not None or hm.get("tables_dphi_deg") is not None:
+        raise DataError(f"ship.toml [hull_model] of {hull.ship.name!r}: tables_deta_m and tables_dphi_deg set the "
+                        "sectional tables' grid: they need wetted = \"tables\"")
 
     if wetted not in WETTED:
         raise DataError(f"wetted must be one of {', '.join(WETTED)}, got {wetted!r}")
@@ -282,7 +293,7 @@ def sway_yaw_neglect(hull, model: HullModel | None = None, *, U: float = 0.0) ->
                             "linear part at U (the quadratic part left out)"]}
 
 
-def hull_model(hull, *, wetted: str = DEFAULT_WETTED, **grid) -> HullModel:
+def hull_model(hull, *, wetted: str | None = None, **grid) -> HullModel:
     """The hull model of a :class:`~prctl.hull.ship.HullShip` (``wetted`` and the tables' grid as
     :func:`hull_model_data`)."""
     return HullModel(hull_model_data(hull, wetted=wetted, **grid))

@@ -46,6 +46,9 @@ SECTIONS: dict[str, str] = {
            "lambda/8 at omega_max (capytaine's rule) is an error: refine n_side/n_x or lower omega_max. The "
            "solution is cached per hull, loading and settings; a committed table can be named.",
     "environment": "Sea water density and gravity.",
+    "hull_model": "How the large-roll hull model (--model hull) evaluates the forces of the instantaneous wetted "
+                  "hull: by the exact clipping of every section polygon (the default and the reference) or from "
+                  "sectional tables (about 3x faster; stated in every result's notes).",
     "grid": "The wave-frequency grid of the hull's coefficients (restoring and hull-wave terms, Tables 12-16 for "
             "this hull), the speed range the hydrodynamic values are declared valid for, and the default "
             "condition.",
@@ -82,6 +85,7 @@ KEYS: dict[str, dict[str, str]] = {
         "actuators": "Speed, heading and U-tank actuators.",
         "environment": "Water density and gravity.",
         "grid": "Frequency and speed grid of the hull's coefficients.",
+        "hull_model": "How the large-roll hull model evaluates its wetted-hull forces (kind = \"hull\").",
     },
     "particulars": {
         "L_pp_m": "Length between perpendiculars [m]; the default wave of GM in waves and of the reference "
@@ -174,6 +178,13 @@ KEYS: dict[str, dict[str, str]] = {
     "environment": {
         "rho_kg_m3": "Sea water density [kg/m3] (default 1025).",
         "g_m_s2": "Acceleration of gravity [m/s2] (default 9.81).",
+    },
+    "hull_model": {
+        "wetted": "\"exact\" (default: every section polygon clipped at every right-hand side) or \"tables\" (each "
+                  "section's wetted integrals from cubic B-spline tables over immersion and heel, built once and "
+                  "cached; measured on the S175: 3.2x faster, GZ within 0.07 % of the mesh).",
+        "tables_deta_m": "With wetted = \"tables\": the tables' immersion step [m] (default 0.5).",
+        "tables_dphi_deg": "With wetted = \"tables\": the tables' heel step [deg] (default 3).",
     },
     "grid": {
         "omega_min": "Lowest wave frequency of the hull's coefficient grid [rad/s] (default 0.2).",

@@ -81,6 +81,9 @@ class Ship:
         condition, e.g. λ = L_pp at the service speed).
     provenance : mapping
         Source and licence of each group of numbers.
+    hull_model : mapping
+        The ``[hull_model]`` table: how the large-roll hull model evaluates its wetted-hull forces (``wetted``:
+        ``"exact"`` or ``"tables"``, the tables' grid).
     actuators : mapping
         The ``[actuators]`` table (:data:`ACTUATORS_SCHEMA`): speed range and acceleration, heading dynamics and
         the U-tank's size; what is not given is scaled from the ship (:func:`prctl.plant.actuators.actuator_spec`).
@@ -105,6 +108,7 @@ class Ship:
     bem: MappingProxyType = field(default_factory=lambda: MappingProxyType({}))
     calibration: MappingProxyType = field(default_factory=lambda: MappingProxyType({}))
     actuators: MappingProxyType = field(default_factory=lambda: MappingProxyType({}))
+    hull_model: MappingProxyType = field(default_factory=lambda: MappingProxyType({}))
     loading_name: str = ""
     loadings: tuple = ()
 
@@ -177,6 +181,8 @@ HULL_SCHEMA: dict[str, dict[str, Key]] = {
             "table": Key(kind="string"), "headings_table": Key(kind="string"),
             "radiation_table": Key(kind="string"), "headings_deg": Key(kind="list")},
     "environment": {"rho_kg_m3": POSITIVE, "g_m_s2": POSITIVE},
+    "hull_model": {"wetted": Key(kind="string", choices=("exact", "tables")), "tables_deta_m": POSITIVE,
+                   "tables_dphi_deg": POSITIVE},
     "grid": {"omega_min": POSITIVE, "omega_max": POSITIVE, "n_omega": INT4,
              "U_min_m_s": Key(kind="number", minimum=0.0), "U_max_m_s": POSITIVE, "reference_omega": NUMBER,
              "reference_U_m_s": NUMBER, "coefficients_table": Key(kind="string")},
@@ -401,5 +407,6 @@ def load_ship(ship: str | Path | Ship | None = None) -> Ship:
                 environment=_freeze(doc.get("environment")), hydrodynamics=_freeze(doc.get("hydrodynamics")),
                 grid=_freeze(doc.get("grid")), provenance=_freeze(doc.get("provenance")), bem=_freeze(doc.get("bem")),
                 description=str(doc.get("description", "")), tables=tables,
-                calibration=_freeze(calibration), actuators=_freeze(doc.get("actuators")))
+                calibration=_freeze(calibration), actuators=_freeze(doc.get("actuators")),
+                hull_model=_freeze(doc.get("hull_model")))
     return ship
