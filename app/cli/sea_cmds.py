@@ -263,7 +263,8 @@ def _polar_from_map(args, g: dict | None) -> int:
                                                      "components", "h", "format", "workers", "scheduler")
                 if getattr(args, k) is not None] + (["--restart"] if args.restart else [])
     if run_opts:
-        raise PrctlError(f"{', '.join(run_opts)} do(es) not apply to --map: the map is already computed")
+        raise PrctlError(f"{', '.join(run_opts)} {'does' if len(run_opts) == 1 else 'do'} not apply to --map: the "
+                         "map is already computed")
     pmap = read_polar_map(args.map)
     if getattr(args, "ship", None) is not None:
         from prctl.model.ships import load_ship
