@@ -325,3 +325,28 @@ def test_supervised_polar_speed_order(tmp_path):
     assert g["advice_at_ordered_point"]["safe"]["heading_deg"] == 160.0 and "operator" in g["heading"]
     assert g["map_vs_study"]["map_at_ordered_point"]["p_exceed"] == 1.0 and g["map_vs_study"]["threshold_deg"] == 20.0
     assert g["map"]["source"] == str(paper / "polar.nc")
+
+
+def test_mpc_in_a_sea_takes_the_polar_map(run_cli, tmp_path):
+    """``prctl mpc --sea jonswap --supervised --polar-map``: the same checks as ``prctl supervise`` before any work
+    (a map of another ship: one line, exit 2, no folder), its settings in the run's summary; the polar options
+    outside a supervised sea run are refused, not ignored."""
+    _, s175 = _write_result(tmp_path)
+    _, paper = _write_result(tmp_path, ship="container-2007", Hs=9.0, Tp=13.54, name="paper")
+    sea = ["mpc", "--sea", "jonswap", "--supervised", "--Hs", "9", "--Tp", "13.54", "--U", "5.5", "--actuator",
+           "tank", "--t-final", "20", "--components", "4"]
+    for argv, msg in (([*sea, "--polar-map", str(s175)], "is of ship 's175', not 'container-2007'"),
+                      (["mpc", "--exp", "1172", "--actuator", "tank", "--polar-map", str(paper)],
+                       "--sea jonswap --supervised only"),
+                      (["mpc", "--exp", "1172", "--actuator", "speed", "--controller", "polar"],
+                       "--sea jonswap --supervised only")):
+        out = tmp_path / "bad"
+        rc, err = run_cli([*argv, "--out", str(out)])
+        lines = [ln for ln in err.strip().splitlines() if ln.startswith("prctl: error:")]
+        assert rc == 2 and len(lines) == 1 and msg in lines[0] and not out.exists(), (argv, err)
+    out = tmp_path / "ok"
+    rc, err = run_cli([*sea, "--controller", "lqr", "--polar-map", str(paper), "--polar-max-risk", "0.3",
+                       "--no-compile", "--out", str(out)])
+    assert rc == 0, err
+    sup = json.loads((out / "summary.json").read_text())["supervision"]
+    assert sup["polar_guidance"]["max_risk"] == 0.3 and isinstance(sup["polar_advice"], list)

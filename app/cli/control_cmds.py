@@ -58,6 +58,21 @@ def _hull_speed_check(args, U: float):
     return hull
 
 
+def _polar_kwargs(args) -> dict:
+    """The supervisor's polar-map settings of ``args`` (SuperviseSpec's keywords)."""
+    return {"polar_map": args.polar_map, "polar_max_risk": args.polar_max_risk,
+            "polar_speed_scale_m_s": args.polar_speed_scale_m_s,
+            "polar_heading_scale_deg": args.polar_heading_scale_deg, "polar_sea_tolerance": args.polar_sea_tolerance}
+
+
+def _no_polar_options(args) -> None:
+    """The polar-map options outside a supervised sea run: ignored, so an error."""
+    given = [f"--{k.replace('_', '-')}" for k, v in _polar_kwargs(args).items() if v is not None]
+    if given or args.controller == "polar":
+        raise PrctlError(f"{', '.join(given) or '--controller polar'} belong(s) to the supervisor's polar map: "
+                         "--sea jonswap --supervised only")
+
+
 def cmd_mpc_sea(args) -> int:
     """``prctl mpc --sea jonswap --supervised``: one realisation, uncontrolled and supervised."""
     from ..supervise import SuperviseSpec, supervise_realisation
@@ -73,7 +88,7 @@ def cmd_mpc_sea(args) -> int:
     if args.Hs is None or args.Tp is None or args.U is None:
         raise PrctlError("--sea jonswap needs --Hs, --Tp and --U")
     if args.controller == "none":
-        raise PrctlError("--supervised needs a controller to engage (nmpc, lqr or rule)")
+        raise PrctlError("--supervised needs a controller to engage (nmpc, lqr, rule or polar)")
     hull = _hull_plant_checks(args, args.actuator)
     if hull and args.band is not None:
         raise PrctlError("--band does not apply to --model hull: the hull plant models every component (no band)")
@@ -84,7 +99,8 @@ def cmd_mpc_sea(args) -> int:
                          hours=args.t_final / 3600.0, seed=args.seed, components=args.components,
                          feedback=args.feedback, noise=args.noise,
                          phi0_deg=DEFAULT_PHI0_DEG if args.phi0_deg is None else args.phi0_deg,
-                         compiled=not args.no_compile, ship=args.ship, guidance=args.guidance)
+                         compiled=not args.no_compile, ship=args.ship, guidance=args.guidance,
+                         **_polar_kwargs(args))  # the polar map's checks too, before any work
     ship_model(args).coefficients.check_speed(spec.U, extrapolate=False)
     if hull:
         _hull_speed_check(args, spec.U)
@@ -109,6 +125,7 @@ def cmd_mpc(args) -> int:
         return cmd_mpc_sea(args)
     if args.supervised or any(v is not None for v in (args.Hs, args.Tp)):
         raise PrctlError("--supervised, --Hs and --Tp need --sea jonswap")
+    _no_polar_options(args)
     # the options' own checks before the model is built (a first run computes its coefficients: a minute)
     condition_options(args)
     if args.exp is None:
@@ -225,10 +242,7 @@ def cmd_supervise(args) -> int:
                          quiet_roll_deg=args.quiet_roll_deg, engage_roll_deg=args.engage_roll_deg,
                          alarm_min_roll_deg=args.alarm_min_roll_deg,
                          phi0_deg=args.phi0_deg, compiled=not args.no_compile, ship=args.ship, alarm=args.alarm,
-                         guidance=args.guidance, polar_map=args.polar_map, polar_max_risk=args.polar_max_risk,
-                         polar_speed_scale_m_s=args.polar_speed_scale_m_s,
-                         polar_heading_scale_deg=args.polar_heading_scale_deg,
-                         polar_sea_tolerance=args.polar_sea_tolerance)  # the polar map's checks too
+                         guidance=args.guidance, **_polar_kwargs(args))  # the polar map's checks too
     ship_model(args).coefficients.check_speed(spec.U, extrapolate=False)
     if hull:
         _hull_speed_check(args, spec.U)

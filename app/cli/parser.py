@@ -53,6 +53,23 @@ def _format_option(p) -> None:
     p.add_argument("--format", help="figure formats, comma-separated: png, svg, pdf (default png)")
 
 
+def _polar_map_options(p, *, where: str = "") -> None:
+    """The supervisor's polar-map options (``prctl supervise``; ``prctl mpc --sea jonswap --supervised``)."""
+    p.add_argument("--polar-map", help=f"{where}a polar map of the ship in this sea (prctl polar's polar.nc or its "
+                   "folder): on every engagement the supervisor logs its nearest safe (speed, heading) from the "
+                   "ordered point (advice; the heading part is never actuated, the speed part with --controller polar)")
+    p.add_argument("--polar-max-risk", type=float,
+                   help="with --polar-map: safe = a cell's p_high (upper end of the 95 %% interval) at most this "
+                        "(default 0.2)")
+    p.add_argument("--polar-speed-scale-m-s", type=positive,
+                   help="with --polar-map: the search's speed scale [m/s] (default 1)")
+    p.add_argument("--polar-heading-scale-deg", type=positive,
+                   help="with --polar-map: the search's heading scale [deg] (default 10: 1 m/s counts as 10 deg)")
+    p.add_argument("--polar-sea-tolerance", type=non_negative,
+                   help="with --polar-map: Hs, Tp and gamma must each be the map's within this relative tolerance "
+                        "(default 0.05)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = Parser(prog="prctl", description="Parametric roll of the Holden et al. (2007) container ship.",
                 epilog="exit codes: 0 ok, 1 runtime failure, 2 bad input, 3 partial (some points/sections failed)")
@@ -377,7 +394,9 @@ def build_parser() -> argparse.ArgumentParser:
     mp.add_argument("--z0", type=finite, help="initial heave [m] (default 0)")
     mp.add_argument("--actuator", required=True, choices=["tank", "utank", "speed", "heading", "speed+heading"])
     mp.add_argument("--mode", choices=["prevention", "recovery"], default="prevention")
-    mp.add_argument("--controller", choices=["nmpc", "lqr", "rule", "none"], default="nmpc")
+    mp.add_argument("--controller", choices=["nmpc", "lqr", "rule", "polar", "none"], default="nmpc",
+                    help="nmpc (default), lqr (tanks), rule (speed), polar (--sea jonswap --supervised, speed: order "
+                         "the --polar-map's nearest safe speed) or none")
     mp.add_argument("--t-final", type=positive, default=800.0, help="duration [s]")
     mp.add_argument("--t-engage", type=positive, help="recovery mode: controller switched on [s] (default t_final/2)")
     mp.add_argument("--feedback", choices=["output", "state"], default="output",
@@ -396,6 +415,7 @@ def build_parser() -> argparse.ArgumentParser:
     mp.add_argument("--band", choices=["extrapolate", "truncate"], help="--sea jonswap: band policy")
     mp.add_argument("--supervised", action="store_true",
                     help="the onset monitor engages the controller (and quiet disengages it)")
+    _polar_map_options(mp, where="--sea jonswap --supervised: ")
     _guidance_option(mp)
     mp.add_argument("--model", choices=["3rd-order", "hull"], default="3rd-order",
                     help="the plant's model family: the 3rd-order model (default) or, for a ship with a hull and BEM, "
@@ -459,19 +479,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="the plant's model family: the 3rd-order model (default) or, for a ship with a hull and BEM, "
                          "the hull model (large roll, every sea component modelled); the controller always predicts "
                          "with the ship's 3rd-order model")
-    sv.add_argument("--polar-map", help="a polar map of the ship in this sea (prctl polar's polar.nc or its folder): "
-                    "on every engagement the supervisor logs its nearest safe (speed, heading) from the ordered point "
-                    "(advice; the heading part is never actuated, the speed part with --controller polar)")
-    sv.add_argument("--polar-max-risk", type=float,
-                    help="with --polar-map: safe = a cell's p_high (upper end of the 95 %% interval) at most this "
-                         "(default 0.2)")
-    sv.add_argument("--polar-speed-scale-m-s", type=positive,
-                    help="with --polar-map: the search's speed scale [m/s] (default 1)")
-    sv.add_argument("--polar-heading-scale-deg", type=positive,
-                    help="with --polar-map: the search's heading scale [deg] (default 10: 1 m/s counts as 10 deg)")
-    sv.add_argument("--polar-sea-tolerance", type=non_negative,
-                    help="with --polar-map: Hs, Tp and gamma must each be the map's within this relative tolerance "
-                         "(default 0.05)")
+    _polar_map_options(sv)
     sv.add_argument("--workers", type=positive_int, help="local worker processes (default: all cores)")
     sv.add_argument("--scheduler", help="dask.distributed scheduler address (tcp://HOST:PORT), or 'serial'")
     sv.add_argument("--restart", action="store_true", help="discard the rows of an earlier run in --out")
