@@ -1,13 +1,14 @@
 """Benchmark: a polar map cell of the hull model, head seas against oblique seas, and the map's cost.
 
 Run:  .venv/bin/python benchmarks/bench_polar.py [--ship s175] [--realisations 4] [--hours 0.05] [--components 40]
-                                                 [--dask]
+                                                 [--wetted exact|tables|both] [--dask]
 
 In one process, compiled (the first call of each function is its compile and is timed separately):
 
 * the same R realisations x T of a JONSWAP sea (Hs 7 m, Tp 10.6 s) at 6 m/s in head seas (the along-the-hull
   function) and at 120 deg (the oblique function: tilted cuts, lateral gradients, roll excitation), and the
   3rd-order model on the same seas in head seas (its sea statistics) as the baseline: wall times and ratios;
+* with ``--wetted tables`` (or ``both``) the hull model's sectional tables instead of (or beside) the exact clipping;
 * the time of the issue's map (7 speeds x 13 headings x 20 realisations x 1 h) extrapolated from the measured
   cost per simulated second of each function (13 headings: 2 along the hull, 11 oblique), on one core and on two
   (ideal split, stated as such);
@@ -37,22 +38,29 @@ def main():
     ap.add_argument("--components", type=int, default=40)
     ap.add_argument("--h", type=float, default=0.5)
     ap.add_argument("--dask", action="store_true")
+    ap.add_argument("--wetted", choices=["exact", "tables", "both"], default="exact")
     a = ap.parse_args()
-    hm = load_model(a.ship, family="hull")
+    from prctl.hull.ship import HullShip
+    from prctl.hull.timedomain import hull_model
+
+    kinds = ("exact", "tables") if a.wetted == "both" else (a.wetted,)
+    models = {k: hull_model(HullShip(a.ship), wetted=k) for k in kinds}
+    hm = models[kinds[0]]
     third = load_model(a.ship)
     J = seas.Jonswap(7.0, 10.6)
     T = a.hours * 3600
     R = a.realisations
     sim_s = R * T
     out = {}
-    for name, chi in (("head", np.pi), ("oblique 120 deg", np.radians(120.0))):
-        runs = [SeaRun(sea=J.realise(a.components, seed=1 + r), U=6.0, chi=chi) for r in range(R)]
-        t0 = time.perf_counter()
-        hull_sea_max_roll(hm, runs, duration=T, h=a.h)
-        first = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        hull_sea_max_roll(hm, runs, duration=T, h=a.h)
-        out[name] = (first, time.perf_counter() - t0)
+    for kind, model in models.items():
+        for name, chi in (("head", np.pi), ("oblique 120 deg", np.radians(120.0))):
+            runs = [SeaRun(sea=J.realise(a.components, seed=1 + r), U=6.0, chi=chi) for r in range(R)]
+            t0 = time.perf_counter()
+            hull_sea_max_roll(model, runs, duration=T, h=a.h)
+            first = time.perf_counter() - t0
+            t0 = time.perf_counter()
+            hull_sea_max_roll(model, runs, duration=T, h=a.h)
+            out[f"{name} ({kind})"] = (first, time.perf_counter() - t0)
     runs = [SeaRun(sea=J.realise(a.components, seed=1 + r), U=6.0) for r in range(R)]
     t0 = time.perf_counter()
     sea_statistics(third, runs, duration=T, h=a.h, extrapolate=True)
@@ -65,10 +73,11 @@ def main():
     for k, (f, t) in out.items():
         print(f"  {k:16s}: first call {f:7.1f} s (with compile), then {t:7.2f} s = {sim_s / t:8.0f} simulated s per "
               f"s; {t / base:6.1f}x the 3rd-order model")
-    per_head, per_obl = out["head"][1] / sim_s, out["oblique 120 deg"][1] / sim_s
-    issue = 7 * 20 * 3600 * (2 * per_head + 11 * per_obl)
-    print(f"  the issue's map (7 x 13 x 20 x 1 h): {issue / 60:.0f} min on one core, {issue / 120:.0f} min on two "
-          "(ideal split); target 10 min")
+    for kind in models:
+        per_head, per_obl = out[f"head ({kind})"][1] / sim_s, out[f"oblique 120 deg ({kind})"][1] / sim_s
+        issue = 7 * 20 * 3600 * (2 * per_head + 11 * per_obl)
+        print(f"  the issue's map (7 x 13 x 20 x 1 h), {kind}: {issue / 60:.0f} min on one core, {issue / 120:.0f} min "
+              "on two (ideal split); target 10 min")
     if a.dask:
         import os
 
