@@ -470,22 +470,10 @@ def wetted_forces(sec: HullSections, *, xG: float, KG: float, mass: float, rho: 
     if tables is not None:
         return _tabled_forces(sec, tables, xG=xG, KG=KG, mass=mass, rho=rho, g=g, zG=zG, phi=phi, theta=theta,
                               amplitude=amplitude, k=k, phase=phase, kx=kx, ky=ky, smith=smith, lateral=lateral)
-    amplitude, k, phase = list(amplitude), list(k), list(phase)
-    kx = list(k) if kx is None else list(kx)
-    ky = [0.0] * len(kx) if ky is None else list(ky)
-    oblique = any(not (isinstance(v, (int, float)) and v == 0.0) for v in ky)
-    n_comp = len(amplitude)
-    smith = bool(smith and n_comp)
-    rg = rho * g
-    ct, st = ca.cos(theta), ca.sin(theta)
-    xb = sec.x - xG
-    if n_comp:
-        A, kk, ps, kxv, kyv = (ca.vertcat(*v) for v in (amplitude, k, phase, kx, ky))
-        C, S = _phases(xb, kxv * ct, ps)
-        wave = _wave_rows(A.T, kk.T, kxv.T, kyv.T, rg, smith, oblique)
-    else:
+    n_comp, smith, oblique, rg, ct, st, xb, A, C, S, wave = _wave_inputs(sec, xG, theta, amplitude, k, phase, kx, ky,
+                                                                         rho, g, smith)
+    if not n_comp:
         C = S = [ca.DM.zeros(0, 1)] * sec.n_sections
-        wave = ca.DM.zeros(2, 0)
     polygons = _polygons(sec)
     sizes = sorted({y.size for y, _ in polygons})
 
@@ -504,13 +492,7 @@ def wetted_forces(sec: HullSections, *, xG: float, KG: float, mass: float, rho: 
     else:
         f = {m: body(m) for m in sizes}
         parts = [f[a[0].size](*a) for a in args]
-    FZ, Mx, My, Mz, FY = (sum(p[j] for p in parts) for j in range(5))
-    Qz = -(FZ - mass * g)
-    Qphi = Mx * ct + Mz * st
-    Qtheta = -My
-    if lateral:
-        return ca.vertcat(Qz, Qphi, Qtheta, FY)
-    return ca.vertcat(Qz, Qphi, Qtheta)
+    return _generalised(*(sum(p[j] for p in parts) for j in range(5)), mass=mass, g=g, ct=ct, st=st, lateral=lateral)
 
 
 def _tabled_forces(sec: HullSections, tab, *, xG, KG, mass, rho, g, zG, phi, theta, amplitude, k, phase, kx, ky,
@@ -528,24 +510,10 @@ def _tabled_forces(sec: HullSections, tab, *, xG, KG, mass, rho, g, zG, phi, the
         out = _tabled_forces(sec, tab, xG=xG, KG=KG, mass=mass, rho=rho, g=g, zG=q[0], phi=q[1], theta=q[2],
                              amplitude=amplitude, k=k, phase=phase, kx=kx, ky=ky, smith=smith, lateral=lateral)
         return ca.Function("Q", [q], [out])(ca.vertcat(zG, phi, theta))
-    amplitude, k, phase = list(amplitude), list(k), list(phase)
-    kx = list(k) if kx is None else list(kx)
-    ky = [0.0] * len(kx) if ky is None else list(ky)
-    oblique = any(not (isinstance(v, (int, float)) and v == 0.0) for v in ky)
-    n_comp = len(amplitude)
-    smith = bool(smith and n_comp)
-    rg = rho * g
-    ct, st = ca.cos(theta), ca.sin(theta)
-    xb = sec.x - xG
+    n_comp, smith, oblique, rg, ct, st, xb, A, C, S, wave = _wave_inputs(sec, xG, theta, amplitude, k, phase, kx, ky,
+                                                                         rho, g, smith)
     n = sec.n_sections
-    if n_comp:
-        A, kk, ps, kxv, kyv = (ca.vertcat(*v) for v in (amplitude, k, phase, kx, ky))
-        Cl, Sl = _phases(xb, kxv * ct, ps)
-        C, S = ca.horzcat(*Cl), ca.horzcat(*Sl)
-        wave = _wave_rows(A.T, kk.T, kxv.T, kyv.T, rg, smith, oblique)
-    else:
-        C = S = ca.DM.zeros(0, n)
-        wave = ca.DM.zeros(2, 0)
+    C, S = (ca.horzcat(*C), ca.horzcat(*S)) if n_comp else (ca.DM.zeros(0, n), ca.DM.zeros(0, n))
     shared = (zG, ca.cos(phi), ca.sin(phi), ct, st, wave)
     per = [ca.DM(v).T for v in (tab.z_c, tab.eta0, tab.n_cells.astype(float))]
     cells = _section_cells(n_comp, tab, KG=KG, smith=smith, oblique=oblique).map(n)
@@ -572,7 +540,30 @@ def _tabled_forces(sec: HullSections, tab, *, xG, KG, mass, rho, g, zG, phi, the
         parts = f.map(n)(ca.mtimes(A.T, C) <= 0, *geometry, *rest)
     else:
         parts = body().map(n)(*geometry, *rest)
-    FZ, Mx, My, Mz, FY = (ca.sum2(p) for p in parts)
+    return _generalised(*(ca.sum2(p) for p in parts), mass=mass, g=g, ct=ct, st=st, lateral=lateral)
+
+
+def _wave_inputs(sec: HullSections, xG, theta, amplitude, k, phase, kx, ky, rho, g, smith):
+    """What both ways of :func:`wetted_forces` take of the wave: ``(n_comp, smith, oblique, ρg, cos θ, sin θ, x_b,
+    A, C, S, wave)`` with the sections' phase lists ``C``, ``S`` (None without components) and the wave rows."""
+    amplitude, k, phase = list(amplitude), list(k), list(phase)
+    kx = list(k) if kx is None else list(kx)
+    ky = [0.0] * len(kx) if ky is None else list(ky)
+    oblique = any(not (isinstance(v, (int, float)) and v == 0.0) for v in ky)
+    n_comp = len(amplitude)
+    smith = bool(smith and n_comp)
+    rg = rho * g
+    ct, st = ca.cos(theta), ca.sin(theta)
+    xb = sec.x - xG
+    if not n_comp:
+        return n_comp, smith, oblique, rg, ct, st, xb, None, None, None, ca.DM.zeros(2, 0)
+    A, kk, ps, kxv, kyv = (ca.vertcat(*v) for v in (amplitude, k, phase, kx, ky))
+    C, S = _phases(xb, kxv * ct, ps)
+    return n_comp, smith, oblique, rg, ct, st, xb, A, C, S, _wave_rows(A.T, kk.T, kxv.T, kyv.T, rg, smith, oblique)
+
+
+def _generalised(FZ, Mx, My, Mz, FY, *, mass, g, ct, st, lateral):
+    """Q = [Q_z, Q_φ, Q_θ] (and the sway force with ``lateral``) of the summed section forces and moments."""
     Qz = -(FZ - mass * g)
     Qphi = Mx * ct + Mz * st
     Qtheta = -My
