@@ -98,7 +98,17 @@ class BifurcationSpec:
     def resolved(self, model: ShipModel) -> BifurcationSpec:
         if self.sweep not in SWEEPS:
             raise ConditionError(f"sweep must be one of {', '.join(SWEEPS)}, got {self.sweep!r}")
-        fixed, fixed2, lo, hi = self.defaults(model.coefficients.range, model.coefficients.centre)
+        out = self.bounded(*self.defaults(model.coefficients.range, model.coefficients.centre),
+                           extrapolate=self.extrapolate)
+        for lam in (out.lam_min, out.lam_max):
+            c = out.condition(lam)
+            model.coefficients.check(c.omega, c.U, extrapolate=self.extrapolate)
+        return out
+
+    def bounded(self, fixed, fixed2, lo, hi, *, extrapolate: bool) -> BifurcationSpec:
+        """This family with its fixed values and range resolved (``lo``, ``hi`` where ``lam_min``, ``lam_max`` are
+        None) and checked: an increasing finite range, a positive A_w, valid conditions at both ends (the models'
+        own range checks are their callers')."""
         lam_min = lo if self.lam_min is None else float(self.lam_min)
         lam_max = hi if self.lam_max is None else float(self.lam_max)
         if not (np.isfinite(lam_min) and np.isfinite(lam_max)) or lam_max <= lam_min:
@@ -106,12 +116,11 @@ class BifurcationSpec:
         if self.sweep != "A_w" and not (np.isfinite(self.A_w) and self.A_w > 0):
             raise ConditionError(f"A_w must be positive, got {self.A_w}")
         out = BifurcationSpec(sweep=self.sweep, A_w=float(self.A_w), fixed=float(fixed), fixed2=fixed2,
-                              lam_min=lam_min, lam_max=lam_max, extrapolate=self.extrapolate)
+                              lam_min=lam_min, lam_max=lam_max, extrapolate=extrapolate)
         for lam in (lam_min, lam_max):
             c = out.condition(lam)
             if c.U < 0 or c.omega <= 0 or c.A_w < 0:
                 raise ConditionError(f"lambda = {lam:g} gives an invalid condition ({c})")
-            model.coefficients.check(c.omega, c.U, extrapolate=self.extrapolate)
         return out
 
     def condition(self, lam: float) -> Condition:

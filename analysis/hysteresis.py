@@ -227,20 +227,8 @@ def resolve_sweep_spec(model, spec: BifurcationSpec) -> BifurcationSpec:
         raise ConditionError(f"sweep must be one of {', '.join(SWEEPS)}, got {spec.sweep!r}")
     if spec.extrapolate:
         raise ConditionError("the hull model's sweep does not extrapolate (its BEM grid and damping table bound it)")
-    fixed, fixed2, lo, hi = hull_sweep_defaults(model, spec)
-    lam_min = lo if spec.lam_min is None else float(spec.lam_min)
-    lam_max = hi if spec.lam_max is None else float(spec.lam_max)
-    if not (np.isfinite(lam_min) and np.isfinite(lam_max)) or lam_max <= lam_min:
-        raise ConditionError(f"need lam_min < lam_max, got {lam_min}, {lam_max}")
-    if spec.sweep != "A_w" and not (np.isfinite(spec.A_w) and spec.A_w > 0):
-        raise ConditionError(f"A_w must be positive, got {spec.A_w}")
-    out = BifurcationSpec(sweep=spec.sweep, A_w=float(spec.A_w), fixed=float(fixed), fixed2=fixed2,
-                          lam_min=lam_min, lam_max=lam_max, extrapolate=False)
-    conds = [out.condition(v) for v in (lam_min, lam_max)]
-    for c in conds:
-        if c.U < 0 or c.omega <= 0 or c.A_w < 0:
-            raise ConditionError(f"the family reaches an invalid condition ({c})")
-    check_inside(model, conds)
+    out = spec.bounded(*hull_sweep_defaults(model, spec), extrapolate=False)
+    check_inside(model, [out.condition(v) for v in (out.lam_min, out.lam_max)])
     return out
 
 
