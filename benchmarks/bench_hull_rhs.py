@@ -57,22 +57,12 @@ def equality(d, n_poses=200, seed=0):
     scale = np.array([W, W * 25.0, W * 175.0, W])
     worst = {}
     s = ca.MX.sym("s", 3)
-    for i in range(n_poses):
-        pose = np.array([d.zG_eq + rng.uniform(-3, 3), np.radians(rng.uniform(-70, 70)),
-                         d.theta_eq + np.radians(rng.uniform(-3, 3))])
-        nc = (0, 1, 3, 40)[i % 4]
-        oblique = nc > 1 and i % 8 >= 4
-        kk = rng.uniform(0.01, 0.12, nc)
-        chi = rng.uniform(0, 2 * np.pi, nc) if oblique else np.full(nc, np.pi)
-        A = rng.uniform(0, 4.0 / max(1, np.sqrt(nc)), nc)
-        ps = rng.uniform(0, 2 * np.pi, nc)
-        ky = list(-kk * np.sin(chi)) if oblique else None
+    for pose, nc, oblique, wave in reference_wetted.random_wave_poses(d, rng, n_poses):
         for smith in (True, False):
             for mx in (False, True):
                 out = []
                 for mod in (reference_wetted, wetted):
-                    kw = dict(xG=d.xG, KG=d.KG, mass=d.mass, rho=d.rho, g=d.g, amplitude=list(A), k=list(kk),
-                              phase=list(ps), kx=list(-kk * np.cos(chi)), ky=ky, smith=smith, lateral=True)
+                    kw = dict(xG=d.xG, KG=d.KG, mass=d.mass, rho=d.rho, g=d.g, **wave, smith=smith, lateral=True)
                     if mx:
                         Q = mod.wetted_forces(d.sections, zG=s[0], phi=s[1], theta=s[2], **kw)
                         out.append(np.array(ca.Function("Q", [s], [Q])(pose)).ravel())

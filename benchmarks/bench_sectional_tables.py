@@ -14,12 +14,17 @@ Run:  .venv/bin/python benchmarks/bench_sectional_tables.py [--ship s175] [--pos
 
 import argparse
 import os
+import sys
 import time
+from pathlib import Path
 
 os.environ.setdefault("PRCTL_THREADS", "1")
 
 import casadi as ca  # noqa: E402
 import numpy as np  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).parent))
+from reference_wetted import random_wave_poses  # noqa: E402
 
 from prctl.hull.ship import HullShip  # noqa: E402
 from prctl.hull.timedomain import hull_model_data  # noqa: E402
@@ -45,18 +50,9 @@ scale = np.array([W, W * 25.0, W * 175.0, W])
 worst, worst_rel = {}, {}
 s = ca.MX.sym("s", 3)
 n_poses = a.poses
-for i in range(n_poses):
-    pose = np.array([d.zG_eq + rng.uniform(-3, 3), np.radians(rng.uniform(-70, 70)), d.theta_eq + np.radians(rng.uniform(-3, 3))])
-    nc = (0, 1, 3, 40)[i % 4]
-    oblique = nc > 1 and i % 8 >= 4
-    kk = rng.uniform(0.01, 0.12, nc)
-    chi = rng.uniform(0, 2 * np.pi, nc) if oblique else np.full(nc, np.pi)
-    A = rng.uniform(0, 4.0 / max(1, np.sqrt(nc)), nc)
-    ps = rng.uniform(0, 2 * np.pi, nc)
-    ky = list(-kk * np.sin(chi)) if oblique else None
+for pose, nc, oblique, wave in random_wave_poses(d, rng, n_poses):
     for smith in (True, False):
-        kw = dict(xG=d.xG, KG=d.KG, mass=d.mass, rho=d.rho, g=d.g, amplitude=list(A), k=list(kk), phase=list(ps),
-                  kx=list(-kk * np.cos(chi)), ky=ky, smith=smith, lateral=True)
+        kw = dict(xG=d.xG, KG=d.KG, mass=d.mass, rho=d.rho, g=d.g, **wave, smith=smith, lateral=True)
         out = []
         for t in (None, tab):
             Q = wetted.wetted_forces(d.sections, zG=s[0], phi=s[1], theta=s[2], tables=t, **kw)

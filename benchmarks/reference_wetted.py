@@ -268,3 +268,22 @@ def wetted_forces(sec: HullSections, *, xG: float, KG: float, mass: float, rho: 
         FY = w @ (-PY - pL * chord * sd) if oblique else ca.DM.zeros(1, 1)
         return ca.vertcat(Qz, Qphi, Qtheta, FY)
     return ca.vertcat(Qz, Qphi, Qtheta)
+
+
+def random_wave_poses(d, rng, n_poses: int):
+    """``(pose, n_components, oblique, wave)`` of ``n_poses`` random poses of the hull model data ``d`` (heave
+    ±3 m about the equilibrium, roll ±70°, pitch ±3°) each in a wave of 0, 1, 3 or 40 components in turn, along the
+    hull or (3 and 40 components, every other time) across it; ``wave`` the keywords of ``wetted_forces``'s wave
+    (amplitude, k, phase, kx, ky). The poses of the benchmarks that compare two force implementations."""
+    for i in range(n_poses):
+        pose = np.array([d.zG_eq + rng.uniform(-3, 3), np.radians(rng.uniform(-70, 70)),
+                         d.theta_eq + np.radians(rng.uniform(-3, 3))])
+        nc = (0, 1, 3, 40)[i % 4]
+        oblique = nc > 1 and i % 8 >= 4
+        kk = rng.uniform(0.01, 0.12, nc)
+        chi = rng.uniform(0, 2 * np.pi, nc) if oblique else np.full(nc, np.pi)
+        A = rng.uniform(0, 4.0 / max(1, np.sqrt(nc)), nc)
+        ps = rng.uniform(0, 2 * np.pi, nc)
+        ky = list(-kk * np.sin(chi)) if oblique else None
+        yield pose, nc, oblique, dict(amplitude=list(A), k=list(kk), phase=list(ps), kx=list(-kk * np.cos(chi)),
+                                      ky=ky)
