@@ -292,10 +292,7 @@ class HullShip:
         if "_restoring" not in self.__dict__:
             omega = self.omega_grid()  # the full set's cache entry has them (same method), else calm water only
             key = self._cache_key(omega, True)
-            tab = self.ship.grid.get("coefficients_table")
-            cached = self.__dict__.get("_coef_memo", {}).get(key) or (
-                tab and _read_cached(self.ship.folder / str(tab), key=key, remove_unreadable=False)) or _read_cached(
-                hull_cache_dir() / f"{self.ship.name}-{key}.nc")
+            cached = self.__dict__.get("_coef_memo", {}).get(key) or self._stored_coefficients(key)
             if cached is not None:
                 self._restoring = dict(cached.restoring)
             else:
@@ -347,12 +344,7 @@ class HullShip:
         if key in memo:
             return memo[key]
         path = hull_cache_dir() / f"{self.ship.name}-{key}.nc"
-        hc = None
-        tab = self.ship.grid.get("coefficients_table") if cache else None
-        if tab:  # the committed table, when it is this ship's, grid's and method's (its key)
-            hc = _read_cached(self.ship.folder / str(tab), key=key, remove_unreadable=False)
-        if hc is None and cache:
-            hc = _read_cached(path)
+        hc = self._stored_coefficients(key) if cache else None
         if hc is None:
             from prctl._runtime.cache import Ticker, notice
 
@@ -365,6 +357,13 @@ class HullShip:
                 _write_cached(path, hc, self, key)
         memo[key] = hc
         return hc
+
+    def _stored_coefficients(self, key: str) -> HullCoefficients | None:
+        """The coefficients of ``key`` from the committed table (``[grid] coefficients_table``, when it is this
+        ship's, grid's and method's: its key) or else from the hull cache; None if neither holds them."""
+        tab = self.ship.grid.get("coefficients_table")
+        hc = _read_cached(self.ship.folder / str(tab), key=key, remove_unreadable=False) if tab else None
+        return hc if hc is not None else _read_cached(hull_cache_dir() / f"{self.ship.name}-{key}.nc")
 
     def write_coefficients_table(self, path=None) -> Path:
         """Write the coefficients on the ship's grid (Smith effect on) as the committed table of ``[grid]
